@@ -1,0 +1,137 @@
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::profile::{AngleUnit, Profile};
+use crate::error::{read_toml, Error, Result};
+use crate::hand::Hand;
+use crate::paths::join_normalized;
+
+/// How a trial's posture is taken from its samples (`[posture]` in `dataset.toml`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(tag = "rule", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PostureRule {
+    /// The trial's last sample (in file order; time, if present, must not decrease).
+    LastSample,
+    /// Time-weighted mean over the final `window_s` seconds of the trial
+    /// (see [`super::window_mean`]). Needs a time column.
+    FinalWindow { window_s: f64 },
+    /// Every sample is a posture (time-series PCA); each sample weighs the same. The trial's own
+    /// posture, used for the per-object mean, is its last sample.
+    EverySample,
+}
+
+/// Names of the key columns in the recordings. `subject` and `time` may be absent from the file
+/// unless named explicitly here.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KeyColumns {
+    pub subject: Option<String>,
+    pub object: Option<String>,
+    pub trial: Option<String>,
+    pub time: Option<String>,
+}
+
+impl KeyColumns {
+    pub const DEFAULT_SUBJECT: &'static str = "subject";
+    pub const DEFAULT_OBJECT: &'static str = "object";
+    pub const DEFAULT_TRIAL: &'static str = "trial";
+    pub const DEFAULT_TIME: &'static str = "time_s";
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DatasetFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    hand: PathBuf,
+    profile: PathBuf,
+    units: Option<AngleUnit>,
+    recordings: Vec<PathBuf>,
+    objects: Option<Vec<String>>,
+    #[serde(default)]
+    columns: Option<KeyColumns>,
+    posture: PostureRule,
+}
+
+/// A dataset folder, loaded: its `dataset.toml`, the hand model and the glove profile.
+/// Paths in `dataset.toml` are relative to the dataset folder.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    /// The dataset folder.
+    pub dir: PathBuf,
+    /// Path of `dataset.toml`.
+    pub config_path: PathBuf,
+    pub name: String,
+    pub description: String,
+    pub hand_path: PathBuf,
+    pub hand: Hand,
+    pub profile_path: PathBuf,
+    pub profile: Profile,
+    /// Unit of the recorded angle columns (the profile's unless `units` overrides it).
+    pub units: AngleUnit,
+    pub recordings: Vec<PathBuf>,
+    /// Declared objects, in report order; `None`: objects in order of first appearance.
+    pub objects: Option<Vec<String>>,
+    pub columns: KeyColumns,
+    pub posture: PostureRule,
+}
+
+impl Dataset {
+    /// Loads `DIR/dataset.toml` (or the file itself if `path` is a file), its hand and its profile.
+    pub fn load(path: &Path) -> Result<Dataset> {
+        let (dir, config_path) = if path.is_dir() {
+            (path.to_path_buf(), path.join("dataset.toml"))
+        } else {
+            (path.parent().unwrap_or(Path::new(".")).to_path_buf(), path.to_path_buf())
+        };
+        let file: DatasetFile = read_toml(&config_path)?;
+        if file.name.is_empty()
+            || !file.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+            || file.name.starts_with('.')
+        {
+            return Err(Error::config(
+                &config_path,
+                "name",
+                format!("`{}` is not a valid dataset name (letters, digits, '-', '_', '.'; it names the reports folder)", file.name),
+            ));
+        }
+        if file.recordings.is_empty() {
+            return Err(Error::config(&config_path, "recordings", "no recording files listed"));
+        }
+        if let PostureRule::FinalWindow { window_s } = file.posture {
+            if !(window_s.is_finite() && window_s >= 0.0) {
+                return Err(Error::config(&config_path, "posture.window_s", format!("must be a finite number ≥ 0 s, got {window_s}")));
+            }
+        }
+        if let Some(objects) = &file.objects {
+            let mut seen = std::collections::HashSet::new();
+            for (i, o) in objects.iter().enumerate() {
+                if !seen.insert(o) {
+                    return Err(Error::config(&config_path, format!("objects[{i}]"), format!("object `{o}` is listed twice")));
+                }
+            }
+        }
+        let hand_path = join_normalized(&dir, &file.hand);
+        let hand = Hand::load(&hand_path)?;
+        let profile_path = join_normalized(&dir, &file.profile);
+        let profile = Profile::load(&profile_path, &hand)?;
+        let units = file.units.unwrap_or(profile.units);
+        Ok(Dataset {
+            config_path,
+            name: file.name,
+            description: file.description,
+            hand_path,
+            hand,
+            profile_path,
+            profile,
+            units,
+            recordings: file.recordings.iter().map(|r| join_normalized(&dir, r)).collect(),
+            objects: file.objects,
+            columns: file.columns.unwrap_or(KeyColumns { subject: None, object: None, trial: None, time: None }),
+            posture: file.posture,
+            dir,
+        })
+    }
+}

@@ -1,0 +1,12 @@
+//! Datasets: `dataset.toml`, glove profiles, and the streaming ingest of CSV recordings into
+//! per-trial postures (SPEC §1 units: every posture leaves here in rad, in the hand's joint order).
+
+mod config;
+mod ingest;
+mod posture;
+mod profile;
+
+pub use config::{Dataset, KeyColumns, PostureRule};
+pub use ingest::{ingest, Ingested, LimitWarning, Trial};
+pub use posture::window_mean;
+pub use profile::{AngleUnit, JointMap, OnLimit, Profile, Term};

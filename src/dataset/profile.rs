@@ -1,0 +1,145 @@
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::{read_toml, Error, Result};
+use crate::hand::Hand;
+
+/// Unit of recorded angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AngleUnit {
+    Deg,
+    Rad,
+}
+
+impl AngleUnit {
+    /// Factor that converts a value in `self` to rad.
+    pub fn to_rad(self) -> f64 {
+        match self {
+            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+            AngleUnit::Rad => 1.0,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AngleUnit::Deg => "deg",
+            AngleUnit::Rad => "rad",
+        }
+    }
+}
+
+/// What ingest does with a mapped angle outside its joint's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum OnLimit {
+    /// Stop with an error naming file, line, joint and value.
+    #[default]
+    Error,
+    /// Keep the value and report a warning (counted per joint, first occurrence named).
+    Warn,
+}
+
+/// One term of a joint's linear combination: `factor × column`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Term {
+    pub column: String,
+    #[serde(default = "one")]
+    pub factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// How one model joint is computed from recorded columns:
+/// `q = offset + Σ factor_k × column_k`, in the profile's units; then converted to rad.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointMap {
+    pub terms: Vec<Term>,
+    #[serde(default)]
+    pub offset: f64,
+    /// Accepted range `[lo, hi]` of the mapped angle, in the profile's units.
+    pub limits: [f64; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProfileFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    units: AngleUnit,
+    #[serde(default)]
+    on_limit: OnLimit,
+    joint: BTreeMap<String, JointMap>,
+}
+
+/// A glove profile: maps recorded columns to the hand's joints, checked against that hand.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    pub path: PathBuf,
+    pub name: String,
+    pub description: String,
+    /// Unit of the glove's columns and of this profile's offsets and limits.
+    pub units: AngleUnit,
+    pub on_limit: OnLimit,
+    /// One map per hand joint, in the hand's joint order.
+    pub joints: Vec<JointMap>,
+}
+
+impl Profile {
+    /// Loads a profile and checks it maps every joint of `hand` and no other.
+    pub fn load(path: &Path, hand: &Hand) -> Result<Profile> {
+        let file: ProfileFile = read_toml(path)?;
+        for (name, map) in &file.joint {
+            if hand.joint_index(name).is_none() {
+                return Err(Error::config(
+                    path,
+                    format!("joint.{name}"),
+                    format!("the hand `{}` has no joint `{name}` (its joints: {})", hand.name, hand.joint_names().join(" ")),
+                ));
+            }
+            if map.terms.is_empty() {
+                return Err(Error::config(path, format!("joint.{name}.terms"), "needs at least one term"));
+            }
+            for (k, t) in map.terms.iter().enumerate() {
+                if !t.factor.is_finite() {
+                    return Err(Error::config(path, format!("joint.{name}.terms[{k}].factor"), "must be finite"));
+                }
+            }
+            let [lo, hi] = map.limits;
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::config(path, format!("joint.{name}.limits"), format!("must be finite with lo < hi, got [{lo}, {hi}]")));
+            }
+            if !map.offset.is_finite() {
+                return Err(Error::config(path, format!("joint.{name}.offset"), "must be finite"));
+            }
+        }
+        let mut joints = Vec::with_capacity(hand.n_joints());
+        for j in hand.joints() {
+            match file.joint.get(&j.name) {
+                Some(m) => joints.push(m.clone()),
+                None => {
+                    return Err(Error::config(
+                        path,
+                        format!("joint.{}", j.name),
+                        format!("the hand `{}` has joint `{}` but the profile does not map it", hand.name, j.name),
+                    ))
+                }
+            }
+        }
+        Ok(Profile {
+            path: path.to_path_buf(),
+            name: file.name,
+            description: file.description,
+            units: file.units,
+            on_limit: file.on_limit,
+            joints,
+        })
+    }
+}

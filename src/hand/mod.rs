@@ -1,0 +1,8 @@
+//! The hand model as data: fingers, joints in chain order, D-H rows, limits and limb names.
+//!
+//! A hand is a TOML file (see `datasets/hands/paradigmatic.toml`); another hand is another
+//! file, never code. [`Hand`] is immutable once loaded and shared by every stage.
+
+mod model;
+
+pub use model::{DhJoint, Finger, Hand};

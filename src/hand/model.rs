@@ -1,0 +1,115 @@
+use std::collections::HashSet;
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::error::{read_toml, Error, Result};
+
+/// One revolute joint with its standard D-H row `A = Rz(q) Tz(d) Tx(a) Rx(alpha)` (SPEC §7).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DhJoint {
+    /// Joint name, unique in the hand (e.g. `IM`).
+    pub name: String,
+    /// Link length a, mm.
+    #[serde(default)]
+    pub a: f64,
+    /// Link twist alpha, rad.
+    #[serde(default)]
+    pub alpha: f64,
+    /// Link offset d, mm.
+    #[serde(default)]
+    pub d: f64,
+    /// Anatomical range `[lo, hi]`, rad.
+    pub limits: [f64; 2],
+    /// Name of the limb that follows this joint (e.g. `index.proximal`).
+    pub limb: String,
+}
+
+/// A finger: its base transform in the palm frame and its chain of joints.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Finger {
+    pub name: String,
+    /// Base origin in the palm frame, mm.
+    pub base_translation: [f64; 3],
+    /// Base rotation in the palm frame, rows of a 3×3 matrix.
+    pub base_rotation: [[f64; 3]; 3],
+    /// Joints in chain order, base to tip.
+    pub joint: Vec<DhJoint>,
+}
+
+/// A hand model: fingers with their joints. Joint order = fingers in file order, each finger's
+/// joints base to tip; this is the order of every joint-space vector in handsyn.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hand {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub finger: Vec<Finger>,
+}
+
+impl Hand {
+    /// Loads and validates a hand file.
+    pub fn load(path: &Path) -> Result<Hand> {
+        let hand: Hand = read_toml(path)?;
+        hand.validate(path)?;
+        Ok(hand)
+    }
+
+    fn validate(&self, path: &Path) -> Result<()> {
+        if self.finger.is_empty() {
+            return Err(Error::config(path, "finger", "a hand needs at least one finger"));
+        }
+        let mut names = HashSet::new();
+        let mut limbs = HashSet::new();
+        for (fi, finger) in self.finger.iter().enumerate() {
+            if finger.joint.is_empty() {
+                return Err(Error::config(
+                    path,
+                    format!("finger[{fi}].joint"),
+                    format!("finger `{}` has no joints", finger.name),
+                ));
+            }
+            for (ji, j) in finger.joint.iter().enumerate() {
+                let field = format!("finger[{fi}].joint[{ji}]");
+                if !names.insert(j.name.as_str()) {
+                    return Err(Error::config(path, field + ".name", format!("joint `{}` is named twice", j.name)));
+                }
+                if !limbs.insert(j.limb.as_str()) {
+                    return Err(Error::config(path, field + ".limb", format!("limb `{}` is named twice", j.limb)));
+                }
+                let [lo, hi] = j.limits;
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(Error::config(
+                        path,
+                        field + ".limits",
+                        format!("limits of `{}` must be finite with lo < hi, got [{lo}, {hi}]", j.name),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Joint names in the hand's joint order.
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints().map(|j| j.name.as_str()).collect()
+    }
+
+    /// All joints in the hand's joint order.
+    pub fn joints(&self) -> impl Iterator<Item = &DhJoint> {
+        self.finger.iter().flat_map(|f| f.joint.iter())
+    }
+
+    /// Number of joints n (degrees of freedom).
+    pub fn n_joints(&self) -> usize {
+        self.joints().count()
+    }
+
+    /// Index of a joint by name.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints().position(|j| j.name == name)
+    }
+}

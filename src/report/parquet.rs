@@ -1,0 +1,83 @@
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// A table bound for a file.
+#[derive(Debug, Clone)]
+pub struct Output {
+    pub path: PathBuf,
+    pub frame: DataFrame,
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+fn write_temp(out: &mut Output) -> Result<PathBuf> {
+    let dir = out.path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
+    let tmp = temp_path(&out.path);
+    let result = (|| {
+        let mut file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
+        ParquetWriter::new(&mut file)
+            .with_compression(ParquetCompression::Zstd(None))
+            .finish(&mut out.frame)
+            .map_err(|e| Error::Parquet { path: out.path.clone(), message: e.to_string() })?;
+        file.flush().map_err(|e| Error::io(&tmp, "cannot write", e))?;
+        file.sync_all().map_err(|e| Error::io(&tmp, "cannot sync", e))?;
+        Ok(())
+    })();
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+/// Writes every output to a temporary file beside its destination, then renames them all into
+/// place. If any write fails, every temporary file is removed and no destination is touched.
+pub fn write_all(outputs: &mut [Output]) -> Result<()> {
+    let mut temps = Vec::with_capacity(outputs.len());
+    for out in outputs.iter_mut() {
+        match write_temp(out) {
+            Ok(t) => temps.push(t),
+            Err(e) => {
+                temps.iter().for_each(|t| {
+                    let _ = std::fs::remove_file(t);
+                });
+                return Err(e);
+            }
+        }
+    }
+    for (tmp, out) in temps.iter().zip(outputs.iter()) {
+        std::fs::rename(tmp, &out.path).map_err(|e| Error::io(&out.path, "cannot rename into place", e))?;
+    }
+    Ok(())
+}
+
+/// Reads a Parquet report back.
+pub fn read_parquet(path: &Path) -> Result<DataFrame> {
+    let file = File::open(path).map_err(|e| Error::io(path, "cannot open", e))?;
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|e| Error::Parquet { path: path.to_path_buf(), message: e.to_string() })
+}
+
+/// Writes a text file atomically (temporary file beside it, then rename).
+pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
+    let tmp = temp_path(path);
+    let result = std::fs::write(&tmp, text)
+        .map_err(|e| Error::io(&tmp, "cannot write", e))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot rename into place", e)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

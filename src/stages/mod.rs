@@ -1,0 +1,11 @@
+//! Stages: thin layers that turn core results into report tables. No science here.
+//!
+//! Each stage is a pure function of its inputs; [`crate::pipeline`] decides where tables go.
+
+pub mod ingest;
+pub mod pca;
+
+/// Column name of a joint angle in reports: `<joint>_rad`.
+pub fn joint_column(joint: &str) -> String {
+    format!("{joint}_rad")
+}

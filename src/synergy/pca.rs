@@ -1,0 +1,108 @@
+use faer::{Mat, Side};
+
+use crate::error::{Error, Result};
+
+/// Principal components of a set of postures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pca {
+    /// Number of postures m.
+    pub n_postures: usize,
+    /// Mean posture, rad (n).
+    pub mean: Vec<f64>,
+    /// Full synergy matrix S̃, n × n, column-major: `synergies[k]` is column S_{k+1}, a unit
+    /// vector in joint space (components dimensionless: rad per unit of synergy amplitude,
+    /// with the amplitude in rad). Columns are orthonormal and ordered by decreasing variance.
+    ///
+    /// Sign rule (deterministic): in every column the component of largest magnitude is
+    /// positive; between components of equal magnitude, the first in joint order decides.
+    pub synergies: Vec<Vec<f64>>,
+    /// Variance along each synergy, rad² (sample variance, divisor m − 1), decreasing.
+    pub variance: Vec<f64>,
+}
+
+impl Pca {
+    /// Fraction of the total variance each synergy explains.
+    pub fn explained(&self) -> Vec<f64> {
+        let total: f64 = self.variance.iter().sum();
+        self.variance.iter().map(|v| if total > 0.0 { v / total } else { 0.0 }).collect()
+    }
+
+    /// Running sum of [`Pca::explained`].
+    pub fn cumulative(&self) -> Vec<f64> {
+        let mut acc = 0.0;
+        self.explained().into_iter().map(|e| {
+            acc += e;
+            acc
+        }).collect()
+    }
+}
+
+/// PCA of `postures` (row-major, m × n, rad).
+///
+/// Mean by a first pass, the covariance of the centred postures (divisor m − 1) by a second
+/// (the two-pass form, accurate when the mean is large against the spread), then the symmetric
+/// eigendecomposition of the n × n covariance. Eigenvalues that round below zero are reported as 0.
+/// Needs m ≥ n so that every direction's variance is estimated from data.
+pub fn pca(postures: &[f64], n: usize) -> Result<Pca> {
+    assert!(n > 0 && postures.len() % n == 0, "postures must be m × n row-major");
+    let m = postures.len() / n;
+    if m < n {
+        return Err(Error::data(
+            "PCA",
+            format!("needs at least as many postures as joints ({n}), got {m}"),
+        ));
+    }
+    let mut mean = vec![0.0; n];
+    for row in postures.chunks_exact(n) {
+        mean.iter_mut().zip(row).for_each(|(a, x)| *a += x);
+    }
+    mean.iter_mut().for_each(|a| *a /= m as f64);
+
+    // upper triangle of Σ (x − μ)(x − μ)ᵀ
+    let mut cov = vec![0.0; n * n];
+    let mut centred = vec![0.0; n];
+    for row in postures.chunks_exact(n) {
+        centred.iter_mut().zip(row).zip(&mean).for_each(|((c, x), mu)| *c = x - mu);
+        for i in 0..n {
+            let ci = centred[i];
+            let dst = &mut cov[i * n..(i + 1) * n];
+            for j in i..n {
+                dst[j] += ci * centred[j];
+            }
+        }
+    }
+    let denom = (m - 1) as f64;
+    let c = Mat::<f64>::from_fn(n, n, |i, j| {
+        let (a, b) = if i <= j { (i, j) } else { (j, i) };
+        cov[a * n + b] / denom
+    });
+    let evd = c
+        .self_adjoint_eigen(Side::Upper)
+        .map_err(|e| Error::data("PCA", format!("eigendecomposition failed: {e:?}")))?;
+    let u = evd.U();
+    let s = evd.S().column_vector();
+
+    // faer sorts eigenvalues increasing; synergies go by decreasing variance
+    let mut synergies = Vec::with_capacity(n);
+    let mut variance = Vec::with_capacity(n);
+    for k in (0..n).rev() {
+        let mut col: Vec<f64> = (0..n).map(|i| u[(i, k)]).collect();
+        let mut lead = 0;
+        for i in 1..n {
+            if col[i].abs() > col[lead].abs() {
+                lead = i;
+            }
+        }
+        if col[lead] < 0.0 {
+            col.iter_mut().for_each(|v| *v = -*v);
+        }
+        synergies.push(col);
+        variance.push(s[k].max(0.0));
+    }
+    Ok(Pca {
+        n_postures: m,
+        mean,
+        synergies,
+        variance,
+    })
+}
