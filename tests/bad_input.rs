@@ -1,0 +1,265 @@
+//! Bad input: a clear message naming file, line and field; non-zero exit; no report left behind.
+
+mod common;
+
+use std::fs;
+use std::path::PathBuf;
+
+/// A throw-away project: hand, profile, a dataset `ds/` of 20 synthetic trials with time, and
+/// a pipeline `p.toml` writing to `reports/`.
+struct Fixture {
+    dir: tempfile::TempDir,
+}
+
+const DATASET_TOML: &str = r#"
+name = "bad"
+hand = "../paradigmatic.toml"
+profile = "../model-15.toml"
+recordings = ["rec.csv"]
+[posture]
+rule = "last-sample"
+"#;
+
+impl Fixture {
+    fn new() -> Fixture {
+        let dir = tempfile::tempdir().unwrap();
+        let root = common::root();
+        fs::copy(root.join("datasets/hands/paradigmatic.toml"), dir.path().join("paradigmatic.toml")).unwrap();
+        fs::copy(root.join("datasets/profiles/model-15.toml"), dir.path().join("model-15.toml")).unwrap();
+        fs::create_dir(dir.path().join("ds")).unwrap();
+        fs::write(dir.path().join("ds/dataset.toml"), DATASET_TOML).unwrap();
+        // 20 trials of the synthetic data, with a time column added
+        let src = fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
+        let mut lines = src.lines();
+        let header = lines.next().unwrap().replacen("object,trial,", "object,trial,time_s,", 1);
+        let mut csv = header + "\n";
+        for (i, l) in lines.take(20).enumerate() {
+            let (a, b) = l.split_once(',').unwrap();
+            let (t, rest) = b.split_once(',').unwrap();
+            csv += &format!("{a},{t},{}.0,{rest}\n", i);
+        }
+        fs::write(dir.path().join("ds/rec.csv"), csv).unwrap();
+        fs::write(dir.path().join("p.toml"), "name = \"t\"\ndataset = \"ds\"\nreports = \"reports\"\nstages = [\"ingest\", \"pca\"]\n").unwrap();
+        Fixture { dir }
+    }
+
+    fn path(&self, rel: &str) -> PathBuf {
+        self.dir.path().join(rel)
+    }
+
+    /// Replaces `from` by `to` in a file (must occur).
+    fn edit(&self, rel: &str, from: &str, to: &str) -> &Self {
+        let p = self.path(rel);
+        let s = fs::read_to_string(&p).unwrap();
+        assert!(s.contains(from), "{rel} lacks {from:?}");
+        fs::write(&p, s.replacen(from, to, 1)).unwrap();
+        self
+    }
+
+    /// Replaces field `col` (0-based) of CSV line `line` (1-based, header = 1).
+    fn set_field(&self, line: usize, col: usize, value: &str) -> &Self {
+        let p = self.path("ds/rec.csv");
+        let s = fs::read_to_string(&p).unwrap();
+        let out: Vec<String> = s
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i + 1 == line {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    f[col] = value;
+                    f.join(",")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect();
+        fs::write(&p, out.join("\n") + "\n").unwrap();
+        self
+    }
+
+    /// Runs the pipeline; returns (success, stderr).
+    fn run(&self) -> (bool, String) {
+        let out = common::handsyn(self.dir.path(), &["run", "p.toml", "--quiet"]);
+        (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+
+    fn reports_left(&self) -> Vec<PathBuf> {
+        common::files_below(&self.path("reports"))
+    }
+}
+
+/// Runs and checks: failure, every `needle` in the message, no file under reports/.
+fn fails_with(f: &Fixture, needles: &[&str]) {
+    let (ok, err) = f.run();
+    assert!(!ok, "expected failure, got success; stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "message lacks {n:?}:\n{err}");
+    }
+    assert!(f.reports_left().is_empty(), "reports left behind: {:?}", f.reports_left());
+}
+
+#[test]
+fn the_fixture_itself_runs() {
+    let f = Fixture::new();
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    let names: Vec<String> = f.reports_left().iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["postures.parquet", "synergies.parquet", "variance.parquet"]);
+}
+
+#[test]
+fn malformed_number() {
+    let f = Fixture::new();
+    f.set_field(5, 4, "0.1.2");
+    fails_with(&f, &["rec.csv:5", "column `TA`", "`0.1.2` is not a number"]);
+}
+
+#[test]
+fn nan_and_infinity() {
+    for bad in ["NaN", "inf", "-Infinity"] {
+        let f = Fixture::new();
+        f.set_field(7, 6, bad);
+        fails_with(&f, &["rec.csv:7", "column `TI`", "is not a finite number"]);
+    }
+}
+
+#[test]
+fn empty_number() {
+    let f = Fixture::new();
+    f.set_field(3, 10, "");
+    fails_with(&f, &["rec.csv:3", "column `MM`", "empty value"]);
+}
+
+#[test]
+fn missing_column_named_by_the_profile() {
+    let f = Fixture::new();
+    f.edit("ds/rec.csv", ",IP,", ",IPX,");
+    fails_with(&f, &["model-15.toml", "joint.IP.terms[0].column", "column `IP` is not in", "rec.csv"]);
+}
+
+#[test]
+fn duplicate_column() {
+    let f = Fixture::new();
+    f.edit("ds/rec.csv", ",LM,", ",LP,");
+    fails_with(&f, &["rec.csv:1", "column `LP`", "appears twice"]);
+}
+
+#[test]
+fn missing_key_column() {
+    let f = Fixture::new();
+    f.edit("ds/rec.csv", "object,", "thing,");
+    fails_with(&f, &["rec.csv:1", "column `object`", "object column is missing"]);
+}
+
+#[test]
+fn profile_names_a_joint_the_hand_lacks() {
+    let f = Fixture::new();
+    f.edit("model-15.toml", "TR = {", "TX = {");
+    fails_with(&f, &["model-15.toml", "joint.TX", "has no joint `TX`"]);
+}
+
+#[test]
+fn profile_misses_a_joint_of_the_hand() {
+    let f = Fixture::new();
+    f.edit("model-15.toml", "LP = {", "# LP = {");
+    fails_with(&f, &["model-15.toml", "joint.LP", "does not map it"]);
+}
+
+#[test]
+fn declared_object_with_no_trials() {
+    let f = Fixture::new();
+    let objs = r#"objects = ["sewing_needle", "match", "paper_clip", "screw", "unicorn"]"#;
+    f.edit("ds/dataset.toml", "recordings =", &format!("{objs}\nrecordings ="));
+    fails_with(&f, &["dataset.toml", "object `unicorn` is declared but has no trials"]);
+}
+
+#[test]
+fn undeclared_object() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "recordings =", "objects = [\"sewing_needle\", \"match\", \"paper_clip\"]\nrecordings =");
+    // line 17 is the first trial of the fourth object, `screw`
+    fails_with(&f, &["rec.csv:17", "column `object`", "object `screw` is not among the objects declared"]);
+}
+
+#[test]
+fn fewer_postures_than_joints() {
+    let f = Fixture::new();
+    let p = f.path("ds/rec.csv");
+    let s = fs::read_to_string(&p).unwrap();
+    fs::write(&p, s.lines().take(15).collect::<Vec<_>>().join("\n") + "\n").unwrap();
+    fails_with(&f, &["dataset.toml", "stage pca", "at least as many postures as joints (15), got 14"]);
+}
+
+#[test]
+fn angle_outside_limits_is_an_error_when_the_profile_says_so() {
+    let f = Fixture::new();
+    f.set_field(9, 8, "2.5"); // IM, limits [-0.4, 1.7]
+    fails_with(&f, &["rec.csv:9", "joint IM = 2.5 rad is outside the limits [-0.4, 1.7]"]);
+}
+
+#[test]
+fn angle_outside_limits_is_a_warning_when_the_profile_says_so() {
+    let f = Fixture::new();
+    f.set_field(9, 8, "2.5");
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    assert!(err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; first at") && err.contains("rec.csv:9 (2.5)"), "{err}");
+    assert_eq!(f.reports_left().len(), 3);
+}
+
+#[test]
+fn row_with_wrong_number_of_fields() {
+    let f = Fixture::new();
+    let p = f.path("ds/rec.csv");
+    let s = fs::read_to_string(&p).unwrap();
+    let mut lines: Vec<String> = s.lines().map(String::from).collect();
+    lines[3].push_str(",0.5");
+    fs::write(&p, lines.join("\n") + "\n").unwrap();
+    fails_with(&f, &["rec.csv:4", "row has 19 fields, the header has 18"]);
+}
+
+#[test]
+fn time_going_backwards_within_a_trial() {
+    let f = Fixture::new();
+    // make lines 2 and 3 one trial, with time going back
+    f.set_field(3, 1, "1").set_field(3, 2, "-1.0");
+    fails_with(&f, &["rec.csv:3", "column `time_s`", "time goes backwards within trial (object sewing_needle, trial 1)"]);
+}
+
+#[test]
+fn final_window_without_time_column() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"final-window\"\nwindow_s = 0.5");
+    f.edit("ds/rec.csv", "time_s", "clock");
+    fails_with(&f, &["rec.csv:1", "column `time_s`", "needs a time column"]);
+}
+
+#[test]
+fn toml_syntax_error_names_file_and_line() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = last-sample");
+    fails_with(&f, &["ds/dataset.toml", "line 7"]);
+}
+
+#[test]
+fn unknown_posture_rule() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"first-sample\"");
+    fails_with(&f, &["ds/dataset.toml", "first-sample"]);
+}
+
+#[test]
+fn missing_recording_file() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "rec.csv", "nope.csv");
+    fails_with(&f, &["nope.csv", "cannot open recording"]);
+}
+
+#[test]
+fn hand_with_duplicate_joint() {
+    let f = Fixture::new();
+    f.edit("paradigmatic.toml", "name = \"MP\"", "name = \"MM\"");
+    fails_with(&f, &["paradigmatic.toml", "finger[2].joint[1].name", "joint `MM` is named twice"]);
+}
+

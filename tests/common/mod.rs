@@ -1,0 +1,82 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The shared folder beside the repository (CI has it).
+pub fn shared() -> PathBuf {
+    let p = root().join("../shared");
+    assert!(p.is_dir(), "tests need ../shared beside the repository ({})", p.display());
+    p
+}
+
+/// Runs the `handsyn` binary with `args` in `dir`.
+pub fn handsyn(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_handsyn"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("handsyn runs")
+}
+
+/// Files below `dir`, recursively, sorted.
+pub fn files_below(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                out.extend(files_below(&p));
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Plain two-pass mean and covariance (divisor m − 1) of row-major m × n data.
+pub fn two_pass(data: &[f64], n: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let m = data.len() / n;
+    let mut mean = vec![0.0; n];
+    for r in data.chunks(n) {
+        for j in 0..n {
+            mean[j] += r[j];
+        }
+    }
+    for v in &mut mean {
+        *v /= m as f64;
+    }
+    let mut cov = vec![vec![0.0; n]; n];
+    for r in data.chunks(n) {
+        for i in 0..n {
+            for j in 0..n {
+                cov[i][j] += (r[i] - mean[i]) * (r[j] - mean[j]);
+            }
+        }
+    }
+    for row in &mut cov {
+        for v in row {
+            *v /= (m - 1) as f64;
+        }
+    }
+    (mean, cov)
+}
+
+/// Explained-variance fractions from an SVD (nalgebra) of the centred m × n matrix.
+pub fn svd_explained(data: &[f64], n: usize) -> Vec<f64> {
+    let m = data.len() / n;
+    let (mean, _) = two_pass(data, n);
+    let x = nalgebra::DMatrix::from_fn(m, n, |i, j| data[i * n + j] - mean[j]);
+    let mut s: Vec<f64> = x.svd(false, false).singular_values.iter().map(|s| s * s).collect();
+    s.sort_by(|a, b| b.partial_cmp(a).unwrap());
+    let total: f64 = s.iter().sum();
+    s.iter().map(|v| v / total).collect()
+}

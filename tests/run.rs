@@ -1,0 +1,130 @@
+//! `handsyn run` end to end on the embedded default dataset: reports exist, polars reads them
+//! back, their schemas match reports/README.md, their numbers match the library, and a second
+//! run writes the same bytes.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use handsyn::dataset::{ingest, Dataset};
+use handsyn::report::read_parquet;
+use handsyn::synergy::pca;
+use polars::prelude::*;
+
+/// Column tables of reports/README.md: file → [(column, type)], with `<joint>` and `S<k>` rows
+/// expanded for the given hand joints.
+fn documented(joints: &[&str]) -> BTreeMap<String, Vec<(String, String)>> {
+    let text = std::fs::read_to_string(common::root().join("reports/README.md")).unwrap();
+    let mut out: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
+    let mut current = None;
+    for line in text.lines() {
+        if let Some(h) = line.strip_prefix("## `") {
+            current = Some(h.trim_end_matches('`').to_string());
+            out.insert(current.clone().unwrap(), Vec::new());
+        } else if let (Some(file), Some(row)) = (&current, line.strip_prefix('|')) {
+            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+            if cells.len() < 3 || cells[0] == "column" || cells[0].starts_with("---") {
+                continue;
+            }
+            let (name, ty) = (cells[0], cells[1].to_string());
+            let names: Vec<String> = if name.contains("`<joint>`") {
+                joints.iter().map(|j| name.replace("`<joint>`", j)).collect()
+            } else if name.contains("`<k>`") {
+                (1..=joints.len()).map(|k| name.replace("`<k>`", &k.to_string())).collect()
+            } else {
+                vec![name.to_string()]
+            };
+            out.get_mut(file).unwrap().extend(names.into_iter().map(|n| (n, ty.clone())));
+        }
+    }
+    out
+}
+
+fn type_name(dt: &DataType) -> String {
+    match dt {
+        DataType::String => "str",
+        DataType::Float64 => "f64",
+        DataType::UInt32 => "u32",
+        DataType::UInt64 => "u64",
+        other => panic!("undocumented type {other:?}"),
+    }
+    .to_string()
+}
+
+fn run_default(reports: &Path) {
+    let out = common::handsyn(&common::root(), &["run", "--quiet", "--reports", reports.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("santello-synthetic: 285 rows, 285 trials, 57 objects"), "{stdout}");
+}
+
+#[test]
+fn default_run_writes_documented_reports_that_read_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    run_default(tmp.path());
+    let dir = tmp.path().join("santello-synthetic");
+    let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
+    let joints = ds.hand.joint_names();
+    let docs = documented(&joints);
+    assert_eq!(docs.keys().collect::<Vec<_>>(), ["postures.parquet", "synergies.parquet", "variance.parquet"]);
+    for (file, cols) in &docs {
+        let df = read_parquet(&dir.join(file)).unwrap();
+        let actual: Vec<(String, String)> = df.schema().iter().map(|(n, t)| (n.to_string(), type_name(t))).collect();
+        assert_eq!(&actual, cols, "{file}: schema differs from reports/README.md");
+    }
+
+    // the numbers are the library's, through a second look from the raw data
+    let ing = ingest(&ds, &mut |_| {}).unwrap();
+    let p = pca(&ing.pca_postures(), 15).unwrap();
+    let syn = read_parquet(&dir.join("synergies.parquet")).unwrap();
+    for k in 0..15 {
+        let col = syn.column(&format!("S{}", k + 1)).unwrap().f64().unwrap();
+        for j in 0..15 {
+            assert_eq!(col.get(j), Some(p.synergies[k][j]));
+        }
+    }
+    let var = read_parquet(&dir.join("variance.parquet")).unwrap();
+    let cum = var.column("cumulative_fraction").unwrap().f64().unwrap();
+    let svd = common::svd_explained(&ing.pca_postures(), 15);
+    let mut acc = 0.0;
+    for k in 0..15 {
+        acc += svd[k];
+        assert!((cum.get(k).unwrap() - acc).abs() < 1e-12);
+    }
+    let post = read_parquet(&dir.join("postures.parquet")).unwrap();
+    assert_eq!(post.height(), 285 + 57);
+    // object rows are the means of their trial rows
+    let level = post.column("level").unwrap().str().unwrap();
+    let object = post.column("object").unwrap().str().unwrap();
+    let ip = post.column("IP_rad").unwrap().f64().unwrap();
+    let mut sums: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    for i in 0..post.height() {
+        if level.get(i) == Some("trial") {
+            let e = sums.entry(object.get(i).unwrap().to_string()).or_default();
+            e.0 += ip.get(i).unwrap();
+            e.1 += 1;
+        }
+    }
+    for i in 0..post.height() {
+        if level.get(i) == Some("object") {
+            let (s, n) = sums[object.get(i).unwrap()];
+            assert_eq!(n, 5);
+            assert!((ip.get(i).unwrap() - s / n as f64).abs() < 1e-14);
+        }
+    }
+}
+
+#[test]
+fn second_run_writes_identical_bytes() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    run_default(a.path());
+    run_default(b.path());
+    let fa = common::files_below(a.path());
+    assert_eq!(fa.len(), 3);
+    for f in fa {
+        let rel = f.strip_prefix(a.path()).unwrap();
+        assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(b.path().join(rel)).unwrap(), "{}", rel.display());
+    }
+}

@@ -1,0 +1,104 @@
+//! The embedded synthetic dataset: reproducible, and shaped like real grasp data.
+
+mod common;
+
+use handsyn::dataset::{ingest, Dataset};
+use handsyn::hand::Hand;
+use handsyn::synergy::pca;
+use handsyn::synth::{self, GraspKind, CATALOGUE};
+
+fn dataset() -> Dataset {
+    Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap()
+}
+
+#[test]
+fn committed_files_are_what_the_generator_writes() {
+    let root = common::root();
+    let hand = Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
+    let committed = std::fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
+    assert!(committed == synth::recordings_csv(&hand, synth::DEFAULT_SEED), "recordings.csv differs from `handsyn synth` output");
+    let catalogue = std::fs::read_to_string(root.join("datasets/santello-synthetic/catalogue.csv")).unwrap();
+    assert_eq!(catalogue, synth::catalogue_csv());
+    // another seed gives other data
+    assert_ne!(committed, synth::recordings_csv(&hand, 1));
+}
+
+#[test]
+fn fifty_seven_objects_five_trials_within_limits() {
+    let ds = dataset();
+    let ing = ingest(&ds, &mut |_| {}).unwrap();
+    assert_eq!(ing.objects.len(), 57);
+    assert_eq!(ing.trials.len(), 57 * 5);
+    let limits: Vec<[f64; 2]> = ds.hand.joints().map(|j| j.limits).collect();
+    for t in &ing.trials {
+        for (q, [lo, hi]) in t.posture.iter().zip(&limits) {
+            assert!(lo <= q && q <= hi, "{} trial {}: {q} outside [{lo}, {hi}]", t.object, t.trial);
+        }
+    }
+    assert!(ing.warnings.is_empty());
+}
+
+#[test]
+fn first_two_synergies_explain_sixty_to_ninety_percent() {
+    let ing = ingest(&dataset(), &mut |_| {}).unwrap();
+    let p = pca(&ing.pca_postures(), 15).unwrap();
+    let two = p.cumulative()[1];
+    assert!((0.60..=0.90).contains(&two), "S1+S2 explain {two}");
+}
+
+fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+    sxy / (sxx * syy).sqrt()
+}
+
+#[test]
+fn aperture_follows_object_size_and_grasp_kind_shapes_the_hand() {
+    let ds = dataset();
+    let ing = ingest(&ds, &mut |_| {}).unwrap();
+    let idx = |j: &str| ds.hand.joint_index(j).unwrap();
+    let means = ing.object_means();
+    let flexion = |q: &[f64]| ["IM", "IP", "MM", "MP"].iter().map(|j| q[idx(j)]).sum::<f64>();
+    for kind in [GraspKind::Precision, GraspKind::Power] {
+        let (sizes, flex): (Vec<f64>, Vec<f64>) = CATALOGUE
+            .iter()
+            .zip(&means)
+            .filter(|(c, _)| c.2 == kind)
+            .map(|(c, (o, _, q))| {
+                assert_eq!(c.0, o);
+                (c.1.ln(), flexion(q))
+            })
+            .unzip();
+        let r = pearson(&sizes, &flex);
+        assert!(r < -0.7, "{kind:?}: finger flexion should fall as objects grow, r = {r}");
+    }
+    // ring and little wrap around power-grasped objects
+    let curl = |kind: GraspKind| {
+        let v: Vec<f64> = CATALOGUE.iter().zip(&means).filter(|(c, _)| c.2 == kind).map(|(_, (_, _, q))| q[idx("RM")] + q[idx("LM")]).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    assert!(curl(GraspKind::Power) > curl(GraspKind::Precision) + 0.3);
+}
+
+#[test]
+fn trials_scatter_around_their_object() {
+    let ing = ingest(&dataset(), &mut |_| {}).unwrap();
+    let means = ing.object_means();
+    let mut within = 0.0;
+    let mut count = 0.0;
+    for (o, _, m) in &means {
+        for t in ing.trials.iter().filter(|t| &t.object == o) {
+            within += t.posture.iter().zip(m).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+            count += 1.0;
+        }
+    }
+    let within_sd = (within / (count * 15.0)).sqrt();
+    assert!((0.02..0.08).contains(&within_sd), "within-object SD {within_sd} rad");
+    let (grand, _) = common::two_pass(&means.iter().flat_map(|m| m.2.clone()).collect::<Vec<_>>(), 15);
+    let between: f64 = means.iter().map(|(_, _, m)| m.iter().zip(&grand).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum();
+    let between_sd = (between / (means.len() as f64 * 15.0)).sqrt();
+    assert!(between_sd > 3.0 * within_sd, "between {between_sd} vs within {within_sd}");
+}

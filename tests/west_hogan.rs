@@ -1,0 +1,152 @@
+//! The real West & Hogan CyberGlove recordings through the cyberglove-23 profile, checked
+//! against a straightforward reading of the same CSV written here.
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use handsyn::dataset::{ingest, Dataset, PostureRule};
+use handsyn::synergy::pca;
+
+type Key = (String, String, String);
+
+/// (time, 15 model joints) per trial, mapped by hand as the profile documents it:
+/// flexions negated, abductions relative to the middle (little to ring).
+fn read_by_hand() -> BTreeMap<Key, Vec<(f64, [f64; 15])>> {
+    let path = common::shared().join("datasets/west-hogan-r2g/recordings.csv");
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let h: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let c: Vec<usize> = [
+        "T_Rot", "T_ABD", "T_MCP", "T_IP", "I_ABD", "M_ABD", "I_MCP", "I_PIP", "M_MCP", "M_PIP", "R_ABD", "R_MCP", "R_PIP", "L_ABD", "L_MCP", "L_PIP",
+    ]
+    .iter()
+    .map(|n| col(n))
+    .collect();
+    let mut trials: BTreeMap<Key, Vec<(f64, [f64; 15])>> = BTreeMap::new();
+    for rec in rdr.records() {
+        let r = rec.unwrap();
+        let v = |i: usize| -> f64 { r[c[i]].parse().unwrap() };
+        let q = [
+            v(0),
+            v(1),
+            -v(2),
+            -v(3),
+            v(4) - v(5),
+            -v(6),
+            -v(7),
+            -v(8),
+            -v(9),
+            v(10) - v(5),
+            -v(11),
+            -v(12),
+            v(13) - v(10),
+            -v(14),
+            -v(15),
+        ];
+        let t: f64 = r[3].parse().unwrap();
+        trials.entry((r[0].to_string(), r[1].to_string(), r[2].to_string())).or_default().push((t, q));
+    }
+    trials
+}
+
+fn load(rule: PostureRule) -> Dataset {
+    let mut ds = Dataset::load(&common::root().join("datasets/west-hogan-r2g")).unwrap();
+    ds.posture = rule;
+    ds
+}
+
+fn key(t: &handsyn::dataset::Trial) -> Key {
+    (t.subject.clone().unwrap(), t.object.clone(), t.trial.clone())
+}
+
+/// Mean over [T − w, T] by a second route: cumulative trapezoid integral I(t), then
+/// (I(T) − I(T − w)) / w with I interpolated linearly... exactly, since I is piecewise quadratic
+/// we evaluate the partial segment directly.
+fn window_reference(s: &[(f64, [f64; 15])], w: f64, j: usize) -> f64 {
+    let mut cum = vec![0.0; s.len()];
+    for k in 1..s.len() {
+        cum[k] = cum[k - 1] + 0.5 * (s[k].1[j] + s[k - 1].1[j]) * (s[k].0 - s[k - 1].0);
+    }
+    let t_end = s.last().unwrap().0;
+    let a = (t_end - w).max(s[0].0);
+    // integral from s[0].0 to a
+    let mut below = 0.0;
+    for k in 1..s.len() {
+        if s[k].0 >= a {
+            let (t0, t1) = (s[k - 1].0, s[k].0);
+            let f = if t1 > t0 { (a - t0) / (t1 - t0) } else { 0.0 };
+            let qa = s[k - 1].1[j] + f * (s[k].1[j] - s[k - 1].1[j]);
+            below = cum[k - 1] + 0.5 * (s[k - 1].1[j] + qa) * (a - t0);
+            break;
+        }
+    }
+    (cum[s.len() - 1] - below) / (t_end - a)
+}
+
+#[test]
+fn ingests_all_trials_with_each_posture_rule() {
+    let reference = read_by_hand();
+    assert_eq!(reference.len(), 140);
+
+    let last = ingest(&load(PostureRule::LastSample), &mut |_| {}).unwrap();
+    assert_eq!(last.n_rows, 165_174);
+    assert_eq!(last.trials.len(), 140);
+    assert_eq!(last.objects, ["scissors", "zip_tie", "screwdriver", "harness_tied", "harness_untied"]);
+    for t in &last.trials {
+        let s = &reference[&key(t)];
+        assert_eq!(t.n_samples as usize, s.len());
+        assert_eq!(t.t_end, Some(s.last().unwrap().0));
+        for j in 0..15 {
+            assert_eq!(t.posture[j], s.last().unwrap().1[j], "last sample {:?} joint {j}", key(t));
+        }
+    }
+
+    let w = 0.5;
+    let window = ingest(&load(PostureRule::FinalWindow { window_s: w }), &mut |_| {}).unwrap();
+    assert_eq!(window.trials.len(), 140);
+    for t in &window.trials {
+        let s = &reference[&key(t)];
+        for j in 0..15 {
+            let r = window_reference(s, w, j);
+            assert!((t.posture[j] - r).abs() < 1e-12, "window {:?} joint {j}: {} vs {r}", key(t), t.posture[j]);
+        }
+    }
+    // the window rule differs from the last sample somewhere (the hand still moves at the end)
+    let max_diff = last
+        .trials
+        .iter()
+        .zip(&window.trials)
+        .flat_map(|(a, b)| a.posture.iter().zip(&b.posture).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    assert!(max_diff > 1e-3, "window and last-sample postures coincide: {max_diff}");
+
+    // per-object mean over the object's trials
+    for (o, k, mean) in window.object_means() {
+        let ts: Vec<_> = window.trials.iter().filter(|t| t.object == o).collect();
+        assert_eq!(k, ts.len());
+        assert_eq!(k, 28);
+        for j in 0..15 {
+            let m = ts.iter().map(|t| t.posture[j]).sum::<f64>() / k as f64;
+            assert!((mean[j] - m).abs() < 1e-14);
+        }
+    }
+
+    // the profile warns (ring MCP beyond anatomical range) but does not reject
+    assert!(window.warnings.iter().any(|w| w.joint == "RM"));
+}
+
+#[test]
+fn explained_variance_equals_svd_of_centred_matrix() {
+    for rule in [PostureRule::LastSample, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample] {
+        let ing = ingest(&load(rule), &mut |_| {}).unwrap();
+        let x = ing.pca_postures();
+        let expected_rows = if rule == PostureRule::EverySample { 165_174 } else { 140 };
+        assert_eq!(x.len(), expected_rows * 15);
+        let p = pca(&x, 15).unwrap();
+        let svd = common::svd_explained(&x, 15);
+        for (k, (a, b)) in p.explained().iter().zip(&svd).enumerate() {
+            assert!((a - b).abs() < 1e-10, "{rule:?} S{}: {a} vs SVD {b}", k + 1);
+        }
+    }
+}
