@@ -14,7 +14,9 @@
 
 pub mod dataset;
 pub mod error;
+pub mod grasp;
 pub mod hand;
+pub mod linalg;
 pub mod paths;
 pub mod pipeline;
 pub mod report;

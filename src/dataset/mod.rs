@@ -3,10 +3,12 @@
 
 mod config;
 mod ingest;
+mod layouts;
 mod posture;
 mod profile;
 
 pub use config::{Dataset, KeyColumns, PostureRule};
+pub use layouts::{LayoutSpec, Layouts};
 pub use ingest::{ingest, Ingested, LimitWarning, Trial};
 pub use posture::window_mean;
 pub use profile::{AngleUnit, JointMap, OnLimit, Profile, Term};

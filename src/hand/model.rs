@@ -65,6 +65,26 @@ impl Hand {
         let mut names = HashSet::new();
         let mut limbs = HashSet::new();
         for (fi, finger) in self.finger.iter().enumerate() {
+            let r = finger.base_rotation;
+            let mut worst = 0.0f64;
+            for a in 0..3 {
+                for b in 0..3 {
+                    let d: f64 = (0..3).map(|k| r[k][a] * r[k][b]).sum::<f64>() - if a == b { 1.0 } else { 0.0 };
+                    worst = worst.max(d.abs());
+                }
+            }
+            let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+                + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+            if worst > 1e-9 || det < 0.0 {
+                return Err(Error::config(
+                    path,
+                    format!("finger[{fi}].base_rotation"),
+                    format!("base rotation of `{}` is not a rotation (|RᵀR − I| = {worst:.3e}, det = {det:.6})", finger.name),
+                ));
+            }
+            if !finger.base_translation.iter().all(|v| v.is_finite()) {
+                return Err(Error::config(path, format!("finger[{fi}].base_translation"), "must be finite"));
+            }
             if finger.joint.is_empty() {
                 return Err(Error::config(
                     path,
@@ -79,6 +99,9 @@ impl Hand {
                 }
                 if !limbs.insert(j.limb.as_str()) {
                     return Err(Error::config(path, field + ".limb", format!("limb `{}` is named twice", j.limb)));
+                }
+                if !(j.a.is_finite() && j.alpha.is_finite() && j.d.is_finite()) {
+                    return Err(Error::config(path, field + ".a", format!("D-H row of `{}` must be finite", j.name)));
                 }
                 let [lo, hi] = j.limits;
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {

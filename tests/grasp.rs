@@ -1,0 +1,244 @@
+//! Hand kinematics, grasp matrices and internal-force subspaces against independent references.
+
+mod common;
+
+use faer::Mat;
+use handsyn::grasp::{self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, Contact, ContactModel, ContactRule, GraspMatrices, Layout};
+use handsyn::hand::{Hand, HandPose};
+use handsyn::linalg::{largest_principal_angle, rank, RANK_RTOL};
+use nalgebra::{Matrix3, Vector3};
+
+fn paradigmatic() -> Hand {
+    Hand::load(&common::root().join("datasets/hands/paradigmatic.toml")).unwrap()
+}
+
+/// Santello's mean posture on the 15 joints (shared reference), in hand order.
+fn santello_posture(hand: &Hand) -> Vec<f64> {
+    let text = std::fs::read_to_string(common::shared().join("reference/santello-synergies/mean_posture.csv")).unwrap();
+    let mut q = vec![f64::NAN; hand.n_joints()];
+    for line in text.lines().skip(1) {
+        let (j, v) = line.split_once(',').unwrap();
+        q[hand.joint_index(j).unwrap()] = v.parse().unwrap();
+    }
+    q
+}
+
+fn layout(limbs: &[&str]) -> Layout {
+    Layout {
+        center: CenterRule::Rule(CenterKind::ContactEnds),
+        contacts: ContactRule::Limbs(limbs.iter().map(|s| s.to_string()).collect()),
+        ..Layout::default()
+    }
+}
+
+fn matrices(hand: &Hand, q: &[f64], l: &Layout) -> GraspMatrices {
+    let pose = HandPose::new(hand, q);
+    let placed = grasp::place(l, &pose).unwrap();
+    let g = grasp_matrix(&placed.contacts, &placed.center);
+    let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
+    GraspMatrices::new(g, j, grasp::NOMINAL_K_STRU, grasp::NOMINAL_K_SS, RANK_RTOL)
+}
+
+const CHERRY: [&str; 3] = ["thumb.distal", "index.distal", "middle.distal"];
+const ASHTRAY: [&str; 11] = [
+    "thumb.proximal", "thumb.middle", "thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal",
+    "ring.distal", "little.proximal", "little.distal",
+];
+
+#[test]
+fn cherry_and_ashtray_counts_match_the_paper() {
+    let hand = paradigmatic();
+    let q = santello_posture(&hand);
+    let m = matrices(&hand, &q, &layout(&CHERRY));
+    assert_eq!((m.rank_g, m.c(), m.h(), m.e, m.p()), (6, 9, 3, 3, 0), "cherry: rank G, c, h, e, p");
+    let m = matrices(&hand, &q, &layout(&ASHTRAY));
+    assert_eq!((m.rank_g, m.c(), m.h(), m.e, m.p()), (6, 33, 27, 15, 12), "ashtray: rank G, c, h, e, p");
+}
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+}
+
+fn random_posture(hand: &Hand, rng: &mut Lcg) -> Vec<f64> {
+    hand.joints().map(|j| j.limits[0] + rng.next() * (j.limits[1] - j.limits[0])).collect()
+}
+
+/// Jacobians against central finite differences (1e-6 relative) at random postures, for a
+/// point at a fixed fraction along every limb: linear rows against the point's motion,
+/// angular rows against the motion of the limb's direction (ω × d).
+fn check_jacobians(hand: &Hand, seed: u64) {
+    let mut rng = Lcg(seed);
+    let h = 1e-6;
+    for _ in 0..5 {
+        let q = random_posture(hand, &mut rng);
+        let pose = HandPose::new(hand, &q);
+        for (li, limb) in pose.limbs.iter().enumerate() {
+            let s = 0.3 + 0.4 * rng.next();
+            let at = |p: &HandPose| p.limbs[li].start + (p.limbs[li].end - p.limbs[li].start) * s;
+            let p = at(&pose);
+            let jac = pose.point_jacobian(li, &p);
+            for l in 0..q.len() {
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[l] += h;
+                qm[l] -= h;
+                let (pp, pm) = (HandPose::new(hand, &qp), HandPose::new(hand, &qm));
+                let dp = (at(&pp) - at(&pm)) / (2.0 * h);
+                let lin = Vector3::new(jac[l][0], jac[l][1], jac[l][2]);
+                let scale = 1.0 + lin.norm();
+                assert!((dp - lin).norm() < 1e-6 * scale, "{} joint {l}: FD {dp:?} vs J {lin:?}", limb.name);
+                let d = pose.limbs[li].end - pose.limbs[li].start;
+                let dd = ((pp.limbs[li].end - pp.limbs[li].start) - (pm.limbs[li].end - pm.limbs[li].start)) / (2.0 * h);
+                let w = Vector3::new(jac[l][3], jac[l][4], jac[l][5]);
+                assert!((dd - w.cross(&d)).norm() < 1e-6 * (1.0 + d.norm()), "{} joint {l}: angular part", limb.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn jacobians_match_finite_differences() {
+    check_jacobians(&paradigmatic(), 1);
+}
+
+#[test]
+fn a_second_hand_is_just_another_file() {
+    let hand = Hand::load(&common::root().join("datasets/hands/three-finger.toml")).unwrap();
+    assert_eq!(hand.n_joints(), 8);
+    check_jacobians(&hand, 2);
+    let q: Vec<f64> = hand.joints().map(|j| 0.5 * (j.limits[0] + j.limits[1])).collect();
+    let tips: Vec<&str> = ["left.distal", "right.distal", "thumb.distal"].to_vec();
+    let m = matrices(&hand, &q, &layout(&tips));
+    assert_eq!((m.rank_g, m.c(), m.h()), (6, 9, 3));
+    assert_eq!(m.h(), m.e + m.p());
+}
+
+#[test]
+fn grasp_matrix_of_an_antipodal_pair_by_hand() {
+    // contacts at (±r, 0, 0) about the origin, inward normals ∓x; PCWF
+    let r = 20.0;
+    let mk = |x: f64, n: Vector3<f64>| Contact {
+        point: Vector3::new(x, 0.0, 0.0),
+        frame: grasp::contact_frame(&n).unwrap(),
+        model: ContactModel::Pcwf,
+        mu: 1.0,
+        mu_torsion: 1.0,
+    };
+    let contacts = [mk(r, -Vector3::x()), mk(-r, Vector3::x())];
+    let g = grasp_matrix(&contacts, &Vector3::zeros());
+    for (i, c) in contacts.iter().enumerate() {
+        let rot: Matrix3<f64> = c.frame;
+        // frame is right-handed with z = inward normal
+        assert!((rot.determinant() - 1.0).abs() < 1e-12);
+        assert!((rot.column(2) - if i == 0 { -Vector3::x() } else { Vector3::x() }).norm() < 1e-15);
+        for k in 0..3 {
+            let d: Vector3<f64> = rot.column(k).into_owned();
+            let m = Vector3::new(c.point.x, 0.0, 0.0).cross(&d);
+            for a in 0..3 {
+                assert!((g[(a, 3 * i + k)] - d[a]).abs() < 1e-15);
+                assert!((g[(3 + a, 3 * i + k)] - m[a]).abs() < 1e-12);
+            }
+        }
+    }
+    // the squeeze (equal and opposite normal forces) is internal: G f = 0
+    let mut f = Mat::<f64>::zeros(6, 1);
+    f[(2, 0)] = 1.0;
+    f[(5, 0)] = 1.0;
+    let w = &g * &f;
+    assert!((0..6).all(|i| w[(i, 0)].abs() < 1e-12));
+    // two point contacts cannot resist a torque about the line between them
+    assert_eq!(rank(&g, RANK_RTOL), 5);
+}
+
+fn max_abs(m: &Mat<f64>) -> f64 {
+    let mut v: f64 = 0.0;
+    for i in 0..m.nrows() {
+        for j in 0..m.ncols() {
+            v = v.max(m[(i, j)].abs());
+        }
+    }
+    v
+}
+
+/// n × s matrix of the chosen columns of a random orthonormal basis.
+fn columns(basis: &Mat<f64>, mask: u32) -> Mat<f64> {
+    let cols: Vec<usize> = (0..basis.ncols()).filter(|k| mask & (1 << k) != 0).collect();
+    Mat::from_fn(basis.nrows(), cols.len(), |i, j| basis[(i, cols[j])])
+}
+
+fn random_orthonormal(n: usize, rng: &mut Lcg) -> Mat<f64> {
+    let a = nalgebra::DMatrix::from_fn(n, n, |_, _| rng.next() - 0.5);
+    let q = a.qr().q();
+    Mat::from_fn(n, n, |i, j| q[(i, j)])
+}
+
+#[test]
+fn stiffness_and_internal_force_subspaces() {
+    let hand = paradigmatic();
+    let q = santello_posture(&hand);
+    let mut rng = Lcg(9);
+    for limbs in [&CHERRY[..], &ASHTRAY[..], &["thumb.distal", "index.distal", "index.proximal", "ring.distal"][..]] {
+        let m = matrices(&hand, &q, &layout(limbs));
+        let c = m.c();
+        // K symmetric positive definite
+        let asym = (0..c).flat_map(|i| (0..c).map(move |j| (i, j))).map(|(i, j)| (m.k[(i, j)] - m.k[(j, i)]).abs()).fold(0.0, f64::max);
+        assert!(asym < 1e-12 * max_abs(&m.k));
+        let eig = m.k.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        assert!(eig.iter().all(|&l| l > 0.0));
+        // K (C_s + J C_q Jᵀ) = I
+        let mut comp = &m.j * m.j.transpose() * (1.0 / m.k_ss);
+        for i in 0..c {
+            comp[(i, i)] += 1.0 / m.k_stru;
+        }
+        let resid = &m.k * &comp - Mat::<f64>::identity(c, c);
+        assert!(max_abs(&resid) < 1e-9);
+        // range F ⊆ N(G)
+        assert!(max_abs(&(&m.g * &m.f)) < 1e-9 * max_abs(&m.f).max(1.0));
+        // h = e + p (SPEC §4 identity for S = I)
+        assert_eq!(m.h(), m.e + m.p(), "h = e + p for {limbs:?}");
+        // E_s by both routes, for random subsets of a random orthonormal synergy basis
+        let basis = random_orthonormal(15, &mut rng);
+        for _ in 0..20 {
+            let mask = 1 + (rng.next() * ((1u32 << 15) - 1) as f64) as u32;
+            let s = columns(&basis, mask);
+            let sub = m.synergy_subspace(&s);
+            assert_eq!(sub.e_s(), sub.e_s_null.ncols(), "e_s by both routes, mask {mask:#x}");
+            let angle = largest_principal_angle(&sub.e_s, &sub.e_s_null);
+            assert!(angle < 1e-8, "principal angle {angle} for mask {mask:#x}");
+            assert_eq!(sub.e_s(), rank(&(&m.f * &s), RANK_RTOL));
+            // derived motions: F S δσ = δf, δτ = Jᵀ δf, δη = Sᵀ δτ
+            if sub.e_s() > 0 {
+                let y: Vec<f64> = (0..sub.e_s()).map(|_| rng.next() - 0.5).collect();
+                let d = m.derived_motions(&sub, &y);
+                let sig = Mat::from_fn(d.d_sigma.len(), 1, |i, _| d.d_sigma[i]);
+                let fs = &m.f * &s * &sig;
+                for i in 0..c {
+                    assert!((fs[(i, 0)] - d.d_f[i]).abs() < 1e-8 * (1.0 + d.d_f[i].abs()), "F S δσ ≠ δf");
+                }
+                let df = Mat::from_fn(c, 1, |i, _| d.d_f[i]);
+                let tau = m.j.transpose() * &df;
+                for i in 0..15 {
+                    assert!((tau[(i, 0)] - d.d_tau[i]).abs() < 1e-8 * (1.0 + tau[(i, 0)].abs()));
+                    assert!((d.d_q[i] - (d.d_q_r[i] - d.d_tau[i] / m.k_ss)).abs() < 1e-12);
+                }
+                // congruence: δf = K (J δq_r − Gᵀ δξ_e) through the overall compliance, and
+                // δf = k_stru (J δq − Gᵀ δξ_e) through the structural spring alone
+                let dqr = Mat::from_fn(15, 1, |i, _| d.d_q_r[i]);
+                let dq = Mat::from_fn(15, 1, |i, _| d.d_q[i]);
+                let dxi = Mat::from_fn(6, 1, |i, _| d.d_xi_e[i]);
+                let via_k = &m.k * (&m.j * &dqr - m.g.transpose() * &dxi);
+                let via_s = (&m.j * &dq - m.g.transpose() * &dxi) * m.k_stru;
+                for i in 0..c {
+                    assert!((via_k[(i, 0)] - d.d_f[i]).abs() < 1e-7 * (1.0 + d.d_f[i].abs()), "K congruence: {} vs {}", via_k[(i, 0)], d.d_f[i]);
+                    assert!((via_s[(i, 0)] - d.d_f[i]).abs() < 1e-7 * (1.0 + d.d_f[i].abs()), "C_s congruence: {} vs {}", via_s[(i, 0)], d.d_f[i]);
+                }
+            }
+        }
+        // the full set: e_s = e and p_s = p
+        let full = m.synergy_subspace(&Mat::identity(15, 15));
+        assert_eq!((full.e_s(), full.p_s()), (m.e, m.p()));
+    }
+}
