@@ -24,7 +24,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a pipeline: ingest the recordings, then PCA; writes reports/<dataset>/*.parquet.
+    /// Run a pipeline: ingest, PCA, grasp matrices; writes reports/<dataset>/*.parquet.
     ///
     /// With no PIPELINE, runs pipelines/default.toml (the embedded santello-synthetic dataset),
     /// from the project folder. Every report is computed before any is written, and each is
@@ -43,7 +43,21 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
-    /// Write the synthetic santello-synthetic recordings (recordings.csv, catalogue.csv).
+    /// Print each object's grasp: posture, centre, contacts, rank G, c, h, e, p. Writes nothing.
+    Inspect {
+        /// Dataset folder.
+        #[arg(default_value = "datasets/santello-synthetic")]
+        dataset: PathBuf,
+        /// Only this object.
+        object: Option<String>,
+        /// Structural stiffness k_stru, N/mm.
+        #[arg(long, default_value_t = handsyn::grasp::NOMINAL_K_STRU)]
+        k_stru: f64,
+        /// Joint stiffness k_ss, N·mm/rad.
+        #[arg(long, default_value_t = handsyn::grasp::NOMINAL_K_SS)]
+        k_ss: f64,
+    },
+    /// Write the synthetic santello-synthetic dataset (recordings.csv, catalogue.csv, objects.toml).
     ///
     /// Deterministic: the same seed gives the same bytes. The committed dataset was made with
     /// the default seed and the paradigmatic hand's limits.
@@ -99,15 +113,30 @@ fn execute(command: Command) -> handsyn::Result<()> {
                 let show: Vec<String> = cum.iter().take(5).enumerate().map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c)).collect();
                 println!("PCA of {} postures; cumulative variance {}", pca.n_postures, show.join(", "));
             }
+            if let Some(g) = &summary.grasps {
+                let fc_ready = g.iter().filter(|x| x.matrices.rank_g == 6).count();
+                println!("grasps of {} objects; rank G = 6 for {fc_ready}", g.len());
+            }
             for path in &summary.written {
                 println!("wrote {}", path.display());
+            }
+            Ok(())
+        }
+        Command::Inspect { dataset, object, k_stru, k_ss } => {
+            let (joints, grasps) = pipeline::inspect(&dataset, object.as_deref(), k_stru, k_ss)?;
+            for g in &grasps {
+                print!("{}", handsyn::stages::grasps::describe(g, &joints));
             }
             Ok(())
         }
         Command::Synth { out, hand, seed } => {
             let hand = Hand::load(&hand)?;
             std::fs::create_dir_all(&out).map_err(|e| handsyn::Error::Io { path: out.clone(), action: "cannot create folder", source: e })?;
-            for (name, text) in [("recordings.csv", synth::recordings_csv(&hand, seed)), ("catalogue.csv", synth::catalogue_csv())] {
+            for (name, text) in [
+                ("recordings.csv", synth::recordings_csv(&hand, seed)),
+                ("catalogue.csv", synth::catalogue_csv()),
+                ("objects.toml", synth::objects_toml()),
+            ] {
                 let path = out.join(name);
                 handsyn::report::write_text_atomic(&path, &text)?;
                 println!("wrote {}", path.display());

@@ -4,7 +4,10 @@
 //! name = "default"
 //! dataset = "../datasets/santello-synthetic"   # relative to this file
 //! reports = "../reports"                       # reports go to <reports>/<dataset name>/
-//! stages = ["ingest", "pca"]
+//! stages = ["ingest", "pca", "grasps"]
+//! [grasps]                                     # optional; nominal stiffness by default
+//! k_stru = 1.0                                 # N/mm
+//! k_ss = 100.0                                 # N·mm/rad
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -13,6 +16,8 @@ use serde::Deserialize;
 
 use crate::dataset::{self, Dataset, LimitWarning};
 use crate::error::{read_toml, Error, Result};
+use crate::grasp::{NOMINAL_K_SS, NOMINAL_K_STRU};
+use crate::stages::grasps::ObjectGrasp;
 use crate::paths::join_normalized;
 use crate::report::{write_all, Output};
 use crate::stages;
@@ -26,6 +31,8 @@ pub enum Stage {
     Ingest,
     /// Postures → `synergies.parquet`, `variance.parquet`.
     Pca,
+    /// Per-object mean postures and layouts → `grasps.parquet`.
+    Grasps,
 }
 
 impl Stage {
@@ -33,12 +40,13 @@ impl Stage {
         match self {
             Stage::Ingest => "ingest",
             Stage::Pca => "pca",
+            Stage::Grasps => "grasps",
         }
     }
     fn upstream(self) -> &'static [Stage] {
         match self {
             Stage::Ingest => &[],
-            Stage::Pca => &[Stage::Ingest],
+            Stage::Pca | Stage::Grasps => &[Stage::Ingest],
         }
     }
 }
@@ -53,6 +61,24 @@ struct PipelineFile {
     #[serde(default = "default_reports")]
     reports: PathBuf,
     stages: Vec<Stage>,
+    #[serde(default)]
+    grasps: GraspParams,
+}
+
+/// Parameters of the `grasps` stage (`[grasps]` in a pipeline file).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspParams {
+    /// Structural stiffness k_stru, N/mm.
+    pub k_stru: f64,
+    /// Joint stiffness k_ss, N·mm/rad.
+    pub k_ss: f64,
+}
+
+impl Default for GraspParams {
+    fn default() -> Self {
+        GraspParams { k_stru: NOMINAL_K_STRU, k_ss: NOMINAL_K_SS }
+    }
 }
 
 fn default_reports() -> PathBuf {
@@ -68,6 +94,7 @@ pub struct Pipeline {
     pub dataset: PathBuf,
     pub reports: PathBuf,
     pub stages: Vec<Stage>,
+    pub grasps: GraspParams,
 }
 
 impl Pipeline {
@@ -88,8 +115,14 @@ impl Pipeline {
                 return Err(Error::config(path, format!("stages[{i}]"), format!("stage `{}` is listed twice", s.name())));
             }
         }
+        for (field, v) in [("grasps.k_stru", file.grasps.k_stru), ("grasps.k_ss", file.grasps.k_ss)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(Error::config(path, field, format!("stiffness must be > 0, got {v}")));
+            }
+        }
         Ok(Pipeline {
             path: path.to_path_buf(),
+            grasps: file.grasps,
             name: file.name,
             description: file.description,
             dataset: join_normalized(dir, &file.dataset),
@@ -109,6 +142,7 @@ pub struct RunSummary {
     pub n_trials: usize,
     pub n_objects: usize,
     pub pca: Option<Pca>,
+    pub grasps: Option<Vec<ObjectGrasp>>,
     pub warnings: Vec<LimitWarning>,
 }
 
@@ -129,6 +163,7 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
     let mut outputs: Vec<Output> = Vec::new();
     let mut ingested = None;
     let mut pca_result = None;
+    let mut grasps = None;
     for stage in &pipeline.stages {
         match stage {
             Stage::Ingest => {
@@ -145,6 +180,12 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
                 outputs.push(Output { path: reports_dir.join("variance.parquet"), frame: stages::pca::variance_table(&p) });
                 pca_result = Some(p);
             }
+            Stage::Grasps => {
+                let ing = ingested.as_ref().expect("pipeline order checked at load");
+                let g = stages::grasps::analyse(&ds.hand, &ds.layouts, ing, pipeline.grasps.k_stru, pipeline.grasps.k_ss)?;
+                outputs.push(Output { path: reports_dir.join("grasps.parquet"), frame: stages::grasps::grasps_table(&g, &ing.joint_names) });
+                grasps = Some(g);
+            }
         }
     }
     write_all(&mut outputs)?;
@@ -157,6 +198,24 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
         n_trials: ing.trials.len(),
         n_objects: ing.objects.len(),
         pca: pca_result,
+        grasps,
         warnings: ing.warnings,
     })
+}
+
+/// Ingests `dataset` and analyses its grasps at (k_stru, k_ss), writing nothing; for
+/// `handsyn inspect`. With `object`, only that object (an error if the dataset lacks it).
+pub fn inspect(dataset: &Path, object: Option<&str>, k_stru: f64, k_ss: f64) -> Result<(Vec<String>, Vec<ObjectGrasp>)> {
+    let ds = Dataset::load(dataset)?;
+    let ing = dataset::ingest(&ds, &mut |_| {})?;
+    if let Some(o) = object {
+        if !ing.objects.iter().any(|x| x == o) {
+            return Err(Error::data(ds.config_path.display().to_string(), format!("no object `{o}` (objects: {})", ing.objects.join(" "))));
+        }
+    }
+    let mut g = stages::grasps::analyse(&ds.hand, &ds.layouts, &ing, k_stru, k_ss)?;
+    if let Some(o) = object {
+        g.retain(|x| x.object == o);
+    }
+    Ok((ing.joint_names, g))
 }

@@ -213,3 +213,44 @@ pub fn catalogue_csv() -> String {
 
 /// The seed the committed dataset was made with.
 pub const DEFAULT_SEED: u64 = 1998;
+
+/// Contact limbs of a catalogue object's layout: fingertips for precision grasps (three, or four
+/// for objects of 40 mm and more), pads and tips of thumb, index and middle for intermediate
+/// grasps, and for power grasps every limb of the palm side: all eleven limbs of non-zero length
+/// for objects of 60 mm and more, below that the fingers' two limbs with the thumb's tip (on thin
+/// handles the thumb's middle and distal limbs would touch at their shared joint).
+pub fn layout_limbs(size_mm: f64, kind: GraspKind) -> &'static [&'static str] {
+    const CHERRY: &[&str] = &["thumb.distal", "index.distal", "middle.distal"];
+    const FOUR_TIPS: &[&str] = &["thumb.distal", "index.distal", "middle.distal", "ring.distal"];
+    const PADS: &[&str] = &["thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal"];
+    const HANDLE: &[&str] = &[
+        "thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal", "ring.distal",
+        "little.proximal", "little.distal",
+    ];
+    const WRAP: &[&str] = &[
+        "thumb.proximal", "thumb.middle", "thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal",
+        "ring.distal", "little.proximal", "little.distal",
+    ];
+    match kind {
+        GraspKind::Precision if size_mm < 40.0 => CHERRY,
+        GraspKind::Precision => FOUR_TIPS,
+        GraspKind::Intermediate => PADS,
+        GraspKind::Power if size_mm < 60.0 => HANDLE,
+        GraspKind::Power => WRAP,
+    }
+}
+
+/// `objects.toml`: the grasp layout of every catalogue object (see [`layout_limbs`]); centre =
+/// mean of the contact limbs' distal ends; PCWF contacts, μ = 1.5 (Gabiccini & Bicchi, Table III).
+pub fn objects_toml() -> String {
+    let mut s = String::from(
+        "# Grasp layouts of santello-synthetic, written by `handsyn synth` (src/synth.rs, layout_limbs).\n\
+         # Centre = mean of the distal ends of the contact limbs; PCWF contacts with mu = 1.5.\n\
+         [defaults]\nmodel = \"PCWF\"\nmu = 1.5\ncenter = \"contact-ends\"\n",
+    );
+    for (name, size, kind) in CATALOGUE {
+        let limbs: Vec<String> = layout_limbs(size, kind).iter().map(|l| format!("\"{l}\"")).collect();
+        write!(s, "\n[object.{name}]  # {} grasp, {size} mm\ncontacts = [{}]\n", kind.as_str(), limbs.join(", ")).unwrap();
+    }
+    s
+}

@@ -39,7 +39,7 @@ impl Fixture {
             csv += &format!("{a},{t},{}.0,{rest}\n", i);
         }
         fs::write(dir.path().join("ds/rec.csv"), csv).unwrap();
-        fs::write(dir.path().join("p.toml"), "name = \"t\"\ndataset = \"ds\"\nreports = \"reports\"\nstages = [\"ingest\", \"pca\"]\n").unwrap();
+        fs::write(dir.path().join("p.toml"), "name = \"t\"\ndataset = \"ds\"\nreports = \"reports\"\nstages = [\"ingest\", \"pca\", \"grasps\"]\n").unwrap();
         Fixture { dir }
     }
 
@@ -104,7 +104,7 @@ fn the_fixture_itself_runs() {
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     let names: Vec<String> = f.reports_left().iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    assert_eq!(names, ["postures.parquet", "synergies.parquet", "variance.parquet"]);
+    assert_eq!(names, ["grasps.parquet", "postures.parquet", "synergies.parquet", "variance.parquet"]);
 }
 
 #[test]
@@ -205,7 +205,7 @@ fn angle_outside_limits_is_a_warning_when_the_profile_says_so() {
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     assert!(err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; first at") && err.contains("rec.csv:9 (2.5)"), "{err}");
-    assert_eq!(f.reports_left().len(), 3);
+    assert_eq!(f.reports_left().len(), 4);
 }
 
 #[test]
@@ -263,3 +263,102 @@ fn hand_with_duplicate_joint() {
     fails_with(&f, &["paradigmatic.toml", "finger[2].joint[1].name", "joint `MM` is named twice"]);
 }
 
+
+// ---- grasp layouts (objects.toml) ----
+
+impl Fixture {
+    fn layouts(&self, toml: &str) -> &Self {
+        fs::write(self.path("ds/objects.toml"), toml).unwrap();
+        self
+    }
+
+    /// Status column of grasps.parquet, per object.
+    fn grasp_status(&self) -> std::collections::BTreeMap<String, String> {
+        let df = handsyn::report::read_parquet(&self.path("reports/bad/grasps.parquet")).unwrap();
+        let o = df.column("object").unwrap().str().unwrap();
+        let s = df.column("status").unwrap().str().unwrap();
+        (0..df.height()).map(|i| (o.get(i).unwrap().to_string(), s.get(i).unwrap().to_string())).collect()
+    }
+}
+
+#[test]
+fn layout_with_unknown_limb() {
+    let f = Fixture::new();
+    f.layouts("[object.match]\ncontacts = [\"thumb.distal\", \"index.tip\"]\n");
+    fails_with(&f, &["objects.toml", "object.match.contacts[1]", "no limb `index.tip`"]);
+}
+
+#[test]
+fn layout_with_zero_length_limb() {
+    let f = Fixture::new();
+    f.layouts("[object.match]\ncontacts = [\"thumb.distal\", \"index.metacarpal\"]\n");
+    fails_with(&f, &["objects.toml", "object.match.contacts[1]", "`index.metacarpal` has zero length"]);
+}
+
+#[test]
+fn layout_centre_on_a_limb() {
+    let f = Fixture::new();
+    // one contact limb and centre = its own distal end
+    f.layouts("[object.screw]\ncontacts = [\"index.distal\"]\ncenter = \"contact-ends\"\n");
+    fails_with(&f, &["objects.toml", "object.screw.center", "the centre lies on limb `index.distal`"]);
+}
+
+#[test]
+fn layout_with_two_contacts_at_one_point() {
+    let f = Fixture::new();
+    // a centre beyond the index PIP joint, on the side where both index limbs are nearest at it
+    let ds = handsyn::dataset::Dataset::load(&f.path("ds")).unwrap();
+    let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
+    let (_, _, q) = ing.object_means().into_iter().find(|m| m.0 == "match").unwrap();
+    let pose = handsyn::hand::HandPose::new(&ds.hand, &q);
+    let (prox, dist) = (&pose.limbs[pose.limb_index("index.proximal").unwrap()], &pose.limbs[pose.limb_index("index.distal").unwrap()]);
+    let u1 = (prox.end - prox.start).normalize();
+    let u2 = (dist.end - dist.start).normalize();
+    let g = prox.end + (u1 - u2) * 10.0;
+    f.layouts(&format!("[object.match]\ncontacts = [\"index.proximal\", \"index.distal\"]\ncenter = [{}, {}, {}]\n", g.x, g.y, g.z));
+    fails_with(&f, &["objects.toml", "object.match.contacts", "`index.proximal` and `index.distal` touch the object at one point"]);
+}
+
+#[test]
+fn layout_naming_an_object_the_dataset_lacks() {
+    let f = Fixture::new();
+    f.layouts("[object.unicorn]\ncontacts = \"fingertips\"\n");
+    fails_with(&f, &["objects.toml", "object.unicorn", "has no trials in the dataset"]);
+}
+
+#[test]
+fn layout_with_non_positive_friction() {
+    let f = Fixture::new();
+    f.layouts("[defaults]\nmu = 0.0\n");
+    fails_with(&f, &["objects.toml", "defaults.mu", "μ must be > 0"]);
+}
+
+#[test]
+fn rank_deficient_grasp_is_recorded_not_an_error() {
+    let f = Fixture::new();
+    // two point contacts cannot resist a torque about the line through them
+    f.layouts("[object.match]\ncontacts = [\"thumb.distal\", \"index.distal\"]\ncenter = \"contact-ends\"\n");
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    let status = f.grasp_status();
+    assert_eq!(status["match"], "rank G = 5 < 6: cannot be force-closure");
+    assert_eq!(status["screw"], "ok");
+}
+
+#[test]
+fn posture_outside_the_hands_limits_is_recorded() {
+    let f = Fixture::new();
+    // the hand allows less IP flexion than the profile accepts
+    f.edit("paradigmatic.toml", "limits = [0.0, 2.0],  limb = \"index.distal\"", "limits = [0.0, 0.5],  limb = \"index.distal\"");
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    let status = f.grasp_status();
+    assert!(status.values().all(|s| s.contains("posture outside the hand's limits: IP = ")), "{status:?}");
+}
+
+#[test]
+fn hand_base_rotation_that_is_not_a_rotation() {
+    let f = Fixture::new();
+    f.edit("paradigmatic.toml", "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]", "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.1, 0.0], [0.0, 0.0, 1.0]]");
+    fails_with(&f, &["paradigmatic.toml", "finger[0].base_rotation", "is not a rotation"]);
+}

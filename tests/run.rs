@@ -67,7 +67,7 @@ fn default_run_writes_documented_reports_that_read_back() {
     let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
     let joints = ds.hand.joint_names();
     let docs = documented(&joints);
-    assert_eq!(docs.keys().collect::<Vec<_>>(), ["postures.parquet", "synergies.parquet", "variance.parquet"]);
+    assert_eq!(docs.keys().collect::<Vec<_>>(), ["grasps.parquet", "postures.parquet", "synergies.parquet", "variance.parquet"]);
     for (file, cols) in &docs {
         let df = read_parquet(&dir.join(file)).unwrap();
         let actual: Vec<(String, String)> = df.schema().iter().map(|(n, t)| (n.to_string(), type_name(t))).collect();
@@ -122,9 +122,35 @@ fn second_run_writes_identical_bytes() {
     run_default(a.path());
     run_default(b.path());
     let fa = common::files_below(a.path());
-    assert_eq!(fa.len(), 3);
+    assert_eq!(fa.len(), 4);
     for f in fa {
         let rel = f.strip_prefix(a.path()).unwrap();
         assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(b.path().join(rel)).unwrap(), "{}", rel.display());
     }
+}
+
+#[test]
+fn default_run_has_the_papers_counts_for_cherry_and_ashtray() {
+    let tmp = tempfile::tempdir().unwrap();
+    run_default(tmp.path());
+    let df = read_parquet(&tmp.path().join("santello-synthetic/grasps.parquet")).unwrap();
+    let object = df.column("object").unwrap().str().unwrap();
+    let get = |name: &str, i: usize| df.column(name).unwrap().u32().unwrap().get(i).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for i in 0..df.height() {
+        let o = object.get(i).unwrap();
+        let counts = (get("rank_g", i), get("c", i), get("h", i), get("e", i), get("p", i));
+        // h = e + p and h = c − rank G for every object
+        assert_eq!(counts.2, counts.3 + counts.4, "{o}");
+        assert_eq!(counts.2, counts.1 - counts.0, "{o}");
+        match o {
+            "cherry" => assert_eq!(counts, (6, 9, 3, 3, 0)),
+            "ashtray" => assert_eq!(counts, (6, 33, 27, 15, 12)),
+            _ => {}
+        }
+        seen.insert(o.to_string());
+    }
+    assert_eq!(seen.len(), 57);
+    let status = df.column("status").unwrap().str().unwrap();
+    assert!((0..df.height()).all(|i| status.get(i) == Some("ok")));
 }

@@ -19,6 +19,8 @@ fn committed_files_are_what_the_generator_writes() {
     assert!(committed == synth::recordings_csv(&hand, synth::DEFAULT_SEED), "recordings.csv differs from `handsyn synth` output");
     let catalogue = std::fs::read_to_string(root.join("datasets/santello-synthetic/catalogue.csv")).unwrap();
     assert_eq!(catalogue, synth::catalogue_csv());
+    let objects = std::fs::read_to_string(root.join("datasets/santello-synthetic/objects.toml")).unwrap();
+    assert_eq!(objects, synth::objects_toml());
     // another seed gives other data
     assert_ne!(committed, synth::recordings_csv(&hand, 1));
 }

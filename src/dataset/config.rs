@@ -2,6 +2,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use super::layouts::Layouts;
 use super::profile::{AngleUnit, Profile};
 use crate::error::{read_toml, Error, Result};
 use crate::hand::Hand;
@@ -76,6 +77,8 @@ pub struct Dataset {
     pub objects: Option<Vec<String>>,
     pub columns: KeyColumns,
     pub posture: PostureRule,
+    /// Grasp layouts from `objects.toml` in the dataset folder (automatic rules without it).
+    pub layouts: Layouts,
 }
 
 impl Dataset {
@@ -118,6 +121,7 @@ impl Dataset {
         let profile_path = join_normalized(&dir, &file.profile);
         let profile = Profile::load(&profile_path, &hand)?;
         let units = file.units.unwrap_or(profile.units);
+        let layouts = Layouts::load(&dir.join("objects.toml"))?;
         Ok(Dataset {
             config_path,
             name: file.name,
@@ -131,6 +135,7 @@ impl Dataset {
             objects: file.objects,
             columns: file.columns.unwrap_or(KeyColumns { subject: None, object: None, trial: None, time: None }),
             posture: file.posture,
+            layouts,
             dir,
         })
     }

@@ -2,6 +2,7 @@
 //!
 //! Each stage is a pure function of its inputs; [`crate::pipeline`] decides where tables go.
 
+pub mod grasps;
 pub mod ingest;
 pub mod pca;
 

@@ -1,0 +1,178 @@
+//! Stage `grasps`: per-object mean posture + layout → contacts, G, J, K and the counts
+//! rank G, c, h, e, p at one stiffness point → `grasps.parquet`.
+
+use polars::prelude::*;
+
+use super::joint_column;
+use crate::dataset::{Ingested, Layouts};
+use crate::error::{Error, Result};
+use crate::grasp::{grasp_matrix, hand_jacobian, GraspMatrices, PlacedGrasp};
+use crate::hand::{Hand, HandPose};
+use crate::linalg::RANK_RTOL;
+
+/// One object's grasp at its mean posture.
+#[derive(Debug, Clone)]
+pub struct ObjectGrasp {
+    pub object: String,
+    /// Posture used: the object's mean posture, rad, hand order.
+    pub posture: Vec<f64>,
+    pub placed: PlacedGrasp,
+    /// Names of the contact limbs.
+    pub limb_names: Vec<String>,
+    pub matrices: GraspMatrices,
+    /// "ok", or the reasons the grasp is unusual, separated by "; " (rank G < 6: it cannot be
+    /// force-closure; a posture outside the hand's limits).
+    pub status: String,
+}
+
+/// Places every object's layout on its mean posture and builds its matrices at
+/// (k_stru N/mm, k_ss N·mm/rad). Layouts naming objects the dataset lacks are an error.
+pub fn analyse(hand: &Hand, layouts: &Layouts, ing: &Ingested, k_stru: f64, k_ss: f64) -> Result<Vec<ObjectGrasp>> {
+    if let Some(path) = &layouts.path {
+        for o in layouts.named_objects() {
+            if !ing.objects.iter().any(|x| x == o) {
+                return Err(Error::config(path, format!("object.{o}"), format!("object `{o}` has no trials in the dataset")));
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(ing.objects.len());
+    for (object, _, posture) in ing.object_means() {
+        let pose = HandPose::new(hand, &posture);
+        let placed = layouts.place(&object, &pose)?;
+        let g = grasp_matrix(&placed.contacts, &placed.center);
+        let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
+        let matrices = GraspMatrices::new(g, j, k_stru, k_ss, RANK_RTOL);
+        let mut notes = Vec::new();
+        if matrices.rank_g < 6 {
+            notes.push(format!("rank G = {} < 6: cannot be force-closure", matrices.rank_g));
+        }
+        for (jnt, q) in hand.joints().zip(&posture) {
+            let [lo, hi] = jnt.limits;
+            if !(lo..=hi).contains(q) {
+                notes.push(format!("posture outside the hand's limits: {} = {q:.4} rad not in [{lo}, {hi}]", jnt.name));
+            }
+        }
+        let status = if notes.is_empty() { "ok".to_string() } else { notes.join("; ") };
+        let limb_names = placed.limbs.iter().map(|&l| pose.limbs[l].name.clone()).collect();
+        out.push(ObjectGrasp { object, posture, placed, limb_names, matrices, status });
+    }
+    Ok(out)
+}
+
+/// `grasps.parquet`: one row per (object, contact); object-level columns repeat on each of its
+/// rows. Columns documented in `reports/README.md`.
+pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> DataFrame {
+    let rows: usize = grasps.iter().map(|g| g.placed.contacts.len()).sum();
+    let mut object = Vec::with_capacity(rows);
+    let mut contact = Vec::with_capacity(rows);
+    let mut limb = Vec::with_capacity(rows);
+    let mut model = Vec::with_capacity(rows);
+    let mut mu = Vec::with_capacity(rows);
+    let mut mu_t = Vec::with_capacity(rows);
+    let mut pts: [Vec<f64>; 3] = Default::default();
+    let mut nrm: [Vec<f64>; 3] = Default::default();
+    let mut ctr: [Vec<f64>; 3] = Default::default();
+    let (mut rank_g, mut c, mut h, mut e, mut p) = (vec![], vec![], vec![], vec![], vec![]);
+    let (mut k_stru, mut k_ss, mut status) = (vec![], vec![], vec![]);
+    let mut angles: Vec<Vec<f64>> = vec![Vec::with_capacity(rows); joint_names.len()];
+    for g in grasps {
+        for (i, k) in g.placed.contacts.iter().enumerate() {
+            object.push(g.object.clone());
+            contact.push(i as u32);
+            limb.push(g.limb_names[i].clone());
+            model.push(k.model.as_str());
+            mu.push(k.mu);
+            mu_t.push(k.mu_torsion);
+            for a in 0..3 {
+                pts[a].push(k.point[a]);
+                nrm[a].push(k.frame[(a, 2)]);
+                ctr[a].push(g.placed.center[a]);
+            }
+            let m = &g.matrices;
+            rank_g.push(m.rank_g as u32);
+            c.push(m.c() as u32);
+            h.push(m.h() as u32);
+            e.push(m.e as u32);
+            p.push(m.p() as u32);
+            k_stru.push(m.k_stru);
+            k_ss.push(m.k_ss);
+            status.push(g.status.clone());
+            angles.iter_mut().zip(&g.posture).for_each(|(a, q)| a.push(*q));
+        }
+    }
+    let xyz = ["x", "y", "z"];
+    let mut cols = vec![
+        Column::new("object".into(), object),
+        Column::new("contact".into(), contact),
+        Column::new("limb".into(), limb),
+    ];
+    for (a, v) in pts.into_iter().enumerate() {
+        cols.push(Column::new(format!("point_{}_mm", xyz[a]).into(), v));
+    }
+    for (a, v) in nrm.into_iter().enumerate() {
+        cols.push(Column::new(format!("normal_{}", xyz[a]).into(), v));
+    }
+    cols.push(Column::new("model".into(), model));
+    cols.push(Column::new("mu".into(), mu));
+    cols.push(Column::new("mu_torsion_mm".into(), mu_t));
+    for (a, v) in ctr.into_iter().enumerate() {
+        cols.push(Column::new(format!("center_{}_mm", xyz[a]).into(), v));
+    }
+    cols.extend([
+        Column::new("rank_g".into(), rank_g),
+        Column::new("c".into(), c),
+        Column::new("h".into(), h),
+        Column::new("e".into(), e),
+        Column::new("p".into(), p),
+        Column::new("k_stru_N_per_mm".into(), k_stru),
+        Column::new("k_ss_Nmm_per_rad".into(), k_ss),
+        Column::new("status".into(), status),
+    ]);
+    for (name, a) in joint_names.iter().zip(angles) {
+        cols.push(Column::new(joint_column(name).into(), a));
+    }
+    DataFrame::new(rows, cols).expect("columns have equal length")
+}
+
+/// A person's view of one object's grasp (for `handsyn inspect`).
+pub fn describe(g: &ObjectGrasp, joint_names: &[String]) -> String {
+    use std::fmt::Write;
+    let m = &g.matrices;
+    let mut s = String::new();
+    writeln!(s, "{}", g.object).unwrap();
+    let q: Vec<String> = joint_names.iter().zip(&g.posture).map(|(j, q)| format!("{j} {q:.3}")).collect();
+    writeln!(s, "  posture (rad): {}", q.join(", ")).unwrap();
+    let c = g.placed.center;
+    writeln!(s, "  centre (mm): ({:.2}, {:.2}, {:.2})", c.x, c.y, c.z).unwrap();
+    writeln!(s, "  contacts:").unwrap();
+    for (k, name) in g.placed.contacts.iter().zip(&g.limb_names) {
+        let z = k.frame.column(2);
+        writeln!(
+            s,
+            "    {name:<16} {} mu {:<4} point ({:8.2}, {:8.2}, {:8.2}) mm  normal ({:6.3}, {:6.3}, {:6.3})",
+            k.model.as_str(),
+            k.mu,
+            k.point.x,
+            k.point.y,
+            k.point.z,
+            z[0],
+            z[1],
+            z[2]
+        )
+        .unwrap();
+    }
+    writeln!(
+        s,
+        "  at k_stru = {} N/mm, k_ss = {} N·mm/rad: rank G = {}, c = {}, h = {}, e = {}, p = {}",
+        m.k_stru,
+        m.k_ss,
+        m.rank_g,
+        m.c(),
+        m.h(),
+        m.e,
+        m.p()
+    )
+    .unwrap();
+    writeln!(s, "  status: {}", g.status).unwrap();
+    s
+}
