@@ -14,6 +14,7 @@
 
 pub mod dataset;
 pub mod error;
+pub mod force;
 pub mod grasp;
 pub mod hand;
 pub mod linalg;

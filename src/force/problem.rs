@@ -1,0 +1,321 @@
+//! Force closure (SPEC §5) and grasp-force optimization (SPEC §6): Gabiccini's Ψ_f, Ψ_τ, Ψ_η
+//! and Han's feasibility, normal-sum, max-min margin, maxdet1 and maxdet2, over contact forces
+//! f = f₀ + V z (a particular solution plus a combination of admissible internal forces).
+
+use faer::Mat;
+
+use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
+use super::program::{Affine, ConeProgram, Status};
+use crate::grasp::ContactModel;
+
+/// Force-closure margin tolerance: force closure iff t* > `FORCE_CLOSURE_TOL` (N, with the
+/// normal forces normalised to Σ f_n ≤ 1 N).
+pub const FORCE_CLOSURE_TOL: f64 = 1e-7;
+
+/// Joint effort limits τ_L ≤ Jᵀ f + τ_ext ≤ τ_U (N·mm).
+#[derive(Debug, Clone)]
+pub struct JointLimits {
+    /// Jᵀ, n × c.
+    pub jt: Mat<f64>,
+    pub tau_ext: Vec<f64>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+/// The admissible contact forces: f = f₀ + V z inside every contact's cone, with optional
+/// f_n ≥ f_min, bounds on every component, and joint effort limits.
+#[derive(Debug, Clone)]
+pub struct ForceProblem {
+    pub cones: Vec<ContactCone>,
+    /// f₀, c (N, contact frames), e.g. G⁺ w for a resultant w; zeros for pure internal forces.
+    pub f0: Vec<f64>,
+    /// V, c × m: the admissible internal forces (E_s, a basis of N(G), or any given basis).
+    pub basis: Mat<f64>,
+    /// Every normal component ≥ f_min (N).
+    pub f_min: Option<f64>,
+    /// lo ≤ every component ≤ hi (N, N·mm for soft-finger moments).
+    pub bounds: Option<[f64; 2]>,
+    pub joints: Option<JointLimits>,
+}
+
+/// What to optimize over the admissible forces.
+#[derive(Debug, Clone)]
+pub enum Objective {
+    /// Force feasibility (H Problem 2): any admissible f.
+    Feasibility,
+    /// Σ_i w_i f_n,i (H-38), one weight per contact.
+    NormalSum(Vec<f64>),
+    /// ‖M f‖₂: M = I gives Ψ_f, M = Jᵀ gives Ψ_τ, M = Sᵀ Jᵀ gives Ψ_η (SPEC §6).
+    Norm(Mat<f64>),
+    /// Maximize the smallest of every cone margin and every linear slack (H-47, the "most
+    /// robust" force). Unbounded unless bounds or joint limits cap the forces.
+    MaxMargin,
+    /// Σ w_i f_n,i − Σ log det P_i, linear constraints hard (H-42, maxdet1).
+    MaxDet1(Vec<f64>),
+    /// Σ w_i f_n,i − Σ log det P_i − Σ log(linear slacks) (H-43, maxdet2).
+    MaxDet2(Vec<f64>),
+}
+
+/// Solution of one problem. Infeasible and other outcomes are results, with `f` = None.
+#[derive(Debug, Clone)]
+pub struct ForceSolution {
+    pub status: Status,
+    /// The objective's value at f, evaluated from f (None unless solved; 0 for feasibility).
+    pub objective: Option<f64>,
+    /// Contact forces f (c), contact frames.
+    pub f: Option<Vec<f64>>,
+    /// Coefficients z (m).
+    pub z: Option<Vec<f64>>,
+    /// Smallest cone margin of f (N).
+    pub margin: Option<f64>,
+    pub iterations: u32,
+}
+
+impl ForceProblem {
+    fn c(&self) -> usize {
+        self.f0.len()
+    }
+
+    /// Affine expressions of every component of f in the first m variables.
+    fn force_exprs(&self, n_vars: usize) -> Vec<Affine> {
+        let m = self.basis.ncols();
+        (0..self.c())
+            .map(|i| {
+                let mut a = Affine::constant(n_vars, self.f0[i]);
+                for k in 0..m {
+                    a.coeffs[k] = self.basis[(i, k)];
+                }
+                a
+            })
+            .collect()
+    }
+
+    /// Offsets of each contact's block in f.
+    fn offsets(&self) -> Vec<usize> {
+        let mut off = Vec::with_capacity(self.cones.len());
+        let mut o = 0;
+        for k in &self.cones {
+            off.push(o);
+            o += k.dims();
+        }
+        off
+    }
+
+    /// The linear inequalities "expr ≥ 0" (f_n ≥ f_min, bounds, joint limits).
+    fn linear_slacks(&self, f: &[Affine], n_vars: usize) -> Vec<Affine> {
+        let mut rows = Vec::new();
+        if let Some(fmin) = self.f_min {
+            for (k, o) in self.cones.iter().zip(self.offsets()) {
+                rows.push(f[o + k.model.normal_index()].clone().plus(-fmin, &Affine::constant(n_vars, 1.0)));
+            }
+        }
+        if let Some([lo, hi]) = self.bounds {
+            let one = Affine::constant(n_vars, 1.0);
+            for fi in f {
+                rows.push(fi.clone().plus(-lo, &one));
+                rows.push(Affine::constant(n_vars, hi).plus(-1.0, fi));
+            }
+        }
+        if let Some(j) = &self.joints {
+            for l in 0..j.jt.nrows() {
+                let mut tau = Affine::constant(n_vars, j.tau_ext[l]);
+                for (i, fi) in f.iter().enumerate() {
+                    tau = tau.plus(j.jt[(l, i)], fi);
+                }
+                rows.push(tau.clone().plus(-j.lower[l], &Affine::constant(n_vars, 1.0)));
+                rows.push(Affine::constant(n_vars, j.upper[l]).plus(-1.0, &tau));
+            }
+        }
+        rows
+    }
+
+    fn f_of(&self, z: &[f64]) -> Vec<f64> {
+        (0..self.c()).map(|i| self.f0[i] + (0..z.len()).map(|k| self.basis[(i, k)] * z[k]).sum::<f64>()).collect()
+    }
+
+    /// Smallest cone margin of f.
+    pub fn min_margin(&self, f: &[f64]) -> f64 {
+        self.cones
+            .iter()
+            .zip(self.offsets())
+            .map(|(k, o)| cone_margin(k, &f[o..o + k.dims()]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Σ log det P_i at f.
+    pub fn sum_log_det(&self, f: &[f64]) -> f64 {
+        self.cones.iter().zip(self.offsets()).map(|(k, o)| log_det(k, &f[o..o + k.dims()])).sum()
+    }
+
+    /// Σ w_i f_n,i.
+    pub fn normal_sum(&self, w: &[f64], f: &[f64]) -> f64 {
+        self.cones.iter().zip(self.offsets()).zip(w).map(|((k, o), wi)| wi * f[o + k.model.normal_index()]).sum()
+    }
+
+    /// Solves `objective` over the admissible forces.
+    pub fn solve(&self, objective: &Objective) -> ForceSolution {
+        let m = self.basis.ncols();
+        let extras_logdet: usize = self
+            .cones
+            .iter()
+            .map(|k| match k.model {
+                ContactModel::Fpc => 1,
+                ContactModel::Pcwf | ContactModel::Sfce => 3,
+                ContactModel::Sfcl => 6,
+            })
+            .sum();
+        let n_lin = {
+            // count linear slacks with a throw-away expression set
+            let probe = self.force_exprs(m);
+            self.linear_slacks(&probe, m).len()
+        };
+        let n_vars = match objective {
+            Objective::Feasibility | Objective::NormalSum(_) => m,
+            Objective::Norm(_) | Objective::MaxMargin => m + 1,
+            Objective::MaxDet1(_) => m + extras_logdet,
+            Objective::MaxDet2(_) => m + extras_logdet + n_lin,
+        };
+        let mut prog = ConeProgram::new(n_vars);
+        let f = self.force_exprs(n_vars);
+        let zero = Affine::zero(n_vars);
+        let offsets = self.offsets();
+        let lin = self.linear_slacks(&f, n_vars);
+        let mut next = m;
+        let mut alloc = || {
+            next += 1;
+            next - 1
+        };
+        match objective {
+            Objective::Feasibility | Objective::NormalSum(_) | Objective::Norm(_) => {
+                for (k, &o) in self.cones.iter().zip(&offsets) {
+                    add_margin(&mut prog, k, &f[o..o + k.dims()], &zero);
+                }
+                prog.nonneg(lin);
+                match objective {
+                    Objective::NormalSum(w) => {
+                        let mut obj = Affine::zero(n_vars);
+                        for ((k, &o), wi) in self.cones.iter().zip(&offsets).zip(w) {
+                            obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
+                        }
+                        prog.q = obj.coeffs;
+                    }
+                    Objective::Norm(mat) => {
+                        let r = Affine::var(n_vars, m);
+                        let mut rows = vec![r];
+                        for a in 0..mat.nrows() {
+                            let mut e = Affine::zero(n_vars);
+                            for (i, fi) in f.iter().enumerate() {
+                                if mat[(a, i)] != 0.0 {
+                                    e = e.plus(mat[(a, i)], fi);
+                                }
+                            }
+                            rows.push(e);
+                        }
+                        prog.soc(rows);
+                        prog.q[m] = 1.0;
+                    }
+                    _ => {}
+                }
+            }
+            Objective::MaxMargin => {
+                let t = Affine::var(n_vars, m);
+                for (k, &o) in self.cones.iter().zip(&offsets) {
+                    add_margin(&mut prog, k, &f[o..o + k.dims()], &t);
+                }
+                prog.nonneg(lin.into_iter().map(|r| r.plus(-1.0, &t)).collect());
+                prog.q[m] = -1.0;
+            }
+            Objective::MaxDet1(w) | Objective::MaxDet2(w) => {
+                let mut obj = Affine::zero(n_vars);
+                for ((k, &o), wi) in self.cones.iter().zip(&offsets).zip(w) {
+                    obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
+                    let l = add_log_det(&mut prog, k, &f[o..o + k.dims()], &mut alloc);
+                    obj = obj.plus(-1.0, &l);
+                }
+                if matches!(objective, Objective::MaxDet2(_)) {
+                    let one = Affine::constant(n_vars, 1.0);
+                    for r in lin {
+                        let u = Affine::var(n_vars, alloc());
+                        prog.exp(u.clone(), one.clone(), r);
+                        obj = obj.plus(-1.0, &u);
+                    }
+                } else {
+                    prog.nonneg(lin);
+                }
+                prog.q = obj.coeffs;
+            }
+        }
+        let sol = prog.solve();
+        if !sol.status.solved() {
+            return ForceSolution { status: sol.status, objective: None, f: None, z: None, margin: None, iterations: sol.iterations };
+        }
+        let z: Vec<f64> = sol.x[..m].to_vec();
+        let fv = self.f_of(&z);
+        let value = match objective {
+            Objective::Feasibility => 0.0,
+            Objective::NormalSum(w) => self.normal_sum(w, &fv),
+            Objective::Norm(mat) => {
+                let fm = Mat::from_fn(fv.len(), 1, |i, _| fv[i]);
+                let v = mat * &fm;
+                (0..v.nrows()).map(|i| v[(i, 0)] * v[(i, 0)]).sum::<f64>().sqrt()
+            }
+            Objective::MaxMargin => sol.x[m],
+            Objective::MaxDet1(w) => self.normal_sum(w, &fv) - self.sum_log_det(&fv),
+            Objective::MaxDet2(w) => {
+                let lin_vals: f64 = self.linear_slacks(&self.force_exprs(m), m).iter().map(|r| r.eval(&z).ln()).sum();
+                self.normal_sum(w, &fv) - self.sum_log_det(&fv) - lin_vals
+            }
+        };
+        ForceSolution { status: sol.status, objective: Some(value), margin: Some(self.min_margin(&fv)), f: Some(fv), z: Some(z), iterations: sol.iterations }
+    }
+}
+
+/// Result of a force-closure test.
+#[derive(Debug, Clone)]
+pub struct ForceClosure {
+    /// rank G = 6 and t* > [`FORCE_CLOSURE_TOL`].
+    pub force_closure: bool,
+    /// t*: the largest t with every cone margin ≥ t and every f_n ≥ t, Σ f_n ≤ 1 (N); None when
+    /// the solver did not finish.
+    pub margin: Option<f64>,
+    /// The internal force attaining t*.
+    pub f: Option<Vec<f64>>,
+    pub status: Status,
+    pub iterations: u32,
+}
+
+/// Force closure (SPEC §5) of a grasp with rank G = `rank_g` and admissible internal forces
+/// spanned by the columns of `basis` (c × m, e.g. E_s).
+pub fn force_closure(cones: &[ContactCone], basis: &Mat<f64>, rank_g: usize) -> ForceClosure {
+    let c: usize = cones.iter().map(|k| k.dims()).sum();
+    let m = basis.ncols();
+    if m == 0 {
+        // f = 0 is the only internal force: t* = 0, never interior
+        return ForceClosure { force_closure: false, margin: Some(0.0), f: Some(vec![0.0; c]), status: Status::Optimal, iterations: 0 };
+    }
+    let problem = ForceProblem { cones: cones.to_vec(), f0: vec![0.0; c], basis: basis.clone(), f_min: None, bounds: None, joints: None };
+    let n_vars = m + 1;
+    let mut prog = ConeProgram::new(n_vars);
+    let f = problem.force_exprs(n_vars);
+    let t = Affine::var(n_vars, m);
+    let mut normals = Vec::new();
+    let mut sum = Affine::constant(n_vars, 1.0);
+    for (k, o) in cones.iter().zip(problem.offsets()) {
+        let block = &f[o..o + k.dims()];
+        add_margin(&mut prog, k, block, &t);
+        let fnrm = block[k.model.normal_index()].clone();
+        normals.push(fnrm.clone().plus(-1.0, &t));
+        sum = sum.plus(-1.0, &fnrm);
+    }
+    normals.push(sum);
+    prog.nonneg(normals);
+    prog.q[m] = -1.0;
+    let sol = prog.solve();
+    if !sol.status.solved() {
+        return ForceClosure { force_closure: false, margin: None, f: None, status: sol.status, iterations: sol.iterations };
+    }
+    let z = &sol.x[..m];
+    let fv = problem.f_of(z);
+    let t_star = sol.x[m];
+    ForceClosure { force_closure: rank_g == 6 && t_star > FORCE_CLOSURE_TOL, margin: Some(t_star), f: Some(fv), status: sol.status, iterations: sol.iterations }
+}

@@ -1,0 +1,212 @@
+//! A small conic-program builder over clarabel: affine expressions in the variables, grouped
+//! into zero, non-negative, second-order and exponential cones.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// An affine expression `aᵀ x + c` over the program's variables (dense; problems are small).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Affine {
+    pub coeffs: Vec<f64>,
+    pub constant: f64,
+}
+
+impl Affine {
+    pub fn zero(n: usize) -> Affine {
+        Affine { coeffs: vec![0.0; n], constant: 0.0 }
+    }
+    pub fn constant(n: usize, c: f64) -> Affine {
+        Affine { coeffs: vec![0.0; n], constant: c }
+    }
+    /// The variable x_i.
+    pub fn var(n: usize, i: usize) -> Affine {
+        let mut a = Affine::zero(n);
+        a.coeffs[i] = 1.0;
+        a
+    }
+    /// self + k · other.
+    pub fn plus(mut self, k: f64, other: &Affine) -> Affine {
+        self.coeffs.iter_mut().zip(&other.coeffs).for_each(|(a, b)| *a += k * b);
+        self.constant += k * other.constant;
+        self
+    }
+    pub fn scaled(mut self, k: f64) -> Affine {
+        self.coeffs.iter_mut().for_each(|a| *a *= k);
+        self.constant *= k;
+        self
+    }
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        self.constant + self.coeffs.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Zero,
+    Nonneg,
+    Soc,
+    Exp,
+}
+
+/// Outcome of a conic solve, as the solver reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Status {
+    Optimal,
+    AlmostOptimal,
+    Infeasible,
+    AlmostInfeasible,
+    Unbounded,
+    AlmostUnbounded,
+    MaxIterations,
+    MaxTime,
+    NumericalError,
+    InsufficientProgress,
+    /// The solver refused the problem data (should not happen; recorded, never a panic).
+    SetupError,
+}
+
+impl Status {
+    /// Spelled out, as reports write it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Optimal => "optimal",
+            Status::AlmostOptimal => "almost-optimal",
+            Status::Infeasible => "infeasible",
+            Status::AlmostInfeasible => "almost-infeasible",
+            Status::Unbounded => "unbounded",
+            Status::AlmostUnbounded => "almost-unbounded",
+            Status::MaxIterations => "max-iterations",
+            Status::MaxTime => "max-time",
+            Status::NumericalError => "numerical-error",
+            Status::InsufficientProgress => "insufficient-progress",
+            Status::SetupError => "setup-error",
+        }
+    }
+    /// Whether the solution vector is a usable optimum.
+    pub fn solved(self) -> bool {
+        matches!(self, Status::Optimal | Status::AlmostOptimal)
+    }
+}
+
+impl From<SolverStatus> for Status {
+    fn from(s: SolverStatus) -> Status {
+        match s {
+            SolverStatus::Solved => Status::Optimal,
+            SolverStatus::AlmostSolved => Status::AlmostOptimal,
+            SolverStatus::PrimalInfeasible => Status::Infeasible,
+            SolverStatus::AlmostPrimalInfeasible => Status::AlmostInfeasible,
+            SolverStatus::DualInfeasible => Status::Unbounded,
+            SolverStatus::AlmostDualInfeasible => Status::AlmostUnbounded,
+            SolverStatus::MaxIterations => Status::MaxIterations,
+            SolverStatus::MaxTime => Status::MaxTime,
+            SolverStatus::NumericalError => Status::NumericalError,
+            _ => Status::InsufficientProgress,
+        }
+    }
+}
+
+/// Result of [`ConeProgram::solve`].
+#[derive(Debug, Clone)]
+pub struct ConeSolution {
+    pub status: Status,
+    /// Primal solution x.
+    pub x: Vec<f64>,
+    /// Dual variables z, one per cone row, in the order the rows were added.
+    pub z: Vec<f64>,
+    /// Primal objective qᵀx.
+    pub objective: f64,
+    pub iterations: u32,
+}
+
+/// min qᵀx subject to affine rows lying in cones.
+#[derive(Debug, Clone)]
+pub struct ConeProgram {
+    n: usize,
+    pub q: Vec<f64>,
+    rows: Vec<Affine>,
+    cones: Vec<(Kind, usize)>,
+}
+
+impl ConeProgram {
+    pub fn new(n_vars: usize) -> ConeProgram {
+        ConeProgram { n: n_vars, q: vec![0.0; n_vars], rows: Vec::new(), cones: Vec::new() }
+    }
+    pub fn n_vars(&self) -> usize {
+        self.n
+    }
+    fn push(&mut self, kind: Kind, rows: Vec<Affine>) {
+        debug_assert!(rows.iter().all(|r| r.coeffs.len() == self.n));
+        if rows.is_empty() {
+            return;
+        }
+        // merge consecutive zero / non-negative blocks
+        if let Some(last) = self.cones.last_mut() {
+            if last.0 == kind && matches!(kind, Kind::Zero | Kind::Nonneg) {
+                last.1 += rows.len();
+                self.rows.extend(rows);
+                return;
+            }
+        }
+        self.cones.push((kind, rows.len()));
+        self.rows.extend(rows);
+    }
+    /// Each row = 0.
+    pub fn equal_zero(&mut self, rows: Vec<Affine>) {
+        self.push(Kind::Zero, rows);
+    }
+    /// Each row ≥ 0.
+    pub fn nonneg(&mut self, rows: Vec<Affine>) {
+        self.push(Kind::Nonneg, rows);
+    }
+    /// ‖(rows[1..])‖ ≤ rows[0].
+    pub fn soc(&mut self, rows: Vec<Affine>) {
+        assert!(rows.len() >= 2);
+        self.push(Kind::Soc, rows);
+    }
+    /// (a, b, c) in the exponential cone: b·exp(a/b) ≤ c, b > 0.
+    pub fn exp(&mut self, a: Affine, b: Affine, c: Affine) {
+        self.push(Kind::Exp, vec![a, b, c]);
+    }
+
+    /// Solves with clarabel (silent, default tolerances). Never panics on the problem's account.
+    pub fn solve(&self) -> ConeSolution {
+        let m = self.rows.len();
+        // clarabel: A x + s = b, s ∈ K; our rows are s = aᵀx + c, so A = −a, b = c
+        let mut colptr = Vec::with_capacity(self.n + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..self.n {
+            for (i, r) in self.rows.iter().enumerate() {
+                let v = r.coeffs[j];
+                if v != 0.0 {
+                    rowval.push(i);
+                    nzval.push(-v);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m, self.n, colptr, rowval, nzval);
+        let b: Vec<f64> = self.rows.iter().map(|r| r.constant).collect();
+        let p = CscMatrix::<f64>::zeros((self.n, self.n));
+        let cones: Vec<SupportedConeT<f64>> = self
+            .cones
+            .iter()
+            .map(|&(k, d)| match k {
+                Kind::Zero => SupportedConeT::ZeroConeT(d),
+                Kind::Nonneg => SupportedConeT::NonnegativeConeT(d),
+                Kind::Soc => SupportedConeT::SecondOrderConeT(d),
+                Kind::Exp => SupportedConeT::ExponentialConeT(),
+            })
+            .collect();
+        let settings = DefaultSettings { verbose: false, ..DefaultSettings::default() };
+        match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
+            Ok(mut solver) => {
+                solver.solve();
+                let s = &solver.solution;
+                ConeSolution { status: s.status.into(), x: s.x.clone(), z: s.z.clone(), objective: s.obj_val, iterations: s.iterations }
+            }
+            Err(_) => ConeSolution { status: Status::SetupError, x: vec![f64::NAN; self.n], z: vec![f64::NAN; m], objective: f64::NAN, iterations: 0 },
+        }
+    }
+}
