@@ -12,6 +12,7 @@
 //!
 //! Units everywhere: mm, N, N·mm, rad (SPEC §1).
 
+pub mod analyze;
 pub mod dataset;
 pub mod error;
 pub mod force;

@@ -43,6 +43,17 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Analyse one grasp given explicitly (contacts, load, constraints, objective; no hand).
+    ///
+    /// Prints rank G, force closure with its margin, and the optimum of the file's objective;
+    /// with --json one JSON object. An infeasible problem is a result (status "infeasible").
+    Analyze {
+        /// Grasp file (TOML); see README and datasets/grasps/.
+        grasp: PathBuf,
+        /// Print one JSON object instead of a summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print each object's grasp: posture, centre, contacts, rank G, c, h, e, p. Writes nothing.
     Inspect {
         /// Dataset folder.
@@ -119,6 +130,15 @@ fn execute(command: Command) -> handsyn::Result<()> {
             }
             for path in &summary.written {
                 println!("wrote {}", path.display());
+            }
+            Ok(())
+        }
+        Command::Analyze { grasp, json } => {
+            let a = handsyn::analyze::analyze(&grasp)?;
+            if json {
+                println!("{}", a.to_json());
+            } else {
+                print!("{}", a.summary());
             }
             Ok(())
         }

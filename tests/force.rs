@@ -318,4 +318,32 @@ fn growing_the_internal_force_subspace_helps_monotonically() {
         }
     }
     assert!(prev_fc, "the cherry is force-closure with all synergies");
+
+    // Gabiccini's costs with everything they return, at s = n (S square orthonormal)
+    let sub = m.synergy_subspace(&s_full);
+    let opt: Vec<_> = grasp::Cost::ALL.iter().map(|&c| grasp::optimal_grasp_force(&m, &sub, &cones, c, 0.1)).collect();
+    for o in &opt {
+        assert_eq!(o.status, Status::Optimal, "{:?}", o.cost);
+        let (f, tau, eta) = (o.f.as_ref().unwrap(), o.tau.as_ref().unwrap(), o.eta.as_ref().unwrap());
+        // f = E_s y, τ = Jᵀ f, η = Sᵀ τ
+        let y = o.y.as_ref().unwrap();
+        for i in 0..9 {
+            let ey: f64 = (0..y.len()).map(|k| sub.e_s[(i, k)] * y[k]).sum();
+            assert!((ey - f[i]).abs() < 1e-12);
+        }
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let value = o.value.unwrap();
+        match o.cost {
+            grasp::Cost::Force => assert!((norm(f) - value).abs() < 1e-9),
+            grasp::Cost::Torque => assert!((norm(tau) - value).abs() < 1e-9),
+            grasp::Cost::SynergyTorque => assert!((norm(eta) - value).abs() < 1e-9),
+        }
+        // the motions are those of δf = f
+        let d = o.motions.as_ref().unwrap();
+        assert!(d.d_f.iter().zip(f).all(|(a, b)| (a - b).abs() < 1e-12));
+        assert!(d.d_tau.iter().zip(tau).all(|(a, b)| (a - b).abs() < 1e-8 * (1.0 + b.abs())));
+    }
+    // with S square orthonormal ‖Sᵀ τ‖ = ‖τ‖: Ψ_η = Ψ_τ
+    let (pt, pe) = (opt[1].value.unwrap(), opt[2].value.unwrap());
+    assert!((pt - pe).abs() < 1e-6 * pt, "Ψ_τ {pt} vs Ψ_η {pe}");
 }

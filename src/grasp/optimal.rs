@@ -1,0 +1,69 @@
+//! Gabiccini's grasp-force optimization over the active internal forces of a synergy subset
+//! (SPEC §6, G-34): f = E_s y in the cones, f_n ≥ f_min, zero load; minimize Ψ_f, Ψ_τ or Ψ_η.
+
+use faer::Mat;
+
+use super::matrices::{DerivedMotions, GraspMatrices, SynergySubspace};
+use crate::force::{ContactCone, ForceProblem, Objective, Status};
+
+/// Gabiccini's costs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Cost {
+    /// Ψ_f = ‖f‖₂ (N).
+    Force,
+    /// Ψ_τ = ‖τ‖₂, τ = Jᵀ f (N·mm).
+    Torque,
+    /// Ψ_η = ‖η‖₂, η = Sᵀ Jᵀ f (N·mm per unit synergy).
+    SynergyTorque,
+}
+
+impl Cost {
+    pub const ALL: [Cost; 3] = [Cost::Force, Cost::Torque, Cost::SynergyTorque];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Cost::Force => "psi_f",
+            Cost::Torque => "psi_tau",
+            Cost::SynergyTorque => "psi_eta",
+        }
+    }
+}
+
+/// An optimum of one cost, with everything SPEC §6 asks to return.
+#[derive(Debug, Clone)]
+pub struct SynergyOptimum {
+    pub cost: Cost,
+    pub status: Status,
+    pub iterations: u32,
+    /// Optimal Ψ (None unless solved).
+    pub value: Option<f64>,
+    /// f = E_s y (N), y, τ = Jᵀ f (N·mm), η = Sᵀ τ, and the motions δf = f implies (SPEC §4).
+    pub f: Option<Vec<f64>>,
+    pub y: Option<Vec<f64>>,
+    pub tau: Option<Vec<f64>>,
+    pub eta: Option<Vec<f64>>,
+    pub motions: Option<DerivedMotions>,
+}
+
+/// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N).
+pub fn optimal_grasp_force(m: &GraspMatrices, sub: &SynergySubspace, cones: &[ContactCone], cost: Cost, f_min: f64) -> SynergyOptimum {
+    let c = m.c();
+    let weight = match cost {
+        Cost::Force => Mat::identity(c, c),
+        Cost::Torque => m.j.transpose().to_owned(),
+        Cost::SynergyTorque => sub.s.transpose() * m.j.transpose(),
+    };
+    let problem = ForceProblem { cones: cones.to_vec(), f0: vec![0.0; c], basis: sub.e_s.clone(), f_min: Some(f_min), bounds: None, joints: None };
+    let sol = problem.solve(&Objective::Norm(weight));
+    let mut out = SynergyOptimum { cost, status: sol.status, iterations: sol.iterations, value: sol.objective, f: None, y: None, tau: None, eta: None, motions: None };
+    if let (Some(f), Some(y)) = (sol.f, sol.z) {
+        let fm = Mat::from_fn(c, 1, |i, _| f[i]);
+        let tau = m.j.transpose() * &fm;
+        let eta = sub.s.transpose() * &tau;
+        out.tau = Some((0..tau.nrows()).map(|i| tau[(i, 0)]).collect());
+        out.eta = Some((0..eta.nrows()).map(|i| eta[(i, 0)]).collect());
+        out.motions = Some(m.derived_motions(sub, &y));
+        out.f = Some(f);
+        out.y = Some(y);
+    }
+    out
+}
