@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use handsyn::hand::Hand;
-use handsyn::pipeline::{self, Pipeline, RunOptions};
+use handsyn::pipeline::{self, Pipeline, RunOptions, StageAction, StageKind};
 use handsyn::synth;
 
 /// Postural-synergy models of the human hand from data-glove recordings.
@@ -22,26 +22,100 @@ struct Cli {
     command: Command,
 }
 
+/// Which pipeline, on which dataset, writing where.
+#[derive(clap::Args)]
+struct Target {
+    /// Pipeline file (TOML).
+    #[arg(default_value = "pipelines/default.toml")]
+    pipeline: PathBuf,
+    /// Run on this dataset folder (with its dataset.toml) instead of the pipeline's.
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Write reports under this folder instead of the pipeline's (reports/).
+    #[arg(long)]
+    reports: Option<PathBuf>,
+}
+
+impl Target {
+    fn load(self) -> handsyn::Result<(Pipeline, RunOptions)> {
+        let p = Pipeline::load(&self.pipeline)?;
+        Ok((p, RunOptions { dataset: self.dataset, reports: self.reports, ..RunOptions::default() }))
+    }
+}
+
+fn parse_stage(p: &Pipeline, name: &str) -> handsyn::Result<StageKind> {
+    p.stages.iter().map(|s| s.kind).find(|k| k.name() == name).ok_or_else(|| handsyn::Error::Config {
+        path: p.path.clone(),
+        field: "stage".into(),
+        message: format!("--force {name}: no such stage in this pipeline (stages: {})", p.stages.iter().map(|s| s.kind.name()).collect::<Vec<_>>().join(" ")),
+    })
+}
+
+fn print_report(r: &pipeline::RunReport, dry: bool) {
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    let mut ran = 0;
+    for s in &r.stages {
+        match &s.action {
+            StageAction::Skipped => println!("{}: up to date, skipped", s.stage.name()),
+            StageAction::Ran(why) => {
+                ran += 1;
+                println!("{}: ran ({why})", s.stage.name());
+                for n in &s.notes {
+                    println!("  {n}");
+                }
+                for p in &s.written {
+                    println!("  wrote {}", p.display());
+                }
+            }
+            StageAction::Stale(why) => {
+                ran += 1;
+                println!("{}: {} ({why})", s.stage.name(), if dry { "would run" } else { "stale" });
+            }
+        }
+    }
+    if ran == 0 {
+        println!("{}: nothing to do, all {} stages up to date", r.dataset, r.stages.len());
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run a pipeline: ingest, PCA, grasp matrices; writes reports/<dataset>/*.parquet.
+    /// Run a pipeline make-style: only stages whose inputs, parameters or upstream outputs
+    /// changed rerun, in dependency order; says which it skipped and why.
     ///
     /// With no PIPELINE, runs pipelines/default.toml (the embedded santello-synthetic dataset),
-    /// from the project folder. Every report is computed before any is written, and each is
-    /// written to a temporary file and renamed into place: a failed run leaves no partial output.
+    /// from the project folder. Reports go to reports/<dataset>/ with a lock file
+    /// (handsyn.lock) recording each stage's fingerprint. Every output is written to a
+    /// temporary file and renamed into place; a run killed at any moment leaves outputs and lock
+    /// consistent, and the next run finishes the work.
     Run {
-        /// Pipeline file (TOML).
-        #[arg(default_value = "pipelines/default.toml")]
-        pipeline: PathBuf,
-        /// Run on this dataset folder (with its dataset.toml) instead of the pipeline's.
+        #[command(flatten)]
+        target: Target,
+        /// Rerun STAGE even if up to date (every stage when no STAGE is given).
+        #[arg(long, value_name = "STAGE", num_args = 0..=1, default_missing_value = "")]
+        force: Option<String>,
+        /// Say what would run and why; run and write nothing.
         #[arg(long)]
-        dataset: Option<PathBuf>,
-        /// Write reports under this folder instead of the pipeline's (reports/).
+        dry_run: bool,
+        /// If another run holds this dataset, wait for it instead of stopping.
         #[arg(long)]
-        reports: Option<PathBuf>,
+        wait: bool,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
+    },
+    /// List each stage as up to date or stale, with the reason (which input or parameter
+    /// changed). Runs nothing.
+    Status {
+        #[command(flatten)]
+        target: Target,
+    },
+    /// Print the stage graph: each stage's upstream stages, inputs, parameters and outputs.
+    Dag {
+        #[command(flatten)]
+        target: Target,
     },
     /// Analyse one grasp given explicitly (contacts, load, constraints, objective; no hand).
     ///
@@ -98,39 +172,37 @@ fn main() -> ExitCode {
 
 fn execute(command: Command) -> handsyn::Result<()> {
     match command {
-        Command::Run { pipeline, dataset, reports, quiet } => {
-            let p = Pipeline::load(&pipeline)?;
-            let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(0) };
+        Command::Run { target, force, dry_run, wait, quiet } => {
+            let (p, mut options) = target.load()?;
+            options.dry_run = dry_run;
+            options.wait = wait;
+            options.force = match force.as_deref() {
+                None => None,
+                Some("") => Some(vec![]),
+                Some(name) => Some(vec![parse_stage(&p, name)?]),
+            };
+            let bar = if quiet || dry_run { ProgressBar::hidden() } else { ProgressBar::new(0) };
             bar.set_style(
                 ProgressStyle::with_template("ingest {bar:30} {binary_bytes}/{binary_total_bytes} {binary_bytes_per_sec} eta {eta}")
                     .expect("valid template"),
             );
             bar.enable_steady_tick(Duration::from_millis(200));
-            let summary = pipeline::run(&p, &RunOptions { dataset, reports }, &mut |done, total| {
+            let report = pipeline::run(&p, &options, &mut |done, total| {
                 bar.set_length(total);
                 bar.set_position(done);
             });
             bar.finish_and_clear();
-            let summary = summary?;
-            for w in &summary.warnings {
-                eprintln!("warning: {w}");
-            }
-            println!(
-                "{}: {} rows, {} trials, {} objects",
-                summary.dataset, summary.n_rows, summary.n_trials, summary.n_objects
-            );
-            if let Some(pca) = &summary.pca {
-                let cum = pca.cumulative();
-                let show: Vec<String> = cum.iter().take(5).enumerate().map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c)).collect();
-                println!("PCA of {} postures; cumulative variance {}", pca.n_postures, show.join(", "));
-            }
-            if let Some(g) = &summary.grasps {
-                let fc_ready = g.iter().filter(|x| x.matrices.rank_g == 6).count();
-                println!("grasps of {} objects; rank G = 6 for {fc_ready}", g.len());
-            }
-            for path in &summary.written {
-                println!("wrote {}", path.display());
-            }
+            print_report(&report?, dry_run);
+            Ok(())
+        }
+        Command::Status { target } => {
+            let (p, options) = target.load()?;
+            print_report(&pipeline::status(&p, &options)?, false);
+            Ok(())
+        }
+        Command::Dag { target } => {
+            let (p, options) = target.load()?;
+            print!("{}", pipeline::dag(&p, &options)?);
             Ok(())
         }
         Command::Analyze { grasp, json } => {

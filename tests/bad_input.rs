@@ -39,7 +39,7 @@ impl Fixture {
             csv += &format!("{a},{t},{}.0,{rest}\n", i);
         }
         fs::write(dir.path().join("ds/rec.csv"), csv).unwrap();
-        fs::write(dir.path().join("p.toml"), "name = \"t\"\ndataset = \"ds\"\nreports = \"reports\"\nstages = [\"ingest\", \"pca\", \"grasps\"]\n").unwrap();
+        fs::write(dir.path().join("p.toml"), "name = \"t\"\ndataset = \"ds\"\nreports = \"reports\"\n[[stage]]\nname = \"ingest\"\n[[stage]]\nname = \"pca\"\n[[stage]]\nname = \"grasps\"\n").unwrap();
         Fixture { dir }
     }
 
@@ -83,8 +83,9 @@ impl Fixture {
         (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
     }
 
+    /// Files under reports/ but the run lock (`.handsyn.run`, an empty file the OS locks).
     fn reports_left(&self) -> Vec<PathBuf> {
-        common::files_below(&self.path("reports"))
+        common::files_below(&self.path("reports")).into_iter().filter(|p| !p.ends_with(".handsyn.run")).collect()
     }
 }
 
@@ -104,7 +105,7 @@ fn the_fixture_itself_runs() {
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     let names: Vec<String> = f.reports_left().iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    assert_eq!(names, ["grasps.parquet", "postures.parquet", "synergies.parquet", "variance.parquet"]);
+    assert_eq!(names, ["grasps.parquet", "handsyn.lock", "postures.parquet", "synergies.parquet", "variance.parquet"]);
 }
 
 #[test]
@@ -205,7 +206,7 @@ fn angle_outside_limits_is_a_warning_when_the_profile_says_so() {
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     assert!(err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; first at") && err.contains("rec.csv:9 (2.5)"), "{err}");
-    assert_eq!(f.reports_left().len(), 4);
+    assert_eq!(f.reports_left().len(), 5);
 }
 
 #[test]
@@ -253,7 +254,7 @@ fn unknown_posture_rule() {
 fn missing_recording_file() {
     let f = Fixture::new();
     f.edit("ds/dataset.toml", "rec.csv", "nope.csv");
-    fails_with(&f, &["nope.csv", "cannot open recording"]);
+    fails_with(&f, &["nope.csv", "No such file"]);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! `handsyn run` end to end on the embedded default dataset: reports exist, polars reads them
 //! back, their schemas match reports/README.md, their numbers match the library, and a second
-//! run writes the same bytes.
+//! run in another folder writes the same bytes (lock file included).
 
 mod common;
 
@@ -56,7 +56,7 @@ fn run_default(reports: &Path) {
     let out = common::handsyn(&common::root(), &["run", "--quiet", "--reports", reports.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("santello-synthetic: 285 rows, 285 trials, 57 objects"), "{stdout}");
+    assert!(stdout.contains("285 rows, 285 trials, 57 objects"), "{stdout}");
 }
 
 #[test]
@@ -121,8 +121,8 @@ fn second_run_writes_identical_bytes() {
     let b = tempfile::tempdir().unwrap();
     run_default(a.path());
     run_default(b.path());
-    let fa = common::files_below(a.path());
-    assert_eq!(fa.len(), 4);
+    let fa: Vec<_> = common::files_below(a.path()).into_iter().filter(|p| !p.ends_with(".handsyn.run")).collect();
+    assert_eq!(fa.len(), 5, "{fa:?}");
     for f in fa {
         let rel = f.strip_prefix(a.path()).unwrap();
         assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(b.path().join(rel)).unwrap(), "{}", rel.display());

@@ -79,6 +79,20 @@ pub struct Dataset {
     pub posture: PostureRule,
     /// Grasp layouts from `objects.toml` in the dataset folder (automatic rules without it).
     pub layouts: Layouts,
+    /// The files this dataset is made of, each with a stable label (its role and its path as
+    /// written in `dataset.toml`, relative to the dataset folder), for fingerprints.
+    pub files: DatasetFiles,
+}
+
+/// Labelled input files of a dataset: `(label, path)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetFiles {
+    pub config: (String, PathBuf),
+    pub hand: (String, PathBuf),
+    pub profile: (String, PathBuf),
+    pub recordings: Vec<(String, PathBuf)>,
+    /// `objects.toml`, when the dataset has one.
+    pub layouts: Option<(String, PathBuf)>,
 }
 
 impl Dataset {
@@ -122,6 +136,14 @@ impl Dataset {
         let profile = Profile::load(&profile_path, &hand)?;
         let units = file.units.unwrap_or(profile.units);
         let layouts = Layouts::load(&dir.join("objects.toml"))?;
+        let label = |role: &str, rel: &Path| format!("{role} {}", rel.display());
+        let files = DatasetFiles {
+            config: ("dataset.toml".into(), config_path.clone()),
+            hand: (label("hand", &file.hand), hand_path.clone()),
+            profile: (label("profile", &file.profile), profile_path.clone()),
+            recordings: file.recordings.iter().map(|r| (label("recording", r), join_normalized(&dir, r))).collect(),
+            layouts: layouts.path.clone().map(|p| ("objects.toml".to_string(), p)),
+        };
         Ok(Dataset {
             config_path,
             name: file.name,
@@ -136,6 +158,7 @@ impl Dataset {
             columns: file.columns.unwrap_or(KeyColumns { subject: None, object: None, trial: None, time: None }),
             posture: file.posture,
             layouts,
+            files,
             dir,
         })
     }

@@ -7,7 +7,7 @@ mod layouts;
 mod posture;
 mod profile;
 
-pub use config::{Dataset, KeyColumns, PostureRule};
+pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
 pub use layouts::{LayoutSpec, Layouts};
 pub use ingest::{ingest, Ingested, LimitWarning, Trial};
 pub use posture::window_mean;

@@ -18,7 +18,9 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-fn write_temp(out: &mut Output) -> Result<PathBuf> {
+/// Writes `out` to a temporary file beside its destination and returns that file's path;
+/// [`commit`] renames it into place, [`discard`] removes it.
+pub fn write_temp(out: &mut Output) -> Result<PathBuf> {
     let dir = out.path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
     let tmp = temp_path(&out.path);
@@ -41,25 +43,19 @@ fn write_temp(out: &mut Output) -> Result<PathBuf> {
     }
 }
 
-/// Writes every output to a temporary file beside its destination, then renames them all into
-/// place. If any write fails, every temporary file is removed and no destination is touched.
-pub fn write_all(outputs: &mut [Output]) -> Result<()> {
-    let mut temps = Vec::with_capacity(outputs.len());
-    for out in outputs.iter_mut() {
-        match write_temp(out) {
-            Ok(t) => temps.push(t),
-            Err(e) => {
-                temps.iter().for_each(|t| {
-                    let _ = std::fs::remove_file(t);
-                });
-                return Err(e);
-            }
-        }
-    }
-    for (tmp, out) in temps.iter().zip(outputs.iter()) {
-        std::fs::rename(tmp, &out.path).map_err(|e| Error::io(&out.path, "cannot rename into place", e))?;
+/// Renames each `(temporary, destination)` into place.
+pub fn commit(staged: &[(PathBuf, PathBuf)]) -> Result<()> {
+    for (tmp, dest) in staged {
+        std::fs::rename(tmp, dest).map_err(|e| Error::io(dest, "cannot rename into place", e))?;
     }
     Ok(())
+}
+
+/// Removes temporary files.
+pub fn discard(staged: &[(PathBuf, PathBuf)]) {
+    for (tmp, _) in staged {
+        let _ = std::fs::remove_file(tmp);
+    }
 }
 
 /// Reads a Parquet report back.

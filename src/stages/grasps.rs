@@ -4,7 +4,7 @@
 use polars::prelude::*;
 
 use super::joint_column;
-use crate::dataset::{Ingested, Layouts};
+use crate::dataset::Layouts;
 use crate::error::{Error, Result};
 use crate::grasp::{grasp_matrix, hand_jacobian, GraspMatrices, PlacedGrasp};
 use crate::hand::{Hand, HandPose};
@@ -27,16 +27,16 @@ pub struct ObjectGrasp {
 
 /// Places every object's layout on its mean posture and builds its matrices at
 /// (k_stru N/mm, k_ss N·mm/rad). Layouts naming objects the dataset lacks are an error.
-pub fn analyse(hand: &Hand, layouts: &Layouts, ing: &Ingested, k_stru: f64, k_ss: f64) -> Result<Vec<ObjectGrasp>> {
+pub fn analyse(hand: &Hand, layouts: &Layouts, object_means: &[(String, usize, Vec<f64>)], k_stru: f64, k_ss: f64) -> Result<Vec<ObjectGrasp>> {
     if let Some(path) = &layouts.path {
         for o in layouts.named_objects() {
-            if !ing.objects.iter().any(|x| x == o) {
+            if !object_means.iter().any(|x| x.0 == o) {
                 return Err(Error::config(path, format!("object.{o}"), format!("object `{o}` has no trials in the dataset")));
             }
         }
     }
-    let mut out = Vec::with_capacity(ing.objects.len());
-    for (object, _, posture) in ing.object_means() {
+    let mut out = Vec::with_capacity(object_means.len());
+    for (object, _, posture) in object_means.iter().cloned() {
         let pose = HandPose::new(hand, &posture);
         let placed = layouts.place(&object, &pose)?;
         let g = grasp_matrix(&placed.contacts, &placed.center);

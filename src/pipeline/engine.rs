@@ -1,0 +1,369 @@
+//! Make-style runs: fingerprints, staleness with reasons, the run lock, and stage execution.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use super::lock::{hash_file, hash_strings, LockFile, StageLock, LOCK_NAME};
+use super::{Pipeline, Stage, StageKind};
+use crate::dataset::{self, Dataset, LimitWarning, PostureRule};
+use crate::error::{Error, Result};
+use crate::report::{commit, discard, write_temp, Output};
+use crate::stages;
+use crate::stages::grasps::ObjectGrasp;
+use crate::synergy;
+
+/// Options of one run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Run on this dataset folder instead of the pipeline's.
+    pub dataset: Option<PathBuf>,
+    /// Write reports under this folder instead of the pipeline's.
+    pub reports: Option<PathBuf>,
+    /// Rerun these stages even when up to date (`Some(empty)`: every stage).
+    pub force: Option<Vec<StageKind>>,
+    /// Say what would run; run and write nothing.
+    pub dry_run: bool,
+    /// When another run holds the dataset, wait for it instead of stopping.
+    pub wait: bool,
+}
+
+/// What happened to a stage.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StageAction {
+    /// Up to date: skipped.
+    Skipped,
+    /// Ran, for this reason.
+    Ran(String),
+    /// Stale for this reason (status, dry run).
+    Stale(String),
+}
+
+#[derive(Debug, Clone)]
+pub struct StageReport {
+    pub stage: StageKind,
+    pub action: StageAction,
+    /// Lines for a person (counts, variance), when the stage ran.
+    pub notes: Vec<String>,
+    pub written: Vec<PathBuf>,
+}
+
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub dataset: String,
+    pub reports_dir: PathBuf,
+    pub stages: Vec<StageReport>,
+    pub warnings: Vec<LimitWarning>,
+}
+
+const TOOL: &str = concat!("handsyn ", env!("CARGO_PKG_VERSION"));
+
+struct Context {
+    ds: Dataset,
+    dir: PathBuf,
+}
+
+fn context(pipeline: &Pipeline, options: &RunOptions) -> Result<Context> {
+    let ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
+    let dir = options.reports.as_deref().unwrap_or(&pipeline.reports).join(&ds.name);
+    Ok(Context { ds, dir })
+}
+
+/// The labelled input files of a stage.
+fn input_files(stage: StageKind, ds: &Dataset) -> Vec<(String, PathBuf)> {
+    let f = &ds.files;
+    match stage {
+        StageKind::Ingest => {
+            let mut v = vec![f.config.clone(), f.hand.clone(), f.profile.clone()];
+            v.extend(f.recordings.iter().cloned());
+            v
+        }
+        StageKind::Pca => vec![],
+        StageKind::Grasps => {
+            let mut v = vec![f.hand.clone()];
+            v.extend(f.layouts.clone());
+            v
+        }
+    }
+}
+
+/// The record a stage would have if it ran now on the current inputs (outputs empty), or why
+/// it cannot be known (an upstream stage has not run).
+fn plan(stage: &Stage, ds: &Dataset, lock: &LockFile) -> Result<std::result::Result<StageLock, String>> {
+    let mut entry = StageLock { params: stage.params.clone(), ..StageLock::default() };
+    for (label, path) in input_files(stage.kind, ds) {
+        entry.inputs.insert(label, hash_file(&path)?);
+    }
+    for up in stage.kind.upstream() {
+        match lock.stage.get(up.name()) {
+            Some(u) => {
+                for (out, h) in &u.outputs {
+                    entry.upstream.insert(format!("{}:{out}", up.name()), h.clone());
+                }
+            }
+            None => return Ok(Err(format!("upstream stage {} has not run", up.name()))),
+        }
+    }
+    let mut parts: Vec<String> = vec![TOOL.into(), stage.kind.name().into()];
+    for (k, v) in entry.params.iter().chain(&entry.inputs).chain(&entry.upstream) {
+        parts.push(format!("{k}={v}"));
+    }
+    entry.fingerprint = hash_strings(parts.iter().map(String::as_str));
+    Ok(Ok(entry))
+}
+
+/// Why `stage` is stale against its lock record, or None when it is up to date.
+fn staleness(planned: &StageLock, locked: Option<&StageLock>, dir: &Path) -> Result<Option<String>> {
+    let Some(old) = locked else { return Ok(Some("never ran".into())) };
+    if old.fingerprint != planned.fingerprint {
+        let changed = |a: &BTreeMap<String, String>, b: &BTreeMap<String, String>, what: &str| -> Option<String> {
+            for (k, v) in a {
+                match b.get(k) {
+                    None => return Some(format!("{what} `{k}` is new")),
+                    Some(w) if w != v => return Some(format!("{what} `{k}` changed")),
+                    _ => {}
+                }
+            }
+            b.keys().find(|k| !a.contains_key(*k)).map(|k| format!("{what} `{k}` is gone"))
+        };
+        let reason = changed(&planned.inputs, &old.inputs, "input")
+            .or_else(|| changed(&planned.params, &old.params, "parameter"))
+            .or_else(|| changed(&planned.upstream, &old.upstream, "upstream output"))
+            .unwrap_or_else(|| "the tool version changed".into());
+        return Ok(Some(reason));
+    }
+    for (out, h) in &old.outputs {
+        let p = dir.join(out);
+        if !p.exists() {
+            return Ok(Some(format!("output {out} is missing")));
+        }
+        if &hash_file(&p)? != h {
+            return Ok(Some(format!("output {out} was modified")));
+        }
+    }
+    Ok(None)
+}
+
+/// Outputs a stage writes, computed from its inputs (read from disk: dataset files and the
+/// upstream stages' outputs).
+struct Computed {
+    outputs: Vec<(String, Output)>,
+    notes: Vec<String>,
+    warnings: Vec<LimitWarning>,
+}
+
+fn out_path(pipeline: &Pipeline, dir: &Path, kind: StageKind, key: &str) -> PathBuf {
+    dir.join(&pipeline.stage(kind).expect("stage configured").outputs[key])
+}
+
+/// Where an output can be read now: its staged temporary file if this run wrote it, else its
+/// place in the reports folder.
+fn readable(staged: &[(PathBuf, PathBuf)], dest: PathBuf) -> PathBuf {
+    staged.iter().find(|(_, d)| *d == dest).map(|(t, _)| t.clone()).unwrap_or(dest)
+}
+
+fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf, PathBuf)], progress: &mut dyn FnMut(u64, u64)) -> Result<Computed> {
+    let ds = &cx.ds;
+    let joints: Vec<String> = ds.hand.joint_names().iter().map(|s| s.to_string()).collect();
+    let path = |key: &str| out_path(pipeline, &cx.dir, stage.kind, key);
+    let rel = |key: &str| stage.outputs[key].display().to_string();
+    match stage.kind {
+        StageKind::Ingest => {
+            let total: u64 = ds.recordings.iter().filter_map(|p| std::fs::metadata(p).ok()).map(|m| m.len()).sum();
+            let ing = dataset::ingest(ds, &mut |done| progress(done, total))?;
+            let mut outputs = vec![(rel("postures"), Output { path: path("postures"), frame: stages::ingest::postures_table(&ing) })];
+            if let Some(s) = &ing.samples {
+                outputs.push((rel("samples"), Output { path: path("samples"), frame: stages::ingest::samples_table(s, &joints) }));
+            }
+            let notes = vec![format!("{} rows, {} trials, {} objects", ing.n_rows, ing.trials.len(), ing.objects.len())];
+            Ok(Computed { outputs, notes, warnings: ing.warnings })
+        }
+        StageKind::Pca | StageKind::Grasps => {
+            let postures = readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"));
+            let samples = matches!(ds.posture, PostureRule::EverySample).then(|| readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "samples")));
+            let set = stages::ingest::read_postures(&postures, samples.as_deref(), &joints)?;
+            if stage.kind == StageKind::Pca {
+                let p = synergy::pca(&set.pca_postures, joints.len())
+                    .map_err(|e| Error::data(format!("{}: stage pca", ds.config_path.display()), e.to_string()))?;
+                let cum = p.cumulative();
+                let show: Vec<String> = cum.iter().take(5).enumerate().map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c)).collect();
+                let notes = vec![format!("PCA of {} postures; cumulative variance {}", p.n_postures, show.join(", "))];
+                let outputs = vec![
+                    (rel("synergies"), Output { path: path("synergies"), frame: stages::pca::synergies_table(&p, &joints) }),
+                    (rel("variance"), Output { path: path("variance"), frame: stages::pca::variance_table(&p) }),
+                ];
+                Ok(Computed { outputs, notes, warnings: vec![] })
+            } else {
+                let g: Vec<ObjectGrasp> = stages::grasps::analyse(&ds.hand, &ds.layouts, &set.object_means, stage.stiffness.0, stage.stiffness.1)?;
+                let full = g.iter().filter(|x| x.matrices.rank_g == 6).count();
+                let notes = vec![format!("grasps of {} objects; rank G = 6 for {full}", g.len())];
+                let outputs = vec![(rel("grasps"), Output { path: path("grasps"), frame: stages::grasps::grasps_table(&g, &joints) })];
+                Ok(Computed { outputs, notes, warnings: vec![] })
+            }
+        }
+    }
+}
+
+/// Holds the dataset's run lock (an OS file lock, released if the process dies).
+struct RunLock {
+    _file: File,
+}
+
+fn acquire(dir: &Path, wait: bool) -> Result<RunLock> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
+    let path = dir.join(".handsyn.run");
+    let file = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| Error::io(&path, "cannot open run lock", e))?;
+    match file.try_lock() {
+        Ok(()) => Ok(RunLock { _file: file }),
+        Err(std::fs::TryLockError::WouldBlock) if wait => {
+            file.lock().map_err(|e| Error::io(&path, "cannot lock", e))?;
+            Ok(RunLock { _file: file })
+        }
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::data(
+            dir.display().to_string(),
+            "another handsyn run is working on this dataset; wait for it to finish (or pass --wait)",
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, "cannot lock", e)),
+    }
+}
+
+/// Removes temporary files a killed run left behind (`.NAME.tmp-PID`).
+fn remove_stale_temps(dir: &Path) {
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.contains(".tmp-") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+fn lock_of(mut lock: LockFile) -> LockFile {
+    if lock.tool != TOOL {
+        // a different tool version: every record is void
+        lock.stage.clear();
+        lock.tool = TOOL.into();
+    }
+    lock
+}
+
+/// Runs the stale stages of `pipeline` in dependency order (all of them under `force`), each
+/// computed from its inputs. Outputs are staged in temporary files and renamed into place only
+/// when every stage has succeeded, then recorded in the lock file: a failed run writes nothing.
+/// `progress(done, total)` reports ingest bytes.
+pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u64, u64)) -> Result<RunReport> {
+    let cx = context(pipeline, options)?;
+    let _guard = if options.dry_run { None } else { Some(acquire(&cx.dir, options.wait)?) };
+    if !options.dry_run {
+        remove_stale_temps(&cx.dir);
+    }
+    let lock_path = cx.dir.join(LOCK_NAME);
+    let mut lock = lock_of(LockFile::read(&lock_path));
+    let mut reports = Vec::new();
+    let mut warnings = Vec::new();
+    let mut stale_upstream: Vec<StageKind> = Vec::new();
+    let mut staged: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let mut first_new = 0;
+    for stage in &pipeline.stages {
+        let forced = options.force.as_ref().is_some_and(|f| f.is_empty() || f.contains(&stage.kind));
+        let planned = plan(stage, &cx.ds, &lock)?;
+        let reason = match (&planned, stage.kind.upstream().iter().find(|u| stale_upstream.contains(u))) {
+            (_, Some(up)) if options.dry_run => Some(format!("upstream stage {} would run", up.name())),
+            (Err(why), _) => Some(why.clone()),
+            (Ok(p), _) => match staleness(p, lock.stage.get(stage.kind.name()), &cx.dir)? {
+                Some(r) => Some(r),
+                None if forced => Some("forced".into()),
+                None => None,
+            },
+        };
+        let Some(reason) = reason else {
+            reports.push(StageReport { stage: stage.kind, action: StageAction::Skipped, notes: vec![], written: vec![] });
+            continue;
+        };
+        if options.dry_run {
+            stale_upstream.push(stage.kind);
+            reports.push(StageReport { stage: stage.kind, action: StageAction::Stale(reason), notes: vec![], written: vec![] });
+            continue;
+        }
+        let computed = match compute(stage, pipeline, &cx, &staged, progress) {
+            Ok(c) => c,
+            Err(e) => {
+                discard(&staged);
+                return Err(e);
+            }
+        };
+        // stage this stage's outputs; record their hashes for the stages downstream
+        let mut entry = plan(stage, &cx.ds, &lock)?.map_err(|why| Error::data(stage.kind.name(), why))?;
+        for (rel, mut o) in computed.outputs {
+            let tmp = match write_temp(&mut o) {
+                Ok(t) => t,
+                Err(e) => {
+                    discard(&staged);
+                    return Err(e);
+                }
+            };
+            entry.outputs.insert(rel, hash_file(&tmp)?);
+            staged.push((tmp, o.path));
+        }
+        lock.stage.insert(stage.kind.name().to_string(), entry);
+        warnings.extend(computed.warnings);
+        let written = staged[first_new..].iter().map(|(_, d)| d.clone()).collect();
+        first_new = staged.len();
+        reports.push(StageReport { stage: stage.kind, action: StageAction::Ran(reason), notes: computed.notes, written });
+    }
+    // every stage succeeded: outputs into place, then the lock (a kill in between only makes
+    // the next run redo the work, with the same bytes)
+    if !staged.is_empty() {
+        if let Err(e) = commit(&staged) {
+            discard(&staged);
+            return Err(e);
+        }
+        lock.write(&lock_path)?;
+    }
+    Ok(RunReport { dataset: cx.ds.name.clone(), reports_dir: cx.dir, stages: reports, warnings })
+}
+
+/// Every stage with whether it is up to date and, if not, why; runs and writes nothing.
+pub fn status(pipeline: &Pipeline, options: &RunOptions) -> Result<RunReport> {
+    run(pipeline, &RunOptions { dry_run: true, force: None, ..options.clone() }, &mut |_, _| {})
+}
+
+/// The stage graph, for a person: each stage with its inputs, parameters and outputs.
+pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
+    use std::fmt::Write;
+    let cx = context(pipeline, options)?;
+    let mut s = String::new();
+    writeln!(s, "pipeline {} on dataset {} → {}", pipeline.name, cx.ds.name, cx.dir.display()).unwrap();
+    for stage in &pipeline.stages {
+        let ups: Vec<&str> = stage.kind.upstream().iter().map(|u| u.name()).collect();
+        writeln!(s, "{}{}", stage.kind.name(), if ups.is_empty() { String::new() } else { format!("  ← {}", ups.join(", ")) }).unwrap();
+        for (label, _) in input_files(stage.kind, &cx.ds) {
+            writeln!(s, "    in:    {label}").unwrap();
+        }
+        for (k, v) in &stage.params {
+            writeln!(s, "    param: {k} = {v}").unwrap();
+        }
+        for (k, v) in &stage.outputs {
+            writeln!(s, "    out:   {k} = {}", v.display()).unwrap();
+        }
+    }
+    Ok(s)
+}
+
+/// Ingests `dataset` and analyses its grasps at (k_stru, k_ss), writing nothing; for
+/// `handsyn inspect`. With `object`, only that object (an error if the dataset lacks it).
+pub fn inspect(dataset: &Path, object: Option<&str>, k_stru: f64, k_ss: f64) -> Result<(Vec<String>, Vec<ObjectGrasp>)> {
+    let ds = Dataset::load(dataset)?;
+    let ing = dataset::ingest(&ds, &mut |_| {})?;
+    if let Some(o) = object {
+        if !ing.objects.iter().any(|x| x == o) {
+            return Err(Error::data(ds.config_path.display().to_string(), format!("no object `{o}` (objects: {})", ing.objects.join(" "))));
+        }
+    }
+    let mut g = stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), k_stru, k_ss)?;
+    if let Some(o) = object {
+        g.retain(|x| x.object == o);
+    }
+    Ok((ing.joint_names, g))
+}
