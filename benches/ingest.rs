@@ -65,7 +65,7 @@ fn main() {
     let base = Dataset::load(dir.path()).unwrap();
     let rss_before = peak_rss_mib();
     println!("peak RSS before ingest: {rss_before:.1} MiB");
-    for rule in [PostureRule::LastSample, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample] {
+    for rule in [PostureRule::LastSample {}, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample {}] {
         let mut ds = base.clone();
         ds.posture = rule;
         let t = Instant::now();
@@ -81,7 +81,7 @@ fn main() {
             bytes as f64 / 1048576.0 / s,
             peak_rss_mib()
         );
-        if rule != PostureRule::EverySample {
+        if rule != (PostureRule::EverySample {}) {
             // bounded: far below the file's size
             assert!(peak_rss_mib() - rss_before < 64.0, "ingest memory grew by {:.1} MiB", peak_rss_mib() - rss_before);
         }

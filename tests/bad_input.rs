@@ -363,3 +363,11 @@ fn hand_base_rotation_that_is_not_a_rotation() {
     f.edit("paradigmatic.toml", "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]", "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.1, 0.0], [0.0, 0.0, 1.0]]");
     fails_with(&f, &["paradigmatic.toml", "finger[0].base_rotation", "is not a rotation"]);
 }
+
+#[test]
+fn unknown_key_in_posture_table() {
+    // a key meant for the top level but written after [posture] lands in that table
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"last-sample\"\nobjects = [\"match\"]");
+    fails_with(&f, &["ds/dataset.toml", "unknown field `objects`"]);
+}

@@ -89,7 +89,7 @@ fn ingests_all_trials_with_each_posture_rule() {
     let reference = read_by_hand();
     assert_eq!(reference.len(), 140);
 
-    let last = ingest(&load(PostureRule::LastSample), &mut |_| {}).unwrap();
+    let last = ingest(&load(PostureRule::LastSample {}), &mut |_| {}).unwrap();
     assert_eq!(last.n_rows, 165_174);
     assert_eq!(last.trials.len(), 140);
     assert_eq!(last.objects, ["scissors", "zip_tie", "screwdriver", "harness_tied", "harness_untied"]);
@@ -138,10 +138,10 @@ fn ingests_all_trials_with_each_posture_rule() {
 
 #[test]
 fn explained_variance_equals_svd_of_centred_matrix() {
-    for rule in [PostureRule::LastSample, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample] {
+    for rule in [PostureRule::LastSample {}, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample {}] {
         let ing = ingest(&load(rule), &mut |_| {}).unwrap();
         let x = ing.pca_postures();
-        let expected_rows = if rule == PostureRule::EverySample { 165_174 } else { 140 };
+        let expected_rows = if rule == (PostureRule::EverySample {}) { 165_174 } else { 140 };
         assert_eq!(x.len(), expected_rows * 15);
         let p = pca(&x, 15).unwrap();
         let svd = common::svd_explained(&x, 15);

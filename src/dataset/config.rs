@@ -13,13 +13,14 @@ use crate::paths::join_normalized;
 #[serde(tag = "rule", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum PostureRule {
     /// The trial's last sample (in file order; time, if present, must not decrease).
-    LastSample,
+    // (struct variants, so that unknown keys in `[posture]` are rejected)
+    LastSample {},
     /// Time-weighted mean over the final `window_s` seconds of the trial
     /// (see [`super::window_mean`]). Needs a time column.
     FinalWindow { window_s: f64 },
     /// Every sample is a posture (time-series PCA); each sample weighs the same. The trial's own
     /// posture, used for the per-object mean, is its last sample.
-    EverySample,
+    EverySample {},
 }
 
 /// Names of the key columns in the recordings. `subject` and `time` may be absent from the file

@@ -127,7 +127,7 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
     let mut trial_file: Vec<usize> = Vec::new();
     let mut accs: Vec<TrialAccumulator> = Vec::new();
     let mut object_order: Vec<String> = Vec::new();
-    let mut samples: Option<Vec<f64>> = matches!(rule, PostureRule::EverySample).then(Vec::new);
+    let mut samples: Option<Vec<f64>> = matches!(rule, PostureRule::EverySample {}).then(Vec::new);
     let mut warnings: Vec<Option<LimitWarning>> = vec![None; n];
     let mut n_rows = 0u64;
     let mut bytes_before = 0u64;

@@ -61,7 +61,7 @@ impl TrialAccumulator {
     pub fn new(rule: PostureRule, n_joints: usize) -> Self {
         let window_s = match rule {
             PostureRule::FinalWindow { window_s } => Some(window_s),
-            PostureRule::LastSample | PostureRule::EverySample => None,
+            PostureRule::LastSample {} | PostureRule::EverySample {} => None,
         };
         TrialAccumulator {
             n_joints,

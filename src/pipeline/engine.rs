@@ -180,7 +180,7 @@ fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf,
         }
         StageKind::Pca | StageKind::Grasps => {
             let postures = readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"));
-            let samples = matches!(ds.posture, PostureRule::EverySample).then(|| readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "samples")));
+            let samples = matches!(ds.posture, PostureRule::EverySample {}).then(|| readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "samples")));
             let set = stages::ingest::read_postures(&postures, samples.as_deref(), &joints)?;
             if stage.kind == StageKind::Pca {
                 let p = synergy::pca(&set.pca_postures, joints.len())

@@ -1,0 +1,316 @@
+//! Make-style runs: exactly the stale stages rerun, for the right reasons; a killed run leaves
+//! outputs and lock consistent and the next run ends with the same bytes; concurrent runs on
+//! one dataset do not corrupt it; outputs cannot escape the reports folder.
+
+mod common;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+/// A throw-away project: datasets/{hands,profiles,santello-synthetic} and pipelines/default.toml.
+struct Project {
+    dir: tempfile::TempDir,
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+impl Project {
+    fn new() -> Project {
+        let dir = tempfile::tempdir().unwrap();
+        let root = common::root();
+        for d in ["hands", "profiles", "santello-synthetic"] {
+            copy_dir(&root.join("datasets").join(d), &dir.path().join("datasets").join(d));
+        }
+        fs::create_dir_all(dir.path().join("pipelines")).unwrap();
+        fs::copy(root.join("pipelines/default.toml"), dir.path().join("pipelines/default.toml")).unwrap();
+        Project { dir }
+    }
+    fn path(&self, rel: &str) -> PathBuf {
+        self.dir.path().join(rel)
+    }
+    fn handsyn(&self, args: &[&str]) -> (bool, String, String) {
+        let out = common::handsyn(self.dir.path(), args);
+        (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+    fn run(&self, extra: &[&str]) -> String {
+        let mut args = vec!["run", "--quiet"];
+        args.extend(extra);
+        let (ok, out, err) = self.handsyn(&args);
+        assert!(ok, "run failed: {err}\n{out}");
+        out
+    }
+    fn edit(&self, rel: &str, from: &str, to: &str) {
+        let p = self.path(rel);
+        let s = fs::read_to_string(&p).unwrap();
+        assert!(s.contains(from), "{rel} lacks {from:?}");
+        fs::write(&p, s.replacen(from, to, 1)).unwrap();
+    }
+    fn reports(&self) -> PathBuf {
+        self.path("reports/santello-synthetic")
+    }
+    /// Bytes of every report file (lock included), by name.
+    fn snapshot(&self) -> Vec<(String, Vec<u8>)> {
+        let mut v: Vec<(String, Vec<u8>)> = common::files_below(&self.reports())
+            .into_iter()
+            .filter(|p| !p.ends_with(".handsyn.run"))
+            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), fs::read(&p).unwrap()))
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+fn ran(out: &str, stage: &str) -> bool {
+    out.lines().any(|l| l.starts_with(&format!("{stage}: ran")))
+}
+fn skipped(out: &str, stage: &str) -> bool {
+    out.lines().any(|l| l == format!("{stage}: up to date, skipped"))
+}
+
+#[test]
+fn second_run_does_nothing_and_says_so() {
+    let p = Project::new();
+    let first = p.run(&[]);
+    assert!(["ingest", "pca", "grasps"].iter().all(|s| ran(&first, s)), "{first}");
+    let before = p.snapshot();
+    let second = p.run(&[]);
+    assert!(second.contains("santello-synthetic: nothing to do, all 3 stages up to date"), "{second}");
+    assert_eq!(p.snapshot(), before);
+}
+
+#[test]
+fn touching_a_file_without_changing_it_reruns_nothing() {
+    let p = Project::new();
+    p.run(&[]);
+    std::thread::sleep(Duration::from_millis(20));
+    for f in ["datasets/santello-synthetic/recordings.csv", "datasets/santello-synthetic/objects.toml", "datasets/hands/paradigmatic.toml"] {
+        let bytes = fs::read(p.path(f)).unwrap();
+        fs::write(p.path(f), bytes).unwrap();
+    }
+    let out = p.run(&[]);
+    assert!(out.contains("nothing to do"), "{out}");
+}
+
+#[test]
+fn changing_mu_reruns_grasps_only() {
+    let p = Project::new();
+    p.run(&[]);
+    p.edit("datasets/santello-synthetic/objects.toml", "mu = 1.5", "mu = 1.2");
+    let status = p.handsyn(&["status"]).1;
+    assert!(status.contains("grasps: stale (input `objects.toml` changed)"), "{status}");
+    let out = p.run(&[]);
+    assert!(skipped(&out, "ingest") && skipped(&out, "pca"), "{out}");
+    assert!(out.contains("grasps: ran (input `objects.toml` changed)"), "{out}");
+}
+
+#[test]
+fn changing_one_recording_reruns_everything_downstream_of_ingest() {
+    let p = Project::new();
+    p.run(&[]);
+    p.edit("datasets/santello-synthetic/recordings.csv", "cherry,3,-0.", "cherry,3,-0.5");
+    let out = p.run(&[]);
+    assert!(out.contains("ingest: ran (input `recording recordings.csv` changed)"), "{out}");
+    assert!(out.contains("pca: ran (upstream output `ingest:postures.parquet` changed)"), "{out}");
+    assert!(out.contains("grasps: ran (upstream output `ingest:postures.parquet` changed)"), "{out}");
+}
+
+#[test]
+fn changing_only_one_layout_reruns_grasps_and_what_follows() {
+    let p = Project::new();
+    p.run(&[]);
+    p.edit("datasets/santello-synthetic/objects.toml", "[object.cherry]  # precision grasp, 20 mm\ncontacts = [", "[object.cherry]  # precision grasp, 20 mm\ncontacts = [\"ring.distal\", ");
+    let out = p.run(&[]);
+    assert!(skipped(&out, "ingest") && skipped(&out, "pca") && ran(&out, "grasps"), "{out}");
+}
+
+#[test]
+fn status_and_dry_run_run_nothing() {
+    let p = Project::new();
+    let (_, out, _) = p.handsyn(&["status"]);
+    assert!(out.contains("ingest: stale (never ran)"), "{out}");
+    assert!(!p.reports().join("postures.parquet").exists());
+    p.run(&[]);
+    p.edit("pipelines/default.toml", "k_ss = 100.0", "k_ss = 50.0");
+    let before = p.snapshot();
+    let (ok, out, err) = p.handsyn(&["run", "--dry-run"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("grasps: would run (parameter `k_ss` changed)") && skipped(&out, "pca"), "{out}");
+    let (_, st, _) = p.handsyn(&["status"]);
+    assert!(st.contains("grasps: stale (parameter `k_ss` changed)"), "{st}");
+    assert_eq!(p.snapshot(), before, "status / dry run wrote something");
+    let out = p.run(&[]);
+    assert!(out.contains("grasps: ran (parameter `k_ss` changed)"), "{out}");
+}
+
+#[test]
+fn force_reruns_a_stage_and_only_what_its_new_outputs_change() {
+    let p = Project::new();
+    p.run(&[]);
+    let before = p.snapshot();
+    let out = p.run(&["--force", "pca"]);
+    assert!(out.contains("pca: ran (forced)") && skipped(&out, "ingest") && skipped(&out, "grasps"), "{out}");
+    let out = p.run(&["--force"]);
+    assert!(["ingest", "pca", "grasps"].iter().all(|s| out.contains(&format!("{s}: ran (forced)"))), "{out}");
+    assert_eq!(p.snapshot(), before, "a forced rerun on the same inputs writes the same bytes");
+    let (ok, _, err) = p.handsyn(&["run", "--force", "sweep"]);
+    assert!(!ok && err.contains("--force sweep: no such stage"), "{err}");
+}
+
+#[test]
+fn a_modified_or_missing_output_is_rebuilt() {
+    let p = Project::new();
+    p.run(&[]);
+    fs::remove_file(p.reports().join("variance.parquet")).unwrap();
+    let out = p.run(&[]);
+    assert!(out.contains("pca: ran (output variance.parquet is missing)"), "{out}");
+    fs::write(p.reports().join("grasps.parquet"), b"garbage").unwrap();
+    let out = p.run(&[]);
+    assert!(out.contains("grasps: ran (output grasps.parquet was modified)"), "{out}");
+}
+
+#[test]
+fn dag_shows_stages_inputs_and_outputs() {
+    let p = Project::new();
+    let (ok, out, _) = p.handsyn(&["dag"]);
+    assert!(ok);
+    for line in ["pca  ← ingest", "grasps  ← ingest", "    in:    recording recordings.csv", "    param: k_stru = 1.0", "    out:   grasps = grasps.parquet"] {
+        assert!(out.contains(line), "dag lacks {line:?}:\n{out}");
+    }
+}
+
+#[test]
+fn outputs_outside_the_reports_folder_are_rejected_before_anything_runs() {
+    for bad in ["../escape.parquet", "/tmp/abs.parquet", "a/../../b.parquet"] {
+        let p = Project::new();
+        p.edit("pipelines/default.toml", "k_ss = 100.0     # N·mm/rad, nominal", &format!("k_ss = 100.0\noutputs = {{ grasps = \"{bad}\" }}"));
+        let (ok, _, err) = p.handsyn(&["run"]);
+        assert!(!ok && err.contains("stage[2].outputs.grasps") && err.contains("is outside the reports folder"), "{bad}: {err}");
+        assert!(!p.path("reports").exists(), "something ran for {bad}");
+    }
+}
+
+#[test]
+fn the_same_pipeline_runs_on_another_dataset() {
+    let p = Project::new();
+    copy_dir(&p.path("datasets/santello-synthetic"), &p.path("datasets/other"));
+    p.edit("datasets/other/dataset.toml", "name = \"santello-synthetic\"", "name = \"other\"");
+    let out = p.run(&["--dataset", "datasets/other"]);
+    assert!(ran(&out, "grasps"), "{out}");
+    assert!(p.path("reports/other/grasps.parquet").exists());
+    assert!(!p.reports().exists());
+}
+
+/// A larger dataset (57 objects × 5 trials × 1,400 samples, with time) so runs take a while.
+fn big_project() -> Project {
+    let p = Project::new();
+    let src = fs::read_to_string(p.path("datasets/santello-synthetic/recordings.csv")).unwrap();
+    let mut lines = src.lines();
+    let header = lines.next().unwrap().replacen("object,trial,", "object,trial,time_s,", 1);
+    let mut csv = String::with_capacity(60 << 20);
+    csv.push_str(&header);
+    csv.push('\n');
+    for l in lines {
+        let (a, rest) = l.split_once(',').unwrap();
+        let (t, q) = rest.split_once(',').unwrap();
+        for k in 0..1400 {
+            csv.push_str(&format!("{a},{t},{:.3},{q}\n", k as f64 * 0.01));
+        }
+    }
+    fs::write(p.path("datasets/santello-synthetic/recordings.csv"), csv).unwrap();
+    p.edit("datasets/santello-synthetic/dataset.toml", "rule = \"last-sample\"", "rule = \"final-window\"\nwindow_s = 0.5");
+    p
+}
+
+fn spawn_run(p: &Project, extra: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_handsyn"))
+        .args(["run", "--quiet"])
+        .args(extra)
+        .current_dir(p.dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The lock lists only outputs that exist with the recorded hash.
+fn assert_consistent(p: &Project) {
+    let lock = p.reports().join("handsyn.lock");
+    if !lock.exists() {
+        return;
+    }
+    let text = fs::read_to_string(&lock).unwrap();
+    let v: toml::Value = toml::from_str(&text).expect("lock parses");
+    for (_, st) in v["stage"].as_table().unwrap() {
+        for (out, h) in st["outputs"].as_table().unwrap() {
+            let bytes = fs::read(p.reports().join(out)).unwrap_or_else(|_| panic!("lock lists missing output {out}"));
+            use sha2::Digest;
+            let got: String = sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+            assert_eq!(got, h.as_str().unwrap(), "{out} differs from its lock record");
+        }
+    }
+}
+
+#[test]
+fn a_killed_run_leaves_things_consistent_and_the_next_run_finishes_identically() {
+    let reference = big_project();
+    reference.run(&[]);
+    let expected = reference.snapshot();
+
+    let p = big_project();
+    let mut interrupted = 0;
+    for delay_ms in [30u64, 150, 400, 900, 1600] {
+        let mut child = spawn_run(&p, &["--force"]);
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        if child.try_wait().unwrap().is_none() {
+            interrupted += 1;
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        assert_consistent(&p);
+    }
+    assert!(interrupted >= 3, "only {interrupted} kills landed mid-run: make the dataset bigger");
+    p.run(&[]);
+    assert_consistent(&p);
+    assert_eq!(p.snapshot(), expected, "after kills, outputs and lock differ from an uninterrupted run");
+    let temps: Vec<_> = common::files_below(&p.reports()).into_iter().filter(|f| f.to_string_lossy().contains(".tmp-")).collect();
+    assert!(temps.is_empty(), "temporary files left: {temps:?}");
+}
+
+#[test]
+fn a_concurrent_run_stops_with_a_clear_message_or_waits() {
+    let p = big_project();
+    let mut first = spawn_run(&p, &[]);
+    // wait until the first run holds the lock (its run-lock file exists and ingest is under way)
+    let lockfile = p.reports().join(".handsyn.run");
+    for _ in 0..200 {
+        if lockfile.exists() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(50));
+    let (ok, _, err) = p.handsyn(&["run", "--quiet"]);
+    let first_status = first.wait().unwrap();
+    assert!(first_status.success());
+    assert!(!ok, "a second run went ahead while the first held the dataset");
+    assert!(err.contains("another handsyn run is working on this dataset"), "{err}");
+    // with --wait, a second run waits for the first and then finds nothing to do
+    let mut first = spawn_run(&p, &["--force"]);
+    std::thread::sleep(Duration::from_millis(100));
+    let second = p.run(&["--wait"]);
+    assert!(first.wait().unwrap().success());
+    assert!(second.contains("nothing to do"), "{second}");
+    assert_consistent(&p);
+}
