@@ -67,8 +67,19 @@ fn default_run_writes_documented_reports_that_read_back() {
     let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
     let joints = ds.hand.joint_names();
     let docs = documented(&joints);
-    assert_eq!(docs.keys().collect::<Vec<_>>(), ["grasps.parquet", "postures.parquet", "synergies.parquet", "variance.parquet"]);
-    for (file, cols) in &docs {
+    assert_eq!(
+        docs.keys().collect::<Vec<_>>(),
+        ["grasps.parquet", "handsyn.lock", "postures.parquet", "samples.parquet", "synergies.parquet", "variance.parquet"]
+    );
+    // every Parquet file written is documented
+    for f in common::files_below(&dir) {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        if name.ends_with(".parquet") {
+            assert!(docs.contains_key(&name), "{name} is not documented in reports/README.md");
+        }
+    }
+    // (samples.parquet appears under the every-sample rule only; see the check below)
+    for (file, cols) in docs.iter().filter(|(f, _)| f.ends_with(".parquet") && f.as_str() != "samples.parquet") {
         let df = read_parquet(&dir.join(file)).unwrap();
         let actual: Vec<(String, String)> = df.schema().iter().map(|(n, t)| (n.to_string(), type_name(t))).collect();
         assert_eq!(&actual, cols, "{file}: schema differs from reports/README.md");
@@ -153,4 +164,34 @@ fn default_run_has_the_papers_counts_for_cherry_and_ashtray() {
     assert_eq!(seen.len(), 57);
     let status = df.column("status").unwrap().str().unwrap();
     assert!((0..df.height()).all(|i| status.get(i) == Some("ok")));
+}
+
+#[test]
+fn every_sample_rule_writes_documented_samples() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = common::root();
+    let ds = tmp.path().join("ds");
+    std::fs::create_dir_all(&ds).unwrap();
+    // the default dataset's recordings, as a time series of one sample per trial
+    std::fs::copy(root.join("datasets/santello-synthetic/recordings.csv"), ds.join("recordings.csv")).unwrap();
+    std::fs::write(
+        ds.join("dataset.toml"),
+        format!(
+            "name = \"series\"\nhand = {:?}\nprofile = {:?}\nrecordings = [\"recordings.csv\"]\n[posture]\nrule = \"every-sample\"\n",
+            root.join("datasets/hands/paradigmatic.toml"),
+            root.join("datasets/profiles/model-15.toml")
+        ),
+    )
+    .unwrap();
+    let out = common::handsyn(&root, &["run", "--quiet", "--dataset", ds.to_str().unwrap(), "--reports", tmp.path().to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let df = read_parquet(&tmp.path().join("series/samples.parquet")).unwrap();
+    let hand = handsyn::hand::Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
+    let docs = documented(&hand.joint_names());
+    let actual: Vec<(String, String)> = df.schema().iter().map(|(n, t)| (n.to_string(), type_name(t))).collect();
+    assert_eq!(&actual, &docs["samples.parquet"]);
+    assert_eq!(df.height(), 285);
+    // PCA ran on the samples: the same numbers as on the trials, one sample each
+    let var = read_parquet(&tmp.path().join("series/variance.parquet")).unwrap();
+    assert_eq!(var.column("n_postures").unwrap().u64().unwrap().get(0), Some(285));
 }
