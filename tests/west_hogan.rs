@@ -150,3 +150,25 @@ fn explained_variance_equals_svd_of_centred_matrix() {
         }
     }
 }
+
+#[test]
+fn a_dataset_without_objects_toml_runs_on_the_automatic_layout() {
+    let ds = load(PostureRule::FinalWindow { window_s: 0.5 });
+    assert!(ds.layouts.path.is_none(), "west-hogan-r2g has no objects.toml");
+    let ing = ingest(&ds, &mut |_| {}).unwrap();
+    let grasps = handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+    assert_eq!(grasps.len(), 5);
+    for g in &grasps {
+        // centre = mean of the five fingertips; contacts = the fingertips, PCWF
+        assert_eq!(g.limb_names, ["thumb.distal", "index.distal", "middle.distal", "ring.distal", "little.distal"]);
+        let pose = handsyn::hand::HandPose::new(&ds.hand, &g.posture);
+        let tips = pose.fingertips();
+        let centroid = tips.iter().fold(nalgebra::Vector3::zeros(), |a, t| a + t) / 5.0;
+        assert!((centroid - g.placed.center).norm() < 1e-12);
+        let m = &g.matrices;
+        assert_eq!((m.rank_g, m.c(), m.h()), (6, 15, 9), "{}", g.object);
+        assert_eq!(m.h(), m.e + m.p(), "{}", g.object);
+        // the glove's thumb zero differs from the model's: the posture is flagged, not rejected
+        assert!(g.status.contains("posture outside the hand's limits"), "{}: {}", g.object, g.status);
+    }
+}
