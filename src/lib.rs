@@ -24,6 +24,7 @@ pub mod pipeline;
 pub mod report;
 pub mod stages;
 pub mod synergy;
+pub mod sweep;
 pub mod synth;
 
 pub use error::{Error, Result};

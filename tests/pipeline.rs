@@ -83,10 +83,10 @@ fn skipped(out: &str, stage: &str) -> bool {
 fn second_run_does_nothing_and_says_so() {
     let p = Project::new();
     let first = p.run(&[]);
-    assert!(["ingest", "pca", "grasps"].iter().all(|s| ran(&first, s)), "{first}");
+    assert!(["ingest", "pca", "grasps", "sweep"].iter().all(|s| ran(&first, s)), "{first}");
     let before = p.snapshot();
     let second = p.run(&[]);
-    assert!(second.contains("santello-synthetic: nothing to do, all 3 stages up to date"), "{second}");
+    assert!(second.contains("santello-synthetic: nothing to do, all 4 stages up to date"), "{second}");
     assert_eq!(p.snapshot(), before);
 }
 
@@ -113,6 +113,7 @@ fn changing_mu_reruns_grasps_only() {
     let out = p.run(&[]);
     assert!(skipped(&out, "ingest") && skipped(&out, "pca"), "{out}");
     assert!(out.contains("grasps: ran (input `objects.toml` changed)"), "{out}");
+    assert!(out.contains("sweep: ran (input `objects.toml` changed)"), "{out}");
 }
 
 #[test]
@@ -132,7 +133,7 @@ fn changing_only_one_layout_reruns_grasps_and_what_follows() {
     p.run(&[]);
     p.edit("datasets/santello-synthetic/objects.toml", "[object.cherry]  # precision grasp, 20 mm\ncontacts = [", "[object.cherry]  # precision grasp, 20 mm\ncontacts = [\"ring.distal\", ");
     let out = p.run(&[]);
-    assert!(skipped(&out, "ingest") && skipped(&out, "pca") && ran(&out, "grasps"), "{out}");
+    assert!(skipped(&out, "ingest") && skipped(&out, "pca") && ran(&out, "grasps") && ran(&out, "sweep"), "{out}");
 }
 
 #[test]
@@ -160,12 +161,12 @@ fn force_reruns_a_stage_and_only_what_its_new_outputs_change() {
     p.run(&[]);
     let before = p.snapshot();
     let out = p.run(&["--force", "pca"]);
-    assert!(out.contains("pca: ran (forced)") && skipped(&out, "ingest") && skipped(&out, "grasps"), "{out}");
+    assert!(out.contains("pca: ran (forced)") && skipped(&out, "ingest") && skipped(&out, "grasps") && skipped(&out, "sweep"), "{out}");
     let out = p.run(&["--force"]);
-    assert!(["ingest", "pca", "grasps"].iter().all(|s| out.contains(&format!("{s}: ran (forced)"))), "{out}");
+    assert!(["ingest", "pca", "grasps", "sweep"].iter().all(|s| out.contains(&format!("{s}: ran (forced)"))), "{out}");
     assert_eq!(p.snapshot(), before, "a forced rerun on the same inputs writes the same bytes");
-    let (ok, _, err) = p.handsyn(&["run", "--force", "sweep"]);
-    assert!(!ok && err.contains("--force sweep: no such stage"), "{err}");
+    let (ok, _, err) = p.handsyn(&["run", "--force", "report"]);
+    assert!(!ok && err.contains("--force report: no such stage"), "{err}");
 }
 
 #[test]

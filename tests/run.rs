@@ -47,6 +47,7 @@ fn type_name(dt: &DataType) -> String {
         DataType::Float64 => "f64",
         DataType::UInt32 => "u32",
         DataType::UInt64 => "u64",
+        DataType::Boolean => "bool",
         other => panic!("undocumented type {other:?}"),
     }
     .to_string()
@@ -69,7 +70,16 @@ fn default_run_writes_documented_reports_that_read_back() {
     let docs = documented(&joints);
     assert_eq!(
         docs.keys().collect::<Vec<_>>(),
-        ["grasps.parquet", "handsyn.lock", "postures.parquet", "samples.parquet", "synergies.parquet", "variance.parquet"]
+        [
+            "grasps.parquet",
+            "handsyn.lock",
+            "postures.parquet",
+            "samples.parquet",
+            "subsets.parquet",
+            "summary.parquet",
+            "synergies.parquet",
+            "variance.parquet"
+        ]
     );
     // every Parquet file written is documented
     for f in common::files_below(&dir) {
@@ -133,7 +143,7 @@ fn second_run_writes_identical_bytes() {
     run_default(a.path());
     run_default(b.path());
     let fa: Vec<_> = common::files_below(a.path()).into_iter().filter(|p| !p.ends_with(".handsyn.run")).collect();
-    assert_eq!(fa.len(), 5, "{fa:?}");
+    assert_eq!(fa.len(), 7, "{fa:?}");
     for f in fa {
         let rel = f.strip_prefix(a.path()).unwrap();
         assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(b.path().join(rel)).unwrap(), "{}", rel.display());

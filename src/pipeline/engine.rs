@@ -79,6 +79,11 @@ fn input_files(stage: StageKind, ds: &Dataset) -> Vec<(String, PathBuf)> {
             v
         }
         StageKind::Pca => vec![],
+        StageKind::Sweep => {
+            let mut v = vec![f.hand.clone()];
+            v.extend(f.layouts.clone());
+            v
+        }
         StageKind::Grasps => {
             let mut v = vec![f.hand.clone()];
             v.extend(f.layouts.clone());
@@ -177,6 +182,42 @@ fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf,
             }
             let notes = vec![format!("{} rows, {} trials, {} objects", ing.n_rows, ing.trials.len(), ing.objects.len())];
             Ok(Computed { outputs, notes, warnings: ing.warnings })
+        }
+        StageKind::Sweep => {
+            let postures = readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"));
+            let set = stages::ingest::read_postures(&postures, None, &joints)?;
+            let s_full = stages::sweep::read_synergies(&readable(staged, out_path(pipeline, &cx.dir, StageKind::Pca, "synergies")), &joints)?;
+            let sp = stage.sweep.as_ref().expect("sweep parameters checked at load");
+            let masks = crate::sweep::subsets(joints.len(), &sp.subsets);
+            let settings = crate::sweep::SweepSettings { costs: sp.costs.clone(), f_min: sp.f_min, shortcuts: true };
+            let mut sweeps = Vec::new();
+            let points: Vec<(f64, f64)> = sp.k_ss.iter().flat_map(|&a| sp.k_stru.iter().map(move |&b| (a, b))).collect();
+            let total = (points.len() * set.object_means.len()) as u64;
+            let mut done = 0u64;
+            for &(k_ss, k_stru) in &points {
+                let grasps = stages::grasps::analyse(&ds.hand, &ds.layouts, &set.object_means, k_stru, k_ss)?;
+                for g in &grasps {
+                    let cones = stages::sweep::cones_of(g);
+                    let results = crate::sweep::sweep_grasp(&g.matrices, &cones, &s_full, &masks, &settings);
+                    sweeps.push(stages::sweep::GraspSweep { object: g.object.clone(), k_ss, k_stru, results });
+                    done += 1;
+                    progress(done, total);
+                }
+            }
+            let n_fc = sweeps.iter().filter(|s| s.results.iter().any(|r| r.force_closure)).count();
+            let notes = vec![format!(
+                "{} subsets × {} objects × {} stiffness points; force closure with some subset in {n_fc} of {} grasps",
+                masks.len(),
+                set.object_means.len(),
+                points.len(),
+                sweeps.len()
+            )];
+            let n = joints.len();
+            let outputs = vec![
+                (rel("subsets"), Output { path: path("subsets"), frame: stages::sweep::subsets_table(&sweeps, n) }),
+                (rel("summary"), Output { path: path("summary"), frame: stages::sweep::summary_table(&sweeps, n) }),
+            ];
+            Ok(Computed { outputs, notes, warnings: vec![] })
         }
         StageKind::Pca | StageKind::Grasps => {
             let postures = readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"));

@@ -17,6 +17,14 @@
 //! k_stru = 1.0                                 # N/mm (default: nominal)
 //! k_ss = 100.0                                 # N·mm/rad (default: nominal)
 //! # outputs = { grasps = "grasps.parquet" }    # any output may be renamed, inside the reports folder
+//!
+//! [[stage]]
+//! name = "sweep"
+//! k_ss = [100.0]                               # N·mm/rad, a grid
+//! k_stru = [1.0]                               # N/mm, a grid
+//! f_min = 0.1                                  # N
+//! costs = ["psi_f", "psi_tau", "psi_eta"]
+//! subsets = ["all"]                            # or "nested-forward", "nested-backward", "singles"
 //! ```
 
 mod engine;
@@ -28,7 +36,8 @@ use std::path::{Component, Path, PathBuf};
 use serde::Deserialize;
 
 use crate::error::{read_toml, Error, Result};
-use crate::grasp::{NOMINAL_K_SS, NOMINAL_K_STRU};
+use crate::grasp::{Cost, NOMINAL_K_SS, NOMINAL_K_STRU};
+use crate::sweep::SubsetFamily;
 use crate::paths::join_normalized;
 
 pub use engine::{dag, inspect, run, status, RunOptions, RunReport, StageAction, StageReport};
@@ -43,6 +52,8 @@ pub enum StageKind {
     Pca,
     /// Per-object mean postures and layouts → `grasps.parquet`.
     Grasps,
+    /// Synergy subsets × stiffness grid → `subsets.parquet`, `summary.parquet`.
+    Sweep,
 }
 
 impl StageKind {
@@ -51,6 +62,7 @@ impl StageKind {
             StageKind::Ingest => "ingest",
             StageKind::Pca => "pca",
             StageKind::Grasps => "grasps",
+            StageKind::Sweep => "sweep",
         }
     }
     /// Stages whose outputs this one reads.
@@ -58,6 +70,7 @@ impl StageKind {
         match self {
             StageKind::Ingest => &[],
             StageKind::Pca | StageKind::Grasps => &[StageKind::Ingest],
+            StageKind::Sweep => &[StageKind::Ingest, StageKind::Pca],
         }
     }
     /// Output keys and their default file names.
@@ -66,6 +79,7 @@ impl StageKind {
             StageKind::Ingest => &[("postures", "postures.parquet"), ("samples", "samples.parquet")],
             StageKind::Pca => &[("synergies", "synergies.parquet"), ("variance", "variance.parquet")],
             StageKind::Grasps => &[("grasps", "grasps.parquet")],
+            StageKind::Sweep => &[("subsets", "subsets.parquet"), ("summary", "summary.parquet")],
         }
     }
 }
@@ -76,9 +90,44 @@ struct StageEntry {
     name: StageKind,
     #[serde(default)]
     outputs: BTreeMap<String, String>,
-    k_stru: Option<f64>,
-    k_ss: Option<f64>,
+    k_stru: Option<OneOrMany>,
+    k_ss: Option<OneOrMany>,
+    f_min: Option<f64>,
+    costs: Option<Vec<String>>,
+    subsets: Option<Vec<SubsetFamily>>,
 }
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum OneOrMany {
+    One(f64),
+    Many(Vec<f64>),
+}
+
+impl OneOrMany {
+    fn values(&self) -> Vec<f64> {
+        match self {
+            OneOrMany::One(v) => vec![*v],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// Parameters of the `sweep` stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepParams {
+    /// Joint stiffness values k_ss, N·mm/rad.
+    pub k_ss: Vec<f64>,
+    /// Structural stiffness values k_stru, N/mm.
+    pub k_stru: Vec<f64>,
+    /// f_min, N.
+    pub f_min: f64,
+    pub costs: Vec<Cost>,
+    pub subsets: Vec<SubsetFamily>,
+}
+
+/// Nominal f_min, N (Gabiccini & Bicchi, Table III).
+pub const NOMINAL_F_MIN: f64 = 0.1;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -106,6 +155,8 @@ pub struct Stage {
     pub outputs: BTreeMap<String, PathBuf>,
     /// Grasp stiffness (k_stru N/mm, k_ss N·mm/rad), for `grasps`.
     pub stiffness: (f64, f64),
+    /// For `sweep`.
+    pub sweep: Option<SweepParams>,
 }
 
 /// A loaded, checked pipeline file; paths resolved against the file's folder.
@@ -145,16 +196,66 @@ impl Pipeline {
             }
             let mut params = BTreeMap::new();
             let mut stiffness = (NOMINAL_K_STRU, NOMINAL_K_SS);
-            if e.name == StageKind::Grasps {
-                stiffness = (e.k_stru.unwrap_or(NOMINAL_K_STRU), e.k_ss.unwrap_or(NOMINAL_K_SS));
-                for (k, v) in [("k_stru", stiffness.0), ("k_ss", stiffness.1)] {
-                    if !(v > 0.0 && v.is_finite()) {
-                        return Err(Error::config(path, field(k), format!("stiffness must be > 0, got {v}")));
-                    }
-                    params.insert(k.to_string(), format!("{v:?}"));
+            let mut sweep = None;
+            let positive = |k: &str, vs: &[f64]| -> Result<()> {
+                if vs.is_empty() {
+                    return Err(Error::config(path, field(k), "needs at least one value"));
                 }
-            } else if e.k_stru.is_some() || e.k_ss.is_some() {
-                return Err(Error::config(path, field("k_stru"), format!("stage `{}` takes no stiffness", e.name.name())));
+                match vs.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
+                    Some(v) => Err(Error::config(path, field(k), format!("must be > 0, got {v}"))),
+                    None => Ok(()),
+                }
+            };
+            let takes = |k: &str, present: bool, ok: bool| -> Result<()> {
+                if present && !ok {
+                    return Err(Error::config(path, field(k), format!("stage `{}` takes no `{k}`", e.name.name())));
+                }
+                Ok(())
+            };
+            let is_grasps = e.name == StageKind::Grasps;
+            let is_sweep = e.name == StageKind::Sweep;
+            takes("k_stru", e.k_stru.is_some(), is_grasps || is_sweep)?;
+            takes("k_ss", e.k_ss.is_some(), is_grasps || is_sweep)?;
+            takes("f_min", e.f_min.is_some(), is_sweep)?;
+            takes("costs", e.costs.is_some(), is_sweep)?;
+            takes("subsets", e.subsets.is_some(), is_sweep)?;
+            if is_grasps {
+                let one = |k: &str, v: &Option<OneOrMany>, d: f64| -> Result<f64> {
+                    match v {
+                        None => Ok(d),
+                        Some(OneOrMany::One(x)) => positive(k, &[*x]).map(|_| *x),
+                        Some(OneOrMany::Many(_)) => Err(Error::config(path, field(k), "stage `grasps` takes one value (the sweep takes a list)")),
+                    }
+                };
+                stiffness = (one("k_stru", &e.k_stru, NOMINAL_K_STRU)?, one("k_ss", &e.k_ss, NOMINAL_K_SS)?);
+                params.insert("k_stru".to_string(), format!("{:?}", stiffness.0));
+                params.insert("k_ss".to_string(), format!("{:?}", stiffness.1));
+            }
+            if is_sweep {
+                let k_ss = e.k_ss.as_ref().map(OneOrMany::values).unwrap_or(vec![NOMINAL_K_SS]);
+                let k_stru = e.k_stru.as_ref().map(OneOrMany::values).unwrap_or(vec![NOMINAL_K_STRU]);
+                positive("k_ss", &k_ss)?;
+                positive("k_stru", &k_stru)?;
+                let f_min = e.f_min.unwrap_or(NOMINAL_F_MIN);
+                positive("f_min", &[f_min])?;
+                let mut costs = Vec::new();
+                for (k, c) in e.costs.clone().unwrap_or_else(|| Cost::ALL.iter().map(|c| c.as_str().to_string()).collect()).iter().enumerate() {
+                    match Cost::ALL.into_iter().find(|x| x.as_str() == c) {
+                        Some(x) if !costs.contains(&x) => costs.push(x),
+                        Some(_) => return Err(Error::config(path, field(&format!("costs[{k}]")), format!("`{c}` is listed twice"))),
+                        None => return Err(Error::config(path, field(&format!("costs[{k}]")), format!("unknown cost `{c}` (costs: psi_f psi_tau psi_eta)"))),
+                    }
+                }
+                let subsets = e.subsets.clone().unwrap_or(vec![SubsetFamily::All]);
+                if subsets.is_empty() {
+                    return Err(Error::config(path, field("subsets"), "needs at least one family"));
+                }
+                params.insert("k_ss".into(), format!("{k_ss:?}"));
+                params.insert("k_stru".into(), format!("{k_stru:?}"));
+                params.insert("f_min".into(), format!("{f_min:?}"));
+                params.insert("costs".into(), format!("{:?}", costs.iter().map(|c| c.as_str()).collect::<Vec<_>>()));
+                params.insert("subsets".into(), format!("{subsets:?}"));
+                sweep = Some(SweepParams { k_ss, k_stru, f_min, costs, subsets });
             }
             let mut outputs = BTreeMap::new();
             for (key, default) in e.name.default_outputs() {
@@ -179,7 +280,7 @@ impl Pipeline {
                     return Err(Error::config(path, field("outputs"), format!("`{}` is also the output {other}", name.display())));
                 }
             }
-            stages.push(Stage { kind: e.name, params, outputs, stiffness });
+            stages.push(Stage { kind: e.name, params, outputs, stiffness, sweep });
         }
         if stages.is_empty() {
             return Err(Error::config(path, "stage", "a pipeline needs at least one stage"));

@@ -1,0 +1,154 @@
+//! Stage `sweep`: every chosen synergy subset of every object at every stiffness point →
+//! `subsets.parquet` and `summary.parquet`.
+
+use faer::Mat;
+use polars::prelude::*;
+
+use crate::force::ContactCone;
+use crate::grasp::Cost;
+use crate::sweep::{minimal_force_closure, subset_name, SubsetResult};
+
+/// Results of one (object, stiffness point).
+#[derive(Debug, Clone)]
+pub struct GraspSweep {
+    pub object: String,
+    pub k_ss: f64,
+    pub k_stru: f64,
+    pub results: Vec<SubsetResult>,
+}
+
+/// The full synergy matrix S̃ read back from `synergies.parquet` (n × n, columns S1…Sn, rows
+/// in the hand's joint order).
+pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<Mat<f64>> {
+    let df = crate::report::read_parquet(path)?;
+    let bad = |m: String| crate::Error::Parquet { path: path.to_path_buf(), message: m };
+    let joints = df.column("joint").and_then(|c| c.str()).map_err(|e| bad(e.to_string()))?;
+    let names: Vec<&str> = (0..df.height()).map(|i| joints.get(i).unwrap_or("")).collect();
+    if names != joint_names.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Err(bad(format!("joints {names:?} are not the hand's {joint_names:?}")));
+    }
+    let n = joint_names.len();
+    let mut s = Mat::<f64>::zeros(n, n);
+    for k in 0..n {
+        let col = df.column(&format!("S{}", k + 1)).and_then(|c| c.f64()).map_err(|e| bad(e.to_string()))?;
+        for i in 0..n {
+            s[(i, k)] = col.get(i).ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
+        }
+    }
+    Ok(s)
+}
+
+/// Contact cones of a grasp.
+pub fn cones_of(g: &super::grasps::ObjectGrasp) -> Vec<ContactCone> {
+    g.placed.contacts.iter().map(ContactCone::from).collect()
+}
+
+/// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.
+pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
+    let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
+    let mut object = Vec::with_capacity(rows);
+    let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut mask, mut name, mut size, mut e_s) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut fc, mut margin, mut fc_status) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let mut val: [Vec<Option<f64>>; 3] = Default::default();
+    let mut st: [Vec<&'static str>; 3] = Default::default();
+    let (mut fwd, mut bwd, mut single) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let full = crate::sweep::forward_mask(n);
+    for s in sweeps {
+        for r in &s.results {
+            object.push(s.object.clone());
+            kss.push(s.k_ss);
+            kst.push(s.k_stru);
+            mask.push(r.mask);
+            name.push(subset_name(r.mask));
+            let k = r.mask.count_ones();
+            size.push(k);
+            e_s.push(r.e_s as u32);
+            fc.push(r.force_closure);
+            margin.push(r.margin);
+            fc_status.push(r.fc_status.as_str());
+            for i in 0..3 {
+                val[i].push(r.costs[i].and_then(|c| c.value));
+                st[i].push(r.costs[i].map(|c| c.status.as_str()).unwrap_or("not-computed"));
+            }
+            fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
+            bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize) && r.mask & full == r.mask);
+            single.push(k == 1);
+        }
+    }
+    let [v0, v1, v2] = val;
+    let [s0, s1, s2] = st;
+    let cols = vec![
+        Column::new("object".into(), object),
+        Column::new("k_ss_Nmm_per_rad".into(), kss),
+        Column::new("k_stru_N_per_mm".into(), kst),
+        Column::new("mask".into(), mask),
+        Column::new("synergies".into(), name),
+        Column::new("size".into(), size),
+        Column::new("e_s".into(), e_s),
+        Column::new("force_closure".into(), fc),
+        Column::new("fc_margin_N".into(), margin),
+        Column::new("fc_status".into(), fc_status),
+        Column::new("psi_f_N".into(), v0),
+        Column::new("psi_f_status".into(), s0),
+        Column::new("psi_tau_Nmm".into(), v1),
+        Column::new("psi_tau_status".into(), s1),
+        Column::new("psi_eta_Nmm".into(), v2),
+        Column::new("psi_eta_status".into(), s2),
+        Column::new("nested_forward".into(), fwd),
+        Column::new("nested_backward".into(), bwd),
+        Column::new("single".into(), single),
+    ];
+    DataFrame::new(rows, cols).expect("columns have equal length")
+}
+
+/// `summary.parquet`: per (object, k_ss, k_stru, subset size) over the visited subsets.
+pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
+    let mut object = Vec::new();
+    let (mut kss, mut kst, mut size, mut count, mut nfc) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut best: [Vec<Option<f64>>; 3] = Default::default();
+    let (mut min_size, mut minimal) = (Vec::<Option<u32>>::new(), Vec::<String>::new());
+    for s in sweeps {
+        let anti = minimal_force_closure(&s.results);
+        let smallest = s.results.iter().filter(|r| r.force_closure).map(|r| r.mask.count_ones()).min();
+        let anti_names = anti.iter().map(|&m| subset_name(m)).collect::<Vec<_>>().join("; ");
+        for k in 1..=n as u32 {
+            let of_size: Vec<&SubsetResult> = s.results.iter().filter(|r| r.mask.count_ones() == k).collect();
+            if of_size.is_empty() {
+                continue;
+            }
+            object.push(s.object.clone());
+            kss.push(s.k_ss);
+            kst.push(s.k_stru);
+            size.push(k);
+            count.push(of_size.len() as u32);
+            nfc.push(of_size.iter().filter(|r| r.force_closure).count() as u32);
+            for (i, b) in best.iter_mut().enumerate() {
+                b.push(of_size.iter().filter_map(|r| r.costs[i].and_then(|c| c.value)).reduce(f64::min));
+            }
+            min_size.push(smallest);
+            minimal.push(anti_names.clone());
+        }
+    }
+    let rows = object.len();
+    let [b0, b1, b2] = best;
+    let cols = vec![
+        Column::new("object".into(), object),
+        Column::new("k_ss_Nmm_per_rad".into(), kss),
+        Column::new("k_stru_N_per_mm".into(), kst),
+        Column::new("size".into(), size),
+        Column::new("n_subsets".into(), count),
+        Column::new("n_force_closure".into(), nfc),
+        Column::new("best_psi_f_N".into(), b0),
+        Column::new("best_psi_tau_Nmm".into(), b1),
+        Column::new("best_psi_eta_Nmm".into(), b2),
+        Column::new("min_force_closure_size".into(), min_size),
+        Column::new("minimal_force_closure_subsets".into(), minimal),
+    ];
+    DataFrame::new(rows, cols).expect("columns have equal length")
+}
+
+/// Parses a cost name (`psi_f`, `psi_tau`, `psi_eta`).
+pub fn parse_cost(name: &str) -> Option<Cost> {
+    Cost::ALL.into_iter().find(|c| c.as_str() == name)
+}

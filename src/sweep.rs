@@ -1,0 +1,146 @@
+//! The synergy-subset sweep (SPEC §5–§6): for each object and stiffness point, for each chosen
+//! subset 𝒮 of the full synergy matrix's columns, force closure with its margin and Gabiccini's
+//! optimal Ψ_f, Ψ_τ, Ψ_η.
+//!
+//! Structure used, exactly (a test compares with solving every subset independently):
+//! when e_s = e, range F_𝒮 = range F, so the admissible forces, and with them force closure,
+//! its margin, Ψ_f and Ψ_τ, are the full set's; when e_s = 0 the only internal force is 0, so
+//! the grasp is not force-closure (margin 0) and every cost is infeasible (f_n ≥ f_min > 0).
+
+use faer::Mat;
+use rayon::prelude::*;
+
+use crate::force::{force_closure, ContactCone, Status};
+use crate::grasp::{optimal_grasp_force, Cost, GraspMatrices};
+
+/// Which subsets of n synergies to visit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SubsetFamily {
+    /// All 2ⁿ − 1 non-empty subsets.
+    All,
+    /// S1, S1–S2, …, S1–Sn.
+    NestedForward,
+    /// Sn, Sn–Sn−1, …, Sn–S1.
+    NestedBackward,
+    /// Each synergy alone.
+    Singles,
+}
+
+/// Bit mask of the first k synergies (nested-forward).
+pub fn forward_mask(k: usize) -> u32 {
+    ((1u64 << k) - 1) as u32
+}
+
+/// Bit mask of the last k of n synergies (nested-backward).
+pub fn backward_mask(n: usize, k: usize) -> u32 {
+    forward_mask(k) << (n - k)
+}
+
+/// The subsets (bit k = synergy S_{k+1}) of the given families, each once, in increasing order.
+pub fn subsets(n: usize, families: &[SubsetFamily]) -> Vec<u32> {
+    assert!((1..=31).contains(&n), "1 to 31 synergies");
+    let mut v: Vec<u32> = Vec::new();
+    for f in families {
+        match f {
+            SubsetFamily::All => v.extend(1..=forward_mask(n)),
+            SubsetFamily::NestedForward => v.extend((1..=n).map(forward_mask)),
+            SubsetFamily::NestedBackward => v.extend((1..=n).map(|k| backward_mask(n, k))),
+            SubsetFamily::Singles => v.extend((0..n).map(|k| 1u32 << k)),
+        }
+    }
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// "S1+S3+S4".
+pub fn subset_name(mask: u32) -> String {
+    (0..32).filter(|k| mask & (1 << k) != 0).map(|k| format!("S{}", k + 1)).collect::<Vec<_>>().join("+")
+}
+
+/// One cost's outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostOutcome {
+    pub value: Option<f64>,
+    pub status: Status,
+}
+
+/// One subset's results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubsetResult {
+    pub mask: u32,
+    pub e_s: usize,
+    pub force_closure: bool,
+    pub margin: Option<f64>,
+    pub fc_status: Status,
+    /// Ψ_f, Ψ_τ, Ψ_η in [`Cost::ALL`] order (None where the cost was not asked for).
+    pub costs: [Option<CostOutcome>; 3],
+}
+
+/// Sweep settings.
+#[derive(Debug, Clone)]
+pub struct SweepSettings {
+    pub costs: Vec<Cost>,
+    /// Every normal force ≥ f_min, N.
+    pub f_min: f64,
+    /// Use the structure above (false: solve every subset independently; for tests).
+    pub shortcuts: bool,
+}
+
+/// Runs the chosen `masks` for one grasp (its matrices at one stiffness point), with the full
+/// synergy matrix `s_full` (n × n). Subsets run in parallel; results come back in `masks` order.
+pub fn sweep_grasp(m: &GraspMatrices, cones: &[ContactCone], s_full: &Mat<f64>, masks: &[u32], settings: &SweepSettings) -> Vec<SubsetResult> {
+    let n = s_full.ncols();
+    let full = settings.shortcuts.then(|| solve_subset(m, cones, s_full, forward_mask(n), settings, None));
+    masks.par_iter().map(|&mask| solve_subset(m, cones, s_full, mask, settings, full.as_ref())).collect()
+}
+
+fn solve_subset(m: &GraspMatrices, cones: &[ContactCone], s_full: &Mat<f64>, mask: u32, settings: &SweepSettings, full: Option<&SubsetResult>) -> SubsetResult {
+    let cols: Vec<usize> = (0..s_full.ncols()).filter(|k| mask & (1 << k) != 0).collect();
+    let s = Mat::from_fn(s_full.nrows(), cols.len(), |i, j| s_full[(i, cols[j])]);
+    let sub = m.synergy_subspace(&s);
+    let e_s = sub.e_s();
+    let wanted = |c: Cost| settings.costs.contains(&c);
+    if settings.shortcuts && e_s == 0 {
+        let infeasible = Some(CostOutcome { value: None, status: Status::Infeasible });
+        return SubsetResult {
+            mask,
+            e_s,
+            force_closure: false,
+            margin: Some(0.0),
+            fc_status: Status::Optimal,
+            costs: Cost::ALL.map(|c| if wanted(c) { infeasible } else { None }),
+        };
+    }
+    let same_range = settings.shortcuts && e_s == m.e;
+    let (force_closure_v, margin, fc_status) = match (same_range, full) {
+        (true, Some(f)) => (f.force_closure, f.margin, f.fc_status),
+        _ => {
+            let fc = force_closure(cones, &sub.e_s, m.rank_g);
+            (fc.force_closure, fc.margin, fc.status)
+        }
+    };
+    let mut costs = [None; 3];
+    for (i, c) in Cost::ALL.iter().enumerate() {
+        if !wanted(*c) {
+            continue;
+        }
+        let reuse = same_range && *c != Cost::SynergyTorque;
+        costs[i] = match (reuse, full) {
+            (true, Some(f)) => f.costs[i],
+            _ => {
+                let o = optimal_grasp_force(m, &sub, cones, *c, settings.f_min);
+                Some(CostOutcome { value: o.value, status: o.status })
+            }
+        };
+    }
+    SubsetResult { mask, e_s, force_closure: force_closure_v, margin, fc_status, costs }
+}
+
+/// The minimal force-closure subsets (the antichain: force-closure, with no force-closure
+/// proper subset among `results`), in mask order.
+pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<u32> {
+    let fc: Vec<u32> = results.iter().filter(|r| r.force_closure).map(|r| r.mask).collect();
+    fc.iter().copied().filter(|&a| !fc.iter().any(|&b| b != a && b & a == b)).collect()
+}
