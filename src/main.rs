@@ -183,7 +183,7 @@ fn execute(command: Command) -> handsyn::Result<()> {
             };
             let bar = if quiet || dry_run { ProgressBar::hidden() } else { ProgressBar::new(0) };
             bar.set_style(
-                ProgressStyle::with_template("{bar:30} {percent:>3}% elapsed {elapsed} eta {eta}")
+                ProgressStyle::with_template("{bar:30} {percent:>3}% {per_sec} elapsed {elapsed} eta {eta}")
                     .expect("valid template"),
             );
             bar.enable_steady_tick(Duration::from_millis(200));

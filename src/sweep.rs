@@ -60,14 +60,14 @@ pub fn subset_name(mask: u32) -> String {
 }
 
 /// One cost's outcome.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CostOutcome {
     pub value: Option<f64>,
     pub status: Status,
 }
 
 /// One subset's results.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SubsetResult {
     pub mask: u32,
     pub e_s: usize,

@@ -315,3 +315,33 @@ fn a_concurrent_run_stops_with_a_clear_message_or_waits() {
     assert!(second.contains("nothing to do"), "{second}");
     assert_consistent(&p);
 }
+
+#[test]
+fn an_interrupted_sweep_resumes_from_its_checkpoints() {
+    let p = Project::new();
+    p.run(&[]);
+    let lock: toml::Value = toml::from_str(&fs::read_to_string(p.reports().join("handsyn.lock")).unwrap()).unwrap();
+    let fp = lock["stage"]["sweep"]["fingerprint"].as_str().unwrap().to_string();
+    assert!(!p.reports().join(".checkpoints").exists(), "checkpoints are removed once the run is committed");
+    // a checkpoint as an interrupted run of this very stage would have left it for the first
+    // grasp, with one value marked so that its use shows in the report
+    let out = p.run(&["--force", "sweep"]);
+    assert!(!out.contains("resumed"), "{out}");
+    let ds = handsyn::dataset::Dataset::load(&p.path("datasets/santello-synthetic")).unwrap();
+    let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
+    let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
+    let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
+    let g = &handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap()[0];
+    let masks = handsyn::sweep::subsets(15, &[handsyn::sweep::SubsetFamily::NestedForward, handsyn::sweep::SubsetFamily::NestedBackward, handsyn::sweep::SubsetFamily::Singles]);
+    let settings = handsyn::sweep::SweepSettings { costs: handsyn::grasp::Cost::ALL.to_vec(), f_min: 0.1, shortcuts: true };
+    let mut r = handsyn::sweep::sweep_grasp(&g.matrices, &handsyn::stages::sweep::cones_of(g), &s, &masks, &settings);
+    r[0].margin = Some(12345.0);
+    let dir = p.reports().join(".checkpoints").join(&fp[..16]);
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("0-0.json"), serde_json::to_string(&r).unwrap()).unwrap();
+    let out = p.run(&["--force", "sweep"]);
+    assert!(out.contains("resumed 1 of 57 grasps from checkpoints"), "{out}");
+    let df = handsyn::report::read_parquet(&p.reports().join("subsets.parquet")).unwrap();
+    assert_eq!(df.column("fc_margin_N").unwrap().f64().unwrap().get(0), Some(12345.0));
+    assert!(!p.reports().join(".checkpoints").exists());
+}

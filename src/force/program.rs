@@ -49,7 +49,7 @@ enum Kind {
 }
 
 /// Outcome of a conic solve, as the solver reports it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Status {
     Optimal,
     AlmostOptimal,

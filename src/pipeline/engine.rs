@@ -167,7 +167,12 @@ fn readable(staged: &[(PathBuf, PathBuf)], dest: PathBuf) -> PathBuf {
     staged.iter().find(|(_, d)| *d == dest).map(|(t, _)| t.clone()).unwrap_or(dest)
 }
 
-fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf, PathBuf)], progress: &mut dyn FnMut(u64, u64)) -> Result<Computed> {
+/// Folder of a sweep's checkpoints for one stage fingerprint.
+fn checkpoint_dir(dir: &Path, fingerprint: &str) -> PathBuf {
+    dir.join(".checkpoints").join(&fingerprint[..16.min(fingerprint.len())])
+}
+
+fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf, PathBuf)], fingerprint: &str, progress: &mut dyn FnMut(u64, u64)) -> Result<Computed> {
     let ds = &cx.ds;
     let joints: Vec<String> = ds.hand.joint_names().iter().map(|s| s.to_string()).collect();
     let path = |key: &str| out_path(pipeline, &cx.dir, stage.kind, key);
@@ -193,25 +198,49 @@ fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf,
             let mut sweeps = Vec::new();
             let points: Vec<(f64, f64)> = sp.k_ss.iter().flat_map(|&a| sp.k_stru.iter().map(move |&b| (a, b))).collect();
             let total = (points.len() * set.object_means.len()) as u64;
+            // checkpoints: one file per finished (stiffness point, object), keyed by this
+            // stage's fingerprint, so an interrupted sweep resumes and stale parts never count
+            let parts = checkpoint_dir(&cx.dir, fingerprint);
             let mut done = 0u64;
-            for &(k_ss, k_stru) in &points {
+            let mut resumed = 0usize;
+            for (pi, &(k_ss, k_stru)) in points.iter().enumerate() {
                 let grasps = stages::grasps::analyse(&ds.hand, &ds.layouts, &set.object_means, k_stru, k_ss)?;
-                for g in &grasps {
-                    let cones = stages::sweep::cones_of(g);
-                    let results = crate::sweep::sweep_grasp(&g.matrices, &cones, &s_full, &masks, &settings);
+                for (oi, g) in grasps.iter().enumerate() {
+                    let part = parts.join(format!("{pi}-{oi}.json"));
+                    let cached: Option<Vec<crate::sweep::SubsetResult>> =
+                        std::fs::read_to_string(&part).ok().and_then(|t| serde_json::from_str(&t).ok()).filter(|r: &Vec<crate::sweep::SubsetResult>| {
+                            r.len() == masks.len() && r.iter().zip(&masks).all(|(x, m)| x.mask == *m)
+                        });
+                    let results = match cached {
+                        Some(r) => {
+                            resumed += 1;
+                            r
+                        }
+                        None => {
+                            let cones = stages::sweep::cones_of(g);
+                            let r = crate::sweep::sweep_grasp(&g.matrices, &cones, &s_full, &masks, &settings);
+                            std::fs::create_dir_all(&parts).map_err(|e| Error::io(&parts, "cannot create folder", e))?;
+                            let text = serde_json::to_string(&r).map_err(|e| Error::data(part.display().to_string(), e.to_string()))?;
+                            crate::report::write_text_atomic(&part, &text)?;
+                            r
+                        }
+                    };
                     sweeps.push(stages::sweep::GraspSweep { object: g.object.clone(), k_ss, k_stru, results });
                     done += 1;
                     progress(done, total);
                 }
             }
             let n_fc = sweeps.iter().filter(|s| s.results.iter().any(|r| r.force_closure)).count();
-            let notes = vec![format!(
+            let mut notes = vec![format!(
                 "{} subsets × {} objects × {} stiffness points; force closure with some subset in {n_fc} of {} grasps",
                 masks.len(),
                 set.object_means.len(),
                 points.len(),
                 sweeps.len()
             )];
+            if resumed > 0 {
+                notes.push(format!("resumed {resumed} of {total} grasps from checkpoints"));
+            }
             let n = joints.len();
             let outputs = vec![
                 (rel("subsets"), Output { path: path("subsets"), frame: stages::sweep::subsets_table(&sweeps, n) }),
@@ -327,7 +356,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
             reports.push(StageReport { stage: stage.kind, action: StageAction::Stale(reason), notes: vec![], written: vec![] });
             continue;
         }
-        let computed = match compute(stage, pipeline, &cx, &staged, progress) {
+        let fingerprint = planned.as_ref().map(|p| p.fingerprint.clone()).unwrap_or_default();
+        let computed = match compute(stage, pipeline, &cx, &staged, &fingerprint, progress) {
             Ok(c) => c,
             Err(e) => {
                 discard(&staged);
@@ -361,6 +391,8 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
             return Err(e);
         }
         lock.write(&lock_path)?;
+        // committed: checkpoints are no longer needed
+        let _ = std::fs::remove_dir_all(cx.dir.join(".checkpoints"));
     }
     Ok(RunReport { dataset: cx.ds.name.clone(), reports_dir: cx.dir, stages: reports, warnings })
 }
