@@ -5,7 +5,6 @@ use faer::Mat;
 use polars::prelude::*;
 
 use crate::force::ContactCone;
-use crate::grasp::Cost;
 use crate::sweep::{minimal_force_closure, subset_name, SubsetResult};
 
 /// Results of one (object, stiffness point).
@@ -53,7 +52,6 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
     let mut val: [Vec<Option<f64>>; 3] = Default::default();
     let mut st: [Vec<&'static str>; 3] = Default::default();
     let (mut fwd, mut bwd, mut single) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let full = crate::sweep::forward_mask(n);
     for s in sweeps {
         for r in &s.results {
             object.push(s.object.clone());
@@ -72,7 +70,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
                 st[i].push(r.costs[i].map(|c| c.status.as_str()).unwrap_or("not-computed"));
             }
             fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
-            bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize) && r.mask & full == r.mask);
+            bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
             single.push(k == 1);
         }
     }
@@ -146,9 +144,4 @@ pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
         Column::new("minimal_force_closure_subsets".into(), minimal),
     ];
     DataFrame::new(rows, cols).expect("columns have equal length")
-}
-
-/// Parses a cost name (`psi_f`, `psi_tau`, `psi_eta`).
-pub fn parse_cost(name: &str) -> Option<Cost> {
-    Cost::ALL.into_iter().find(|c| c.as_str() == name)
 }
