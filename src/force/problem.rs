@@ -129,6 +129,11 @@ impl ForceProblem {
         rows
     }
 
+    /// How many rows [`Self::linear_slacks`] gives.
+    fn n_linear_slacks(&self) -> usize {
+        self.f_min.map_or(0, |_| self.cones.len()) + self.bounds.map_or(0, |_| 2 * self.c()) + self.joints.as_ref().map_or(0, |j| 2 * j.jt.nrows())
+    }
+
     fn f_of(&self, z: &[f64]) -> Vec<f64> {
         (0..self.c()).map(|i| self.f0[i] + (0..z.len()).map(|k| self.basis[(i, k)] * z[k]).sum::<f64>()).collect()
     }
@@ -164,11 +169,7 @@ impl ForceProblem {
                 ContactModel::Sfcl => 6,
             })
             .sum();
-        let n_lin = {
-            // count linear slacks with a throw-away expression set
-            let probe = self.force_exprs(m);
-            self.linear_slacks(&probe, m).len()
-        };
+        let n_lin = self.n_linear_slacks();
         let n_vars = match objective {
             Objective::Feasibility | Objective::NormalSum(_) => m,
             Objective::Norm(_) | Objective::MaxMargin => m + 1,
@@ -180,6 +181,7 @@ impl ForceProblem {
         let zero = Affine::zero(n_vars);
         let offsets = self.offsets();
         let lin = self.linear_slacks(&f, n_vars);
+        debug_assert_eq!(lin.len(), n_lin);
         let mut next = m;
         let mut alloc = || {
             next += 1;

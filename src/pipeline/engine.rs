@@ -365,7 +365,9 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
             }
         };
         // stage this stage's outputs; record their hashes for the stages downstream
-        let mut entry = plan(stage, &cx.ds, &lock)?.map_err(|why| Error::data(stage.kind.name(), why))?;
+        // the plan made above already holds this run's upstream records (upstream stages come
+        // first): reuse it rather than hash every input again
+        let mut entry = planned.map_err(|why| Error::data(stage.kind.name(), why))?;
         for (rel, mut o) in computed.outputs {
             let tmp = match write_temp(&mut o) {
                 Ok(t) => t,
