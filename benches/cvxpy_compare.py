@@ -19,6 +19,12 @@ import cvxpy as cp
 import numpy as np
 
 
+# Clarabel's defaults stop at absolute gaps of 1e-8, a relative 1e-5 on force-closure margins
+# of ~1e-3; handsyn's dense solver stops at 1e-11 absolute / 1e-10 relative, so compare at
+# matched accuracy.
+TOLERANCES = dict(tol_gap_abs=1e-11, tol_gap_rel=1e-10, tol_feas=1e-9)
+
+
 def build(p):
     E = np.array(p["basis"], dtype=float)
     c, m = E.shape
@@ -61,7 +67,7 @@ def main():
     for p in problems:
         prob = build(p)
         t0 = time.perf_counter()
-        prob.solve(solver=cp.CLARABEL)
+        prob.solve(solver=cp.CLARABEL, **TOLERANCES)
         t_py += time.perf_counter() - t0
         t_rs += p["rust_seconds"]
         a, b = p["value"], prob.value

@@ -13,8 +13,9 @@ use handsyn::dataset::{ingest, Dataset, PostureRule};
 const ROWS: usize = 1_000_000;
 const SAMPLES_PER_TRIAL: usize = 1_000;
 const SENSORS: [&str; 23] = [
-    "T_Rot", "T_MCP", "T_IP", "T_ABD", "I_MCP", "I_PIP", "I_DIP", "I_ABD", "M_MCP", "M_PIP", "M_DIP", "M_ABD", "R_MCP", "R_PIP", "R_DIP",
-    "R_ABD", "L_MCP", "L_PIP", "L_DIP", "L_ABD", "PA", "W_Pitch", "W_Yaw",
+    "T_Rot", "T_MCP", "T_IP", "T_ABD", "I_MCP", "I_PIP", "I_DIP", "I_ABD", "M_MCP", "M_PIP",
+    "M_DIP", "M_ABD", "R_MCP", "R_PIP", "R_DIP", "R_ABD", "L_MCP", "L_PIP", "L_DIP", "L_ABD", "PA",
+    "W_Pitch", "W_Yaw",
 ];
 
 /// Peak resident set size of this process, MiB (Linux).
@@ -43,19 +44,26 @@ fn main() {
         for r in 0..ROWS {
             let trial = r / SAMPLES_PER_TRIAL;
             let k = r % SAMPLES_PER_TRIAL;
-            t_state = t_state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            t_state = t_state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             // uneven sampling: 5–30 ms steps
             let t = k as f64 * 0.0175 + ((t_state >> 40) as f64 / (1u64 << 24) as f64) * 0.0125;
             write!(w, "S{},obj{},{},{t:.4}", trial % 7 + 1, trial % 40, trial).unwrap();
             for (j, _) in SENSORS.iter().enumerate() {
-                let v = -0.5 * ((k as f64) / SAMPLES_PER_TRIAL as f64) * (1.0 + 0.02 * j as f64) + 0.01 * ((r + j) % 13) as f64;
+                let v = -0.5 * ((k as f64) / SAMPLES_PER_TRIAL as f64) * (1.0 + 0.02 * j as f64)
+                    + 0.01 * ((r + j) % 13) as f64;
                 write!(w, ",{v:.6}").unwrap();
             }
             writeln!(w).unwrap();
         }
     }
     let bytes = std::fs::metadata(&csv_path).unwrap().len();
-    println!("generated {ROWS} rows, {:.1} MiB, in {:.2} s", bytes as f64 / 1048576.0, t0.elapsed().as_secs_f64());
+    println!(
+        "generated {ROWS} rows, {:.1} MiB, in {:.2} s",
+        bytes as f64 / 1048576.0,
+        t0.elapsed().as_secs_f64()
+    );
     let toml = format!(
         "name = \"bench\"\nhand = {:?}\nprofile = {:?}\nrecordings = [\"big.csv\"]\n[posture]\nrule = \"last-sample\"\n",
         root.join("datasets/hands/paradigmatic.toml"),
@@ -65,7 +73,11 @@ fn main() {
     let base = Dataset::load(dir.path()).unwrap();
     let rss_before = peak_rss_mib();
     println!("peak RSS before ingest: {rss_before:.1} MiB");
-    for rule in [PostureRule::LastSample {}, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample {}] {
+    for rule in [
+        PostureRule::LastSample {},
+        PostureRule::FinalWindow { window_s: 0.5 },
+        PostureRule::EverySample {},
+    ] {
         let mut ds = base.clone();
         ds.posture = rule;
         let t = Instant::now();
@@ -83,8 +95,15 @@ fn main() {
         );
         if rule != (PostureRule::EverySample {}) {
             // bounded: far below the file's size
-            assert!(peak_rss_mib() - rss_before < 64.0, "ingest memory grew by {:.1} MiB", peak_rss_mib() - rss_before);
+            assert!(
+                peak_rss_mib() - rss_before < 64.0,
+                "ingest memory grew by {:.1} MiB",
+                peak_rss_mib() - rss_before
+            );
         }
     }
-    println!("(every-sample keeps every posture by design: {} MiB of f64 for {ROWS} × 15)", ROWS * 15 * 8 / 1048576);
+    println!(
+        "(every-sample keeps every posture by design: {} MiB of f64 for {ROWS} × 15)",
+        ROWS * 15 * 8 / 1048576
+    );
 }

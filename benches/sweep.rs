@@ -9,7 +9,7 @@
 use std::time::Instant;
 
 use handsyn::dataset::{ingest, Dataset};
-use handsyn::force::{force_closure, ContactCone};
+use handsyn::force::{force_closure, ContactCone, Solver};
 use handsyn::grasp::{optimal_grasp_force, Cost};
 use handsyn::stages;
 use handsyn::sweep::{self, SubsetFamily, SweepSettings};
@@ -21,15 +21,23 @@ fn main() {
     let ing = ingest(&ds, &mut |_| {}).unwrap();
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
-    let grasps = stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+    let grasps =
+        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
     let all = sweep::subsets(15, &[SubsetFamily::All]);
     // every 331st subset: ~99 per object, all sizes
     let sample: Vec<u32> = all.iter().copied().step_by(331).collect();
 
-    // one problem at a time, timed, no shortcuts
+    // one problem at a time, timed, no shortcuts, with each solver (skipped with --sweep-only)
+    let sweep_only = std::env::args().any(|a| a == "--sweep-only");
     let mut problems = Vec::new();
-    let mut solve_time = 0.0;
-    for g in &grasps {
+    let mut solve_time = [0.0f64; 2];
+    let (mut worst_rel, mut worst_abs) = (0.0f64, 0.0f64);
+    let timed = |f: &mut dyn FnMut() -> (Option<f64>, handsyn::force::Status)| {
+        let t = Instant::now();
+        let r = f();
+        (r, t.elapsed().as_secs_f64())
+    };
+    for g in grasps.iter().filter(|_| !sweep_only) {
         let cones: Vec<ContactCone> = stages::sweep::cones_of(g);
         for &mask in &sample {
             let cols: Vec<usize> = (0..15).filter(|k| mask & (1 << k) != 0).collect();
@@ -38,40 +46,87 @@ fn main() {
             if sub.e_s() == 0 {
                 continue;
             }
-            let basis: Vec<Vec<f64>> = (0..sub.e_s.nrows()).map(|i| (0..sub.e_s.ncols()).map(|k| sub.e_s[(i, k)]).collect()).collect();
-            let cone_json: Vec<_> = cones.iter().map(|c| json!({"model": c.model.as_str(), "mu": c.mu, "mu_torsion": c.mu_torsion})).collect();
-            let t = Instant::now();
-            let fc = force_closure(&cones, &sub.e_s, g.matrices.rank_g);
-            let dt = t.elapsed().as_secs_f64();
-            solve_time += dt;
-            problems.push(json!({"kind": "fc", "object": g.object, "mask": mask, "cones": cone_json, "basis": basis, "value": fc.margin, "status": fc.status.as_str(), "rust_seconds": dt}));
-            for cost in Cost::ALL {
-                let w = match cost {
-                    Cost::Force => faer::Mat::<f64>::identity(g.matrices.c(), g.matrices.c()),
-                    Cost::Torque => g.matrices.j.transpose().to_owned(),
-                    Cost::SynergyTorque => sm.transpose() * g.matrices.j.transpose(),
+            let basis: Vec<Vec<f64>> = (0..sub.e_s.nrows())
+                .map(|i| (0..sub.e_s.ncols()).map(|k| sub.e_s[(i, k)]).collect())
+                .collect();
+            let cone_json: Vec<_> = cones
+                .iter()
+                .map(|c| json!({"model": c.model.as_str(), "mu": c.mu, "mu_torsion": c.mu_torsion}))
+                .collect();
+            for kind in ["fc", "psi_f", "psi_tau", "psi_eta"] {
+                let cost = Cost::ALL.into_iter().find(|c| c.as_str() == kind);
+                let run = |solver: Solver| {
+                    timed(&mut || match cost {
+                        None => {
+                            let fc = force_closure(&cones, &sub.e_s, g.matrices.rank_g, solver);
+                            (fc.margin, fc.status)
+                        }
+                        Some(c) => {
+                            let o = optimal_grasp_force(&g.matrices, &sub, &cones, c, 0.1, solver);
+                            (o.value, o.status)
+                        }
+                    })
                 };
-                let weight: Vec<Vec<f64>> = (0..w.nrows()).map(|i| (0..w.ncols()).map(|k| w[(i, k)]).collect()).collect();
-                let t = Instant::now();
-                let o = optimal_grasp_force(&g.matrices, &sub, &cones, cost, 0.1);
-                let dt = t.elapsed().as_secs_f64();
-                solve_time += dt;
-                problems.push(json!({"kind": cost.as_str(), "object": g.object, "mask": mask, "cones": cone_json, "basis": basis, "weight": weight, "f_min": 0.1, "value": o.value, "status": o.status.as_str(), "rust_seconds": dt}));
+                let ((ref_value, _), t_ref) = run(Solver::Clarabel);
+                let ((value, status), t_dense) = run(Solver::Dense);
+                solve_time[0] += t_ref;
+                solve_time[1] += t_dense;
+                if let (Some(a), Some(b)) = (value, ref_value) {
+                    // relative where the value is not tiny; absolute (solver tolerance) near zero
+                    if a.abs().max(b.abs()) > 1e-3 {
+                        worst_rel = worst_rel.max((a - b).abs() / a.abs().max(b.abs()));
+                    } else {
+                        worst_abs = worst_abs.max((a - b).abs());
+                    }
+                }
+                let mut p = json!({"kind": kind, "object": g.object, "mask": mask, "cones": cone_json, "basis": basis, "value": value, "status": status.as_str(), "clarabel_value": ref_value, "rust_seconds": t_dense});
+                if let Some(c) = cost {
+                    let w = match c {
+                        Cost::Force => faer::Mat::<f64>::identity(g.matrices.c(), g.matrices.c()),
+                        Cost::Torque => g.matrices.j.transpose().to_owned(),
+                        Cost::SynergyTorque => sm.transpose() * g.matrices.j.transpose(),
+                    };
+                    let weight: Vec<Vec<f64>> = (0..w.nrows())
+                        .map(|i| (0..w.ncols()).map(|k| w[(i, k)]).collect())
+                        .collect();
+                    p["weight"] = json!(weight);
+                    p["f_min"] = json!(0.1);
+                }
+                problems.push(p);
             }
         }
     }
-    let per_problem = solve_time / problems.len() as f64;
-    println!("{} problems solved one by one (clarabel through handsyn's builder): {:.3} ms per problem", problems.len(), 1e3 * per_problem);
+    let n = problems.len() as f64;
+    println!("{} problems solved one by one (FC, Ψ_f, Ψ_τ, Ψ_η of sampled subsets), through handsyn's builder:", problems.len());
     println!(
-        "full sweep without shortcuts, extrapolated: 57 × 32,767 × 4 problems ≈ {:.0} s on one core",
-        57.0 * 32_767.0 * 4.0 * per_problem
+        "  clarabel {:.3} ms per problem; dense {:.3} ms per problem ({:.1}× faster)",
+        1e3 * solve_time[0] / n,
+        1e3 * solve_time[1] / n,
+        solve_time[0] / solve_time[1]
+    );
+    println!("  dense vs clarabel: largest relative difference {worst_rel:.2e} (values > 1e-3), largest absolute difference {worst_abs:.2e} (values ≤ 1e-3)");
+    println!(
+        "full sweep without shortcuts, extrapolated: 57 × 32,767 × 4 problems ≈ {:.0} s (clarabel), {:.0} s (dense) on one core",
+        57.0 * 32_767.0 * 4.0 * solve_time[0] / n,
+        57.0 * 32_767.0 * 4.0 * solve_time[1] / n
     );
 
     // as the sweep runs: shortcuts, rayon over subsets
-    let settings = SweepSettings { costs: Cost::ALL.to_vec(), f_min: 0.1, shortcuts: true };
+    let settings = SweepSettings {
+        costs: Cost::ALL.to_vec(),
+        f_min: 0.1,
+        shortcuts: true,
+        solver: handsyn::force::Solver::Dense,
+    };
     let t = Instant::now();
     for g in &grasps {
-        let _ = sweep::sweep_grasp(&g.matrices, &stages::sweep::cones_of(g), &s, &sample, &settings);
+        let _ = sweep::sweep_grasp(
+            &g.matrices,
+            &stages::sweep::cones_of(g),
+            &s,
+            &sample,
+            &settings,
+        );
     }
     let dt = t.elapsed().as_secs_f64();
     let subsets_done = (grasps.len() * sample.len()) as f64;
@@ -81,8 +136,15 @@ fn main() {
         1e3 * dt / subsets_done,
         57.0 * 32_767.0 * dt / subsets_done
     );
+    if sweep_only {
+        return;
+    }
     let out = root.join("target/sweep-sample.json");
     let keep: Vec<_> = problems.into_iter().step_by(7).collect();
-    std::fs::write(&out, serde_json::to_string(&json!({"problems": keep})).unwrap()).unwrap();
+    std::fs::write(
+        &out,
+        serde_json::to_string(&json!({"problems": keep})).unwrap(),
+    )
+    .unwrap();
     println!("wrote {} sampled problems to {}", keep.len(), out.display());
 }

@@ -9,7 +9,9 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 
 use crate::error::{read_toml, Error, Result};
-use crate::force::{force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective};
+use crate::force::{
+    force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver,
+};
 use crate::grasp::{contact_frame, frame_with_tangent, grasp_matrix, Contact, ContactModel};
 use crate::linalg::{null_space, pinv, rank, RANK_RTOL};
 
@@ -133,16 +135,29 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     let mut contacts = Vec::with_capacity(file.contacts.len());
     for (i, c) in file.contacts.iter().enumerate() {
         let field = |f: &str| format!("contacts[{i}].{f}");
-        let all_finite = c.point.iter().chain(&c.normal).chain(c.tangent.iter().flatten()).all(|v| v.is_finite());
+        let all_finite = c
+            .point
+            .iter()
+            .chain(&c.normal)
+            .chain(c.tangent.iter().flatten())
+            .all(|v| v.is_finite());
         if !all_finite {
-            return Err(err(field("point"), "point, normal and tangent must be finite".into()));
+            return Err(err(
+                field("point"),
+                "point, normal and tangent must be finite".into(),
+            ));
         }
         let n = Vector3::from(c.normal);
         if n.norm() == 0.0 {
             return Err(err(field("normal"), "the normal is zero".into()));
         }
         let frame = match c.tangent {
-            Some(t) => frame_with_tangent(&n, &Vector3::from(t)).ok_or_else(|| err(field("tangent"), "the tangent is zero or parallel to the normal".into()))?,
+            Some(t) => frame_with_tangent(&n, &Vector3::from(t)).ok_or_else(|| {
+                err(
+                    field("tangent"),
+                    "the tangent is zero or parallel to the normal".into(),
+                )
+            })?,
             None => contact_frame(&n).expect("non-zero normal"),
         };
         if !(c.mu > 0.0 && c.mu.is_finite()) {
@@ -150,11 +165,27 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
         }
         let soft = matches!(c.model, ContactModel::Sfce | ContactModel::Sfcl);
         let mu_torsion = match (soft, c.mu_torsion) {
-            (true, None) => return Err(err(field("mu_torsion"), format!("{} contacts need mu_torsion (mm)", c.model.as_str()))),
-            (true, Some(m)) if !(m > 0.0 && m.is_finite()) => return Err(err(field("mu_torsion"), format!("μ_t must be > 0, got {m}"))),
+            (true, None) => {
+                return Err(err(
+                    field("mu_torsion"),
+                    format!("{} contacts need mu_torsion (mm)", c.model.as_str()),
+                ))
+            }
+            (true, Some(m)) if !(m > 0.0 && m.is_finite()) => {
+                return Err(err(
+                    field("mu_torsion"),
+                    format!("μ_t must be > 0, got {m}"),
+                ))
+            }
             (_, m) => m.unwrap_or(1.0),
         };
-        contacts.push(Contact { point: Vector3::from(c.point), frame, model: c.model, mu: c.mu, mu_torsion });
+        contacts.push(Contact {
+            point: Vector3::from(c.point),
+            frame,
+            model: c.model,
+            mu: c.mu,
+            mu_torsion,
+        });
     }
     let center = Vector3::from(file.object.center);
     let g = grasp_matrix(&contacts, &center);
@@ -171,7 +202,13 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
         Some(vs) => {
             for (k, v) in vs.iter().enumerate() {
                 if v.len() != c {
-                    return Err(err(format!("constraints.internal_basis[{k}]"), format!("has {} entries, the grasp has c = {c} force components", v.len())));
+                    return Err(err(
+                        format!("constraints.internal_basis[{k}]"),
+                        format!(
+                            "has {} entries, the grasp has c = {c} force components",
+                            v.len()
+                        ),
+                    ));
                 }
             }
             Mat::from_fn(c, vs.len(), |i, k| vs[k][i])
@@ -180,7 +217,10 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     };
     if let Some([lo, hi]) = file.constraints.bounds {
         if !(lo < hi) {
-            return Err(err("constraints.bounds".into(), format!("needs lo < hi, got [{lo}, {hi}]")));
+            return Err(err(
+                "constraints.bounds".into(),
+                format!("needs lo < hi, got [{lo}, {hi}]"),
+            ));
         }
     }
     let joints = match &file.joints {
@@ -189,16 +229,31 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
             let n = j.jacobian_transpose.len();
             for (l, row) in j.jacobian_transpose.iter().enumerate() {
                 if row.len() != c {
-                    return Err(err(format!("joints.jacobian_transpose[{l}]"), format!("has {} entries, expected c = {c}", row.len())));
+                    return Err(err(
+                        format!("joints.jacobian_transpose[{l}]"),
+                        format!("has {} entries, expected c = {c}", row.len()),
+                    ));
                 }
             }
             let tau_ext = j.tau_ext.clone().unwrap_or(vec![0.0; n]);
-            for (name, v) in [("lower", &j.lower), ("upper", &j.upper), ("tau_ext", &tau_ext)] {
+            for (name, v) in [
+                ("lower", &j.lower),
+                ("upper", &j.upper),
+                ("tau_ext", &tau_ext),
+            ] {
                 if v.len() != n {
-                    return Err(err(format!("joints.{name}"), format!("has {} entries, expected one per joint ({n})", v.len())));
+                    return Err(err(
+                        format!("joints.{name}"),
+                        format!("has {} entries, expected one per joint ({n})", v.len()),
+                    ));
                 }
             }
-            Some(JointLimits { jt: Mat::from_fn(n, c, |l, i| j.jacobian_transpose[l][i]), tau_ext, lower: j.lower.clone(), upper: j.upper.clone() })
+            Some(JointLimits {
+                jt: Mat::from_fn(n, c, |l, i| j.jacobian_transpose[l][i]),
+                tau_ext,
+                lower: j.lower.clone(),
+                upper: j.upper.clone(),
+            })
         }
     };
     let weights = match &file.objective.weight {
@@ -206,7 +261,14 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
         Some(Weight::One(x)) => vec![*x; contacts.len()],
         Some(Weight::PerContact(v)) => {
             if v.len() != contacts.len() {
-                return Err(err("objective.weight".into(), format!("has {} entries, expected one per contact ({})", v.len(), contacts.len())));
+                return Err(err(
+                    "objective.weight".into(),
+                    format!(
+                        "has {} entries, expected one per contact ({})",
+                        v.len(),
+                        contacts.len()
+                    ),
+                ));
             }
             v.clone()
         }
@@ -221,9 +283,16 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
         ObjectiveKind::Maxdet2 => Objective::MaxDet2(weights),
     };
     let cones: Vec<ContactCone> = contacts.iter().map(ContactCone::from).collect();
-    let problem = ForceProblem { cones: cones.clone(), f0, basis: basis.clone(), f_min: file.constraints.f_min, bounds: file.constraints.bounds, joints };
+    let problem = ForceProblem {
+        cones: cones.clone(),
+        f0,
+        basis: basis.clone(),
+        f_min: file.constraints.f_min,
+        bounds: file.constraints.bounds,
+        joints,
+    };
     let solution = problem.solve(&objective);
-    let fc = force_closure(&cones, &basis, rank_g);
+    let fc = force_closure(&cones, &basis, rank_g, Solver::Clarabel);
     Ok(Analysis {
         h: c - rank_g,
         contacts,
@@ -241,7 +310,11 @@ impl Analysis {
     /// One JSON object: rank_g, c, h, objective_kind, status, objective, forces,
     /// force_closure, margin, iterations (null where a value does not exist).
     pub fn to_json(&self) -> serde_json::Value {
-        let num = |v: Option<f64>| v.filter(|x| x.is_finite()).map(serde_json::Value::from).unwrap_or(serde_json::Value::Null);
+        let num = |v: Option<f64>| {
+            v.filter(|x| x.is_finite())
+                .map(serde_json::Value::from)
+                .unwrap_or(serde_json::Value::Null)
+        };
         serde_json::json!({
             "rank_g": self.rank_g,
             "c": self.c,
@@ -262,23 +335,46 @@ impl Analysis {
     pub fn summary(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        writeln!(s, "grasp: {} contacts, c = {}, rank G = {}, h = {}", self.contacts.len(), self.c, self.rank_g, self.h).unwrap();
+        writeln!(
+            s,
+            "grasp: {} contacts, c = {}, rank G = {}, h = {}",
+            self.contacts.len(),
+            self.c,
+            self.rank_g,
+            self.h
+        )
+        .unwrap();
         writeln!(
             s,
             "force closure: {} (margin t* = {}, {})",
             if self.force_closure { "yes" } else { "no" },
-            self.margin.map(|m| format!("{m:.6} N")).unwrap_or("n/a".into()),
+            self.margin
+                .map(|m| format!("{m:.6} N"))
+                .unwrap_or("n/a".into()),
             self.force_closure_status
         )
         .unwrap();
-        writeln!(s, "{}: {} after {} iterations", self.kind.as_str(), self.solution.status.as_str(), self.solution.iterations).unwrap();
+        writeln!(
+            s,
+            "{}: {} after {} iterations",
+            self.kind.as_str(),
+            self.solution.status.as_str(),
+            self.solution.iterations
+        )
+        .unwrap();
         if let (Some(v), Some(f)) = (self.solution.objective, &self.solution.f) {
             writeln!(s, "  optimum: {v:.6}").unwrap();
             let mut o = 0;
             for (i, k) in self.contacts.iter().enumerate() {
                 let d = k.model.dims();
                 let comps: Vec<String> = f[o..o + d].iter().map(|x| format!("{x:9.4}")).collect();
-                writeln!(s, "  contact {i} {:<4} f = [{}]", k.model.as_str(), comps.join(", ")).unwrap();
+                writeln!(
+                    s,
+                    "  contact {i} {:<4} f = [{}]",
+                    k.model.as_str(),
+                    comps.join(", ")
+                )
+                .unwrap();
                 o += d;
             }
         }

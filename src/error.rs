@@ -59,7 +59,11 @@ impl Error {
         }
     }
 
-    pub(crate) fn config(path: &Path, field: impl Into<String>, message: impl Into<String>) -> Self {
+    pub(crate) fn config(
+        path: &Path,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
         Error::Config {
             path: path.to_path_buf(),
             field: field.into(),
@@ -67,7 +71,12 @@ impl Error {
         }
     }
 
-    pub(crate) fn csv(path: &Path, line: u64, column: Option<&str>, message: impl Into<String>) -> Self {
+    pub(crate) fn csv(
+        path: &Path,
+        line: u64,
+        column: Option<&str>,
+        message: impl Into<String>,
+    ) -> Self {
         Error::Csv {
             path: path.to_path_buf(),
             line,

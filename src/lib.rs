@@ -23,8 +23,8 @@ pub mod paths;
 pub mod pipeline;
 pub mod report;
 pub mod stages;
-pub mod synergy;
 pub mod sweep;
+pub mod synergy;
 pub mod synth;
 
 pub use error::{Error, Result};

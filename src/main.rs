@@ -39,16 +39,34 @@ struct Target {
 impl Target {
     fn load(self) -> handsyn::Result<(Pipeline, RunOptions)> {
         let p = Pipeline::load(&self.pipeline)?;
-        Ok((p, RunOptions { dataset: self.dataset, reports: self.reports, ..RunOptions::default() }))
+        Ok((
+            p,
+            RunOptions {
+                dataset: self.dataset,
+                reports: self.reports,
+                ..RunOptions::default()
+            },
+        ))
     }
 }
 
 fn parse_stage(p: &Pipeline, name: &str) -> handsyn::Result<StageKind> {
-    p.stages.iter().map(|s| s.kind).find(|k| k.name() == name).ok_or_else(|| handsyn::Error::Config {
-        path: p.path.clone(),
-        field: "stage".into(),
-        message: format!("--force {name}: no such stage in this pipeline (stages: {})", p.stages.iter().map(|s| s.kind.name()).collect::<Vec<_>>().join(" ")),
-    })
+    p.stages
+        .iter()
+        .map(|s| s.kind)
+        .find(|k| k.name() == name)
+        .ok_or_else(|| handsyn::Error::Config {
+            path: p.path.clone(),
+            field: "stage".into(),
+            message: format!(
+                "--force {name}: no such stage in this pipeline (stages: {})",
+                p.stages
+                    .iter()
+                    .map(|s| s.kind.name())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            ),
+        })
 }
 
 fn print_report(r: &pipeline::RunReport, dry: bool) {
@@ -71,12 +89,20 @@ fn print_report(r: &pipeline::RunReport, dry: bool) {
             }
             StageAction::Stale(why) => {
                 ran += 1;
-                println!("{}: {} ({why})", s.stage.name(), if dry { "would run" } else { "stale" });
+                println!(
+                    "{}: {} ({why})",
+                    s.stage.name(),
+                    if dry { "would run" } else { "stale" }
+                );
             }
         }
     }
     if ran == 0 {
-        println!("{}: nothing to do, all {} stages up to date", r.dataset, r.stages.len());
+        println!(
+            "{}: nothing to do, all {} stages up to date",
+            r.dataset,
+            r.stages.len()
+        );
     }
 }
 
@@ -172,7 +198,13 @@ fn main() -> ExitCode {
 
 fn execute(command: Command) -> handsyn::Result<()> {
     match command {
-        Command::Run { target, force, dry_run, wait, quiet } => {
+        Command::Run {
+            target,
+            force,
+            dry_run,
+            wait,
+            quiet,
+        } => {
             let (p, mut options) = target.load()?;
             options.dry_run = dry_run;
             options.wait = wait;
@@ -181,10 +213,16 @@ fn execute(command: Command) -> handsyn::Result<()> {
                 Some("") => Some(vec![]),
                 Some(name) => Some(vec![parse_stage(&p, name)?]),
             };
-            let bar = if quiet || dry_run { ProgressBar::hidden() } else { ProgressBar::new(0) };
+            let bar = if quiet || dry_run {
+                ProgressBar::hidden()
+            } else {
+                ProgressBar::new(0)
+            };
             bar.set_style(
-                ProgressStyle::with_template("{bar:30} {percent:>3}% {per_sec} elapsed {elapsed} eta {eta}")
-                    .expect("valid template"),
+                ProgressStyle::with_template(
+                    "{bar:30} {percent:>3}% {per_sec} elapsed {elapsed} eta {eta}",
+                )
+                .expect("valid template"),
             );
             bar.enable_steady_tick(Duration::from_millis(200));
             let report = pipeline::run(&p, &options, &mut |done, total| {
@@ -214,7 +252,12 @@ fn execute(command: Command) -> handsyn::Result<()> {
             }
             Ok(())
         }
-        Command::Inspect { dataset, object, k_stru, k_ss } => {
+        Command::Inspect {
+            dataset,
+            object,
+            k_stru,
+            k_ss,
+        } => {
             let (joints, grasps) = pipeline::inspect(&dataset, object.as_deref(), k_stru, k_ss)?;
             for g in &grasps {
                 print!("{}", handsyn::stages::grasps::describe(g, &joints));
@@ -223,7 +266,11 @@ fn execute(command: Command) -> handsyn::Result<()> {
         }
         Command::Synth { out, hand, seed } => {
             let hand = Hand::load(&hand)?;
-            std::fs::create_dir_all(&out).map_err(|e| handsyn::Error::Io { path: out.clone(), action: "cannot create folder", source: e })?;
+            std::fs::create_dir_all(&out).map_err(|e| handsyn::Error::Io {
+                path: out.clone(),
+                action: "cannot create folder",
+                source: e,
+            })?;
             for (name, text) in [
                 ("recordings.csv", synth::recordings_csv(&hand, seed)),
                 ("catalogue.csv", synth::catalogue_csv()),

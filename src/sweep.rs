@@ -10,8 +10,8 @@
 use faer::Mat;
 use rayon::prelude::*;
 
-use crate::force::{force_closure, ContactCone, Status};
-use crate::grasp::{optimal_grasp_force, Cost, GraspMatrices};
+use crate::force::{force_closure, ContactCone, Solver, Status};
+use crate::grasp::{optimal_cost, Cost, GraspMatrices};
 
 /// Which subsets of n synergies to visit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -56,7 +56,11 @@ pub fn subsets(n: usize, families: &[SubsetFamily]) -> Vec<u32> {
 
 /// "S1+S3+S4".
 pub fn subset_name(mask: u32) -> String {
-    (0..32).filter(|k| mask & (1 << k) != 0).map(|k| format!("S{}", k + 1)).collect::<Vec<_>>().join("+")
+    (0..32)
+        .filter(|k| mask & (1 << k) != 0)
+        .map(|k| format!("S{}", k + 1))
+        .collect::<Vec<_>>()
+        .join("+")
 }
 
 /// One cost's outcome.
@@ -86,24 +90,49 @@ pub struct SweepSettings {
     pub f_min: f64,
     /// Use the structure above (false: solve every subset independently; for tests).
     pub shortcuts: bool,
+    /// Which interior-point solver runs each program.
+    pub solver: Solver,
 }
 
 /// Runs the chosen `masks` for one grasp (its matrices at one stiffness point), with the full
 /// synergy matrix `s_full` (n × n). Subsets run in parallel; results come back in `masks` order.
-pub fn sweep_grasp(m: &GraspMatrices, cones: &[ContactCone], s_full: &Mat<f64>, masks: &[u32], settings: &SweepSettings) -> Vec<SubsetResult> {
+pub fn sweep_grasp(
+    m: &GraspMatrices,
+    cones: &[ContactCone],
+    s_full: &Mat<f64>,
+    masks: &[u32],
+    settings: &SweepSettings,
+) -> Vec<SubsetResult> {
     let n = s_full.ncols();
-    let full = settings.shortcuts.then(|| solve_subset(m, cones, s_full, forward_mask(n), settings, None));
-    masks.par_iter().map(|&mask| solve_subset(m, cones, s_full, mask, settings, full.as_ref())).collect()
+    let full = settings
+        .shortcuts
+        .then(|| solve_subset(m, cones, s_full, forward_mask(n), settings, None));
+    masks
+        .par_iter()
+        .map(|&mask| solve_subset(m, cones, s_full, mask, settings, full.as_ref()))
+        .collect()
 }
 
-fn solve_subset(m: &GraspMatrices, cones: &[ContactCone], s_full: &Mat<f64>, mask: u32, settings: &SweepSettings, full: Option<&SubsetResult>) -> SubsetResult {
-    let cols: Vec<usize> = (0..s_full.ncols()).filter(|k| mask & (1 << k) != 0).collect();
+fn solve_subset(
+    m: &GraspMatrices,
+    cones: &[ContactCone],
+    s_full: &Mat<f64>,
+    mask: u32,
+    settings: &SweepSettings,
+    full: Option<&SubsetResult>,
+) -> SubsetResult {
+    let cols: Vec<usize> = (0..s_full.ncols())
+        .filter(|k| mask & (1 << k) != 0)
+        .collect();
     let s = Mat::from_fn(s_full.nrows(), cols.len(), |i, j| s_full[(i, cols[j])]);
-    let sub = m.synergy_subspace(&s);
-    let e_s = sub.e_s();
+    let e_s_basis = m.active_internal_forces(&s);
+    let e_s = e_s_basis.ncols();
     let wanted = |c: Cost| settings.costs.contains(&c);
     if settings.shortcuts && e_s == 0 {
-        let infeasible = Some(CostOutcome { value: None, status: Status::Infeasible });
+        let infeasible = Some(CostOutcome {
+            value: None,
+            status: Status::Infeasible,
+        });
         return SubsetResult {
             mask,
             e_s,
@@ -117,7 +146,7 @@ fn solve_subset(m: &GraspMatrices, cones: &[ContactCone], s_full: &Mat<f64>, mas
     let (force_closure_v, margin, fc_status) = match (same_range, full) {
         (true, Some(f)) => (f.force_closure, f.margin, f.fc_status),
         _ => {
-            let fc = force_closure(cones, &sub.e_s, m.rank_g);
+            let fc = force_closure(cones, &e_s_basis, m.rank_g, settings.solver);
             (fc.force_closure, fc.margin, fc.status)
         }
     };
@@ -130,17 +159,42 @@ fn solve_subset(m: &GraspMatrices, cones: &[ContactCone], s_full: &Mat<f64>, mas
         costs[i] = match (reuse, full) {
             (true, Some(f)) => f.costs[i],
             _ => {
-                let o = optimal_grasp_force(m, &sub, cones, *c, settings.f_min);
-                Some(CostOutcome { value: o.value, status: o.status })
+                let o = optimal_cost(
+                    m,
+                    &s,
+                    &e_s_basis,
+                    cones,
+                    *c,
+                    settings.f_min,
+                    settings.solver,
+                );
+                Some(CostOutcome {
+                    value: o.objective,
+                    status: o.status,
+                })
             }
         };
     }
-    SubsetResult { mask, e_s, force_closure: force_closure_v, margin, fc_status, costs }
+    SubsetResult {
+        mask,
+        e_s,
+        force_closure: force_closure_v,
+        margin,
+        fc_status,
+        costs,
+    }
 }
 
 /// The minimal force-closure subsets (the antichain: force-closure, with no force-closure
 /// proper subset among `results`), in mask order.
 pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<u32> {
-    let fc: Vec<u32> = results.iter().filter(|r| r.force_closure).map(|r| r.mask).collect();
-    fc.iter().copied().filter(|&a| !fc.iter().any(|&b| b != a && b & a == b)).collect()
+    let fc: Vec<u32> = results
+        .iter()
+        .filter(|r| r.force_closure)
+        .map(|r| r.mask)
+        .collect();
+    fc.iter()
+        .copied()
+        .filter(|&a| !fc.iter().any(|&b| b != a && b & a == b))
+        .collect()
 }

@@ -117,22 +117,33 @@ pub const CATALOGUE: [(&str, f64, GraspKind); 57] = {
 pub const TRIALS: usize = 5;
 
 /// Joint order of the vectors below: the paradigmatic hand's.
-pub const JOINTS: [&str; 15] = ["TR", "TA", "TM", "TI", "IA", "IM", "IP", "MM", "MP", "RA", "RM", "RP", "LA", "LM", "LP"];
+pub const JOINTS: [&str; 15] = [
+    "TR", "TA", "TM", "TI", "IA", "IM", "IP", "MM", "MP", "RA", "RM", "RP", "LA", "LM", "LP",
+];
 
 /// q̄, rad: SynGrasp's mean of Santello's data (SPEC §7), 3 decimals.
-const MEAN: [f64; 15] = [-0.983, 1.760, -0.430, 0.092, 0.453, 0.467, 1.060, 0.495, 1.060, -0.223, 0.591, 1.268, -0.528, 0.839, 1.151];
+const MEAN: [f64; 15] = [
+    -0.983, 1.760, -0.430, 0.092, 0.453, 0.467, 1.060, 0.495, 1.060, -0.223, 0.591, 1.268, -0.528,
+    0.839, 1.151,
+];
 /// d_aperture, rad per unit z: a larger object opens the hand.
-const D_APERTURE: [f64; 15] = [-0.20, -0.25, -0.20, -0.25, 0.15, -0.35, -0.45, -0.35, -0.45, -0.10, -0.30, -0.40, -0.15, -0.30, -0.35];
+const D_APERTURE: [f64; 15] = [
+    -0.20, -0.25, -0.20, -0.25, 0.15, -0.35, -0.45, -0.35, -0.45, -0.10, -0.30, -0.40, -0.15,
+    -0.30, -0.35,
+];
 /// d_power, rad per unit g: a power wrap flexes the MCPs and curls ring and little.
-const D_POWER: [f64; 15] = [0.30, -0.20, 0.25, -0.20, -0.15, 0.25, -0.10, 0.30, 0.00, 0.10, 0.35, 0.10, 0.20, 0.40, 0.15];
+const D_POWER: [f64; 15] = [
+    0.30, -0.20, 0.25, -0.20, -0.15, 0.25, -0.10, 0.30, 0.00, 0.10, 0.35, 0.10, 0.20, 0.40, 0.15,
+];
 const SIGMA_OBJECT: f64 = 0.08;
 const SIGMA_TRIAL: f64 = 0.04;
 
-/// SplitMix64 (Steele, Lea & Flood 2014): tiny, fast, and fixed forever.
-struct SplitMix64(u64);
+/// SplitMix64 (Steele, Lea & Flood 2014): tiny, fast, and fixed forever (also the tests'
+/// source of reproducible random problems).
+pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -140,11 +151,11 @@ impl SplitMix64 {
         z ^ (z >> 31)
     }
     /// Uniform on (0, 1).
-    fn uniform(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
     /// Standard normal (Box–Muller, one of the pair).
-    fn normal(&mut self) -> f64 {
+    pub fn normal(&mut self) -> f64 {
         let (u1, u2) = (self.uniform(), self.uniform());
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
@@ -160,7 +171,9 @@ pub fn postures(hand: &Hand, seed: u64) -> Vec<(&'static str, usize, [f64; 15])>
     let limits: Vec<[f64; 2]> = JOINTS
         .iter()
         .map(|j| {
-            let i = hand.joint_index(j).unwrap_or_else(|| panic!("the synthetic dataset needs joint {j}"));
+            let i = hand
+                .joint_index(j)
+                .unwrap_or_else(|| panic!("the synthetic dataset needs joint {j}"));
             hand.joints().nth(i).unwrap().limits
         })
         .collect();
@@ -173,7 +186,11 @@ pub fn postures(hand: &Hand, seed: u64) -> Vec<(&'static str, usize, [f64; 15])>
         let r: [f64; 15] = std::array::from_fn(|_| SIGMA_OBJECT * rng.normal());
         for t in 1..=TRIALS {
             let q: [f64; 15] = std::array::from_fn(|j| {
-                let v = MEAN[j] + z * D_APERTURE[j] + g * D_POWER[j] + r[j] + SIGMA_TRIAL * rng.normal();
+                let v = MEAN[j]
+                    + z * D_APERTURE[j]
+                    + g * D_POWER[j]
+                    + r[j]
+                    + SIGMA_TRIAL * rng.normal();
                 v.clamp(limits[j][0], limits[j][1])
             });
             rows.push((name, t, q));
@@ -221,15 +238,42 @@ pub const DEFAULT_SEED: u64 = 1998;
 /// handles the thumb's middle and distal limbs would touch at their shared joint).
 pub fn layout_limbs(size_mm: f64, kind: GraspKind) -> &'static [&'static str] {
     const CHERRY: &[&str] = &["thumb.distal", "index.distal", "middle.distal"];
-    const FOUR_TIPS: &[&str] = &["thumb.distal", "index.distal", "middle.distal", "ring.distal"];
-    const PADS: &[&str] = &["thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal"];
+    const FOUR_TIPS: &[&str] = &[
+        "thumb.distal",
+        "index.distal",
+        "middle.distal",
+        "ring.distal",
+    ];
+    const PADS: &[&str] = &[
+        "thumb.distal",
+        "index.proximal",
+        "index.distal",
+        "middle.proximal",
+        "middle.distal",
+    ];
     const HANDLE: &[&str] = &[
-        "thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal", "ring.distal",
-        "little.proximal", "little.distal",
+        "thumb.distal",
+        "index.proximal",
+        "index.distal",
+        "middle.proximal",
+        "middle.distal",
+        "ring.proximal",
+        "ring.distal",
+        "little.proximal",
+        "little.distal",
     ];
     const WRAP: &[&str] = &[
-        "thumb.proximal", "thumb.middle", "thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal",
-        "ring.distal", "little.proximal", "little.distal",
+        "thumb.proximal",
+        "thumb.middle",
+        "thumb.distal",
+        "index.proximal",
+        "index.distal",
+        "middle.proximal",
+        "middle.distal",
+        "ring.proximal",
+        "ring.distal",
+        "little.proximal",
+        "little.distal",
     ];
     match kind {
         GraspKind::Precision if size_mm < 40.0 => CHERRY,
@@ -249,8 +293,17 @@ pub fn objects_toml() -> String {
          [defaults]\nmodel = \"PCWF\"\nmu = 1.5\ncenter = \"contact-ends\"\n",
     );
     for (name, size, kind) in CATALOGUE {
-        let limbs: Vec<String> = layout_limbs(size, kind).iter().map(|l| format!("\"{l}\"")).collect();
-        write!(s, "\n[object.{name}]  # {} grasp, {size} mm\ncontacts = [{}]\n", kind.as_str(), limbs.join(", ")).unwrap();
+        let limbs: Vec<String> = layout_limbs(size, kind)
+            .iter()
+            .map(|l| format!("\"{l}\""))
+            .collect();
+        write!(
+            s,
+            "\n[object.{name}]  # {} grasp, {size} mm\ncontacts = [{}]\n",
+            kind.as_str(),
+            limbs.join(", ")
+        )
+        .unwrap();
     }
     s
 }

@@ -10,7 +10,11 @@ fn analyze(dir: &std::path::Path, file: &str, json: bool) -> (bool, String, Stri
         args.push("--json");
     }
     let out = common::handsyn(dir, &args);
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 fn json_of(dir: &std::path::Path, file: &str) -> serde_json::Value {
@@ -34,7 +38,14 @@ fn antipodal_example_has_its_closed_form() {
 fn every_example_solves_and_reports_its_fields() {
     for f in ["antipodal-lift", "tripod-soft", "tetrahedron-maxdet"] {
         let v = json_of(&common::root(), &format!("datasets/grasps/{f}.toml"));
-        for key in ["rank_g", "status", "objective", "forces", "force_closure", "margin"] {
+        for key in [
+            "rank_g",
+            "status",
+            "objective",
+            "forces",
+            "force_closure",
+            "margin",
+        ] {
             assert!(v.get(key).is_some(), "{f}: no `{key}`");
         }
         assert_eq!(v["status"], "optimal", "{f}");
@@ -42,9 +53,16 @@ fn every_example_solves_and_reports_its_fields() {
     let v = json_of(&common::root(), "datasets/grasps/tripod-soft.toml");
     assert_eq!(v["force_closure"], true);
     // the most robust force balances the cone margin against the bound slack: both 40/9
-    assert!((v["objective"].as_f64().unwrap() - 40.0 / 9.0).abs() < 1e-5, "{}", v["objective"]);
+    assert!(
+        (v["objective"].as_f64().unwrap() - 40.0 / 9.0).abs() < 1e-5,
+        "{}",
+        v["objective"]
+    );
     let (ok, out, _) = analyze(&common::root(), "datasets/grasps/tripod-soft.toml", false);
-    assert!(ok && out.contains("force closure: yes") && out.contains("max-margin: optimal"), "{out}");
+    assert!(
+        ok && out.contains("force closure: yes") && out.contains("max-margin: optimal"),
+        "{out}"
+    );
 }
 
 const BASE: &str = r#"
@@ -81,7 +99,8 @@ fn fails(edit: &dyn Fn(&str) -> String, needles: &[&str]) {
 
 #[test]
 fn infeasible_is_a_result() {
-    let (_d, ok, out, err) = with(&|s| s.to_string() + "[constraints]\nf_min = 5.0\nbounds = [-1.0, 1.0]\n");
+    let (_d, ok, out, err) =
+        with(&|s| s.to_string() + "[constraints]\nf_min = 5.0\nbounds = [-1.0, 1.0]\n");
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "infeasible");
@@ -90,15 +109,42 @@ fn infeasible_is_a_result() {
 
 #[test]
 fn bad_grasp_files() {
-    fails(&|s| s.replacen("point = [30.0, 0.0, 0.0]", "point = [30.0, 0.0]", 1), &["g.toml", "point"]);
-    fails(&|s| s.replacen("normal = [-1.0, 0.0, 0.0]", "normal = [0.0, 0.0, 0.0]", 1), &["g.toml", "contacts[0].normal", "the normal is zero"]);
     fails(
-        &|s| s.replacen("model = \"PCWF\"\nmu = 0.8\n[[contacts]]", "model = \"PCWF\"\ntangent = [2.0, 0.0, 0.0]\nmu = 0.8\n[[contacts]]", 1),
+        &|s| s.replacen("point = [30.0, 0.0, 0.0]", "point = [30.0, 0.0]", 1),
+        &["g.toml", "point"],
+    );
+    fails(
+        &|s| s.replacen("normal = [-1.0, 0.0, 0.0]", "normal = [0.0, 0.0, 0.0]", 1),
+        &["g.toml", "contacts[0].normal", "the normal is zero"],
+    );
+    fails(
+        &|s| {
+            s.replacen(
+                "model = \"PCWF\"\nmu = 0.8\n[[contacts]]",
+                "model = \"PCWF\"\ntangent = [2.0, 0.0, 0.0]\nmu = 0.8\n[[contacts]]",
+                1,
+            )
+        },
         &["contacts[0].tangent", "parallel to the normal"],
     );
-    fails(&|s| s.replacen("mu = 0.8", "mu = 0.0", 1), &["contacts[0].mu", "μ must be > 0"]);
-    fails(&|s| s.replacen("model = \"PCWF\"", "model = \"PCWX\"", 1), &["g.toml", "PCWX"]);
-    fails(&|s| s.replacen("model = \"PCWF\"", "model = \"SFCE\"", 1), &["contacts[0].mu_torsion", "need mu_torsion"]);
-    fails(&|s| s.to_string() + "[constraints]\ninternal_basis = [[1.0, 0.0, 1.0]]\n", &["constraints.internal_basis[0]", "has 3 entries", "c = 6"]);
-    fails(&|s| s.replace("kind = \"force-norm\"", "kind = \"min-torque\""), &["g.toml", "min-torque"]);
+    fails(
+        &|s| s.replacen("mu = 0.8", "mu = 0.0", 1),
+        &["contacts[0].mu", "μ must be > 0"],
+    );
+    fails(
+        &|s| s.replacen("model = \"PCWF\"", "model = \"PCWX\"", 1),
+        &["g.toml", "PCWX"],
+    );
+    fails(
+        &|s| s.replacen("model = \"PCWF\"", "model = \"SFCE\"", 1),
+        &["contacts[0].mu_torsion", "need mu_torsion"],
+    );
+    fails(
+        &|s| s.to_string() + "[constraints]\ninternal_basis = [[1.0, 0.0, 1.0]]\n",
+        &["constraints.internal_basis[0]", "has 3 entries", "c = 6"],
+    );
+    fails(
+        &|s| s.replace("kind = \"force-norm\"", "kind = \"min-torque\""),
+        &["g.toml", "min-torque"],
+    );
 }

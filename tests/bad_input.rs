@@ -24,14 +24,26 @@ impl Fixture {
     fn new() -> Fixture {
         let dir = tempfile::tempdir().unwrap();
         let root = common::root();
-        fs::copy(root.join("datasets/hands/paradigmatic.toml"), dir.path().join("paradigmatic.toml")).unwrap();
-        fs::copy(root.join("datasets/profiles/model-15.toml"), dir.path().join("model-15.toml")).unwrap();
+        fs::copy(
+            root.join("datasets/hands/paradigmatic.toml"),
+            dir.path().join("paradigmatic.toml"),
+        )
+        .unwrap();
+        fs::copy(
+            root.join("datasets/profiles/model-15.toml"),
+            dir.path().join("model-15.toml"),
+        )
+        .unwrap();
         fs::create_dir(dir.path().join("ds")).unwrap();
         fs::write(dir.path().join("ds/dataset.toml"), DATASET_TOML).unwrap();
         // 20 trials of the synthetic data, with a time column added
-        let src = fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
+        let src =
+            fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
         let mut lines = src.lines();
-        let header = lines.next().unwrap().replacen("object,trial,", "object,trial,time_s,", 1);
+        let header = lines
+            .next()
+            .unwrap()
+            .replacen("object,trial,", "object,trial,time_s,", 1);
         let mut csv = header + "\n";
         for (i, l) in lines.take(20).enumerate() {
             let (a, b) = l.split_once(',').unwrap();
@@ -80,12 +92,18 @@ impl Fixture {
     /// Runs the pipeline; returns (success, stderr).
     fn run(&self) -> (bool, String) {
         let out = common::handsyn(self.dir.path(), &["run", "p.toml", "--quiet"]);
-        (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
     }
 
     /// Files under reports/ but the run lock (`.handsyn.run`, an empty file the OS locks).
     fn reports_left(&self) -> Vec<PathBuf> {
-        common::files_below(&self.path("reports")).into_iter().filter(|p| !p.ends_with(".handsyn.run")).collect()
+        common::files_below(&self.path("reports"))
+            .into_iter()
+            .filter(|p| !p.ends_with(".handsyn.run"))
+            .collect()
     }
 }
 
@@ -96,7 +114,11 @@ fn fails_with(f: &Fixture, needles: &[&str]) {
     for n in needles {
         assert!(err.contains(n), "message lacks {n:?}:\n{err}");
     }
-    assert!(f.reports_left().is_empty(), "reports left behind: {:?}", f.reports_left());
+    assert!(
+        f.reports_left().is_empty(),
+        "reports left behind: {:?}",
+        f.reports_left()
+    );
 }
 
 #[test]
@@ -104,8 +126,21 @@ fn the_fixture_itself_runs() {
     let f = Fixture::new();
     let (ok, err) = f.run();
     assert!(ok, "{err}");
-    let names: Vec<String> = f.reports_left().iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    assert_eq!(names, ["grasps.parquet", "handsyn.lock", "postures.parquet", "synergies.parquet", "variance.parquet"]);
+    let names: Vec<String> = f
+        .reports_left()
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "grasps.parquet",
+            "handsyn.lock",
+            "postures.parquet",
+            "synergies.parquet",
+            "variance.parquet"
+        ]
+    );
 }
 
 #[test]
@@ -135,7 +170,15 @@ fn empty_number() {
 fn missing_column_named_by_the_profile() {
     let f = Fixture::new();
     f.edit("ds/rec.csv", ",IP,", ",IPX,");
-    fails_with(&f, &["model-15.toml", "joint.IP.terms[0].column", "column `IP` is not in", "rec.csv"]);
+    fails_with(
+        &f,
+        &[
+            "model-15.toml",
+            "joint.IP.terms[0].column",
+            "column `IP` is not in",
+            "rec.csv",
+        ],
+    );
 }
 
 #[test]
@@ -149,7 +192,10 @@ fn duplicate_column() {
 fn missing_key_column() {
     let f = Fixture::new();
     f.edit("ds/rec.csv", "object,", "thing,");
-    fails_with(&f, &["rec.csv:1", "column `object`", "object column is missing"]);
+    fails_with(
+        &f,
+        &["rec.csv:1", "column `object`", "object column is missing"],
+    );
 }
 
 #[test]
@@ -170,16 +216,37 @@ fn profile_misses_a_joint_of_the_hand() {
 fn declared_object_with_no_trials() {
     let f = Fixture::new();
     let objs = r#"objects = ["sewing_needle", "match", "paper_clip", "screw", "unicorn"]"#;
-    f.edit("ds/dataset.toml", "recordings =", &format!("{objs}\nrecordings ="));
-    fails_with(&f, &["dataset.toml", "object `unicorn` is declared but has no trials"]);
+    f.edit(
+        "ds/dataset.toml",
+        "recordings =",
+        &format!("{objs}\nrecordings ="),
+    );
+    fails_with(
+        &f,
+        &[
+            "dataset.toml",
+            "object `unicorn` is declared but has no trials",
+        ],
+    );
 }
 
 #[test]
 fn undeclared_object() {
     let f = Fixture::new();
-    f.edit("ds/dataset.toml", "recordings =", "objects = [\"sewing_needle\", \"match\", \"paper_clip\"]\nrecordings =");
+    f.edit(
+        "ds/dataset.toml",
+        "recordings =",
+        "objects = [\"sewing_needle\", \"match\", \"paper_clip\"]\nrecordings =",
+    );
     // line 17 is the first trial of the fourth object, `screw`
-    fails_with(&f, &["rec.csv:17", "column `object`", "object `screw` is not among the objects declared"]);
+    fails_with(
+        &f,
+        &[
+            "rec.csv:17",
+            "column `object`",
+            "object `screw` is not among the objects declared",
+        ],
+    );
 }
 
 #[test]
@@ -188,24 +255,45 @@ fn fewer_postures_than_joints() {
     let p = f.path("ds/rec.csv");
     let s = fs::read_to_string(&p).unwrap();
     fs::write(&p, s.lines().take(15).collect::<Vec<_>>().join("\n") + "\n").unwrap();
-    fails_with(&f, &["dataset.toml", "stage pca", "at least as many postures as joints (15), got 14"]);
+    fails_with(
+        &f,
+        &[
+            "dataset.toml",
+            "stage pca",
+            "at least as many postures as joints (15), got 14",
+        ],
+    );
 }
 
 #[test]
 fn angle_outside_limits_is_an_error_when_the_profile_says_so() {
     let f = Fixture::new();
     f.set_field(9, 8, "2.5"); // IM, limits [-0.4, 1.7]
-    fails_with(&f, &["rec.csv:9", "joint IM = 2.5 rad is outside the limits [-0.4, 1.7]"]);
+    fails_with(
+        &f,
+        &[
+            "rec.csv:9",
+            "joint IM = 2.5 rad is outside the limits [-0.4, 1.7]",
+        ],
+    );
 }
 
 #[test]
 fn angle_outside_limits_is_a_warning_when_the_profile_says_so() {
     let f = Fixture::new();
     f.set_field(9, 8, "2.5");
-    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    f.edit(
+        "model-15.toml",
+        "on_limit = \"error\"",
+        "on_limit = \"warn\"",
+    );
     let (ok, err) = f.run();
     assert!(ok, "{err}");
-    assert!(err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; first at") && err.contains("rec.csv:9 (2.5)"), "{err}");
+    assert!(
+        err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; first at")
+            && err.contains("rec.csv:9 (2.5)"),
+        "{err}"
+    );
     assert_eq!(f.reports_left().len(), 5);
 }
 
@@ -225,13 +313,24 @@ fn time_going_backwards_within_a_trial() {
     let f = Fixture::new();
     // make lines 2 and 3 one trial, with time going back
     f.set_field(3, 1, "1").set_field(3, 2, "-1.0");
-    fails_with(&f, &["rec.csv:3", "column `time_s`", "time goes backwards within trial (object sewing_needle, trial 1)"]);
+    fails_with(
+        &f,
+        &[
+            "rec.csv:3",
+            "column `time_s`",
+            "time goes backwards within trial (object sewing_needle, trial 1)",
+        ],
+    );
 }
 
 #[test]
 fn final_window_without_time_column() {
     let f = Fixture::new();
-    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"final-window\"\nwindow_s = 0.5");
+    f.edit(
+        "ds/dataset.toml",
+        "rule = \"last-sample\"",
+        "rule = \"final-window\"\nwindow_s = 0.5",
+    );
     f.edit("ds/rec.csv", "time_s", "clock");
     fails_with(&f, &["rec.csv:1", "column `time_s`", "needs a time column"]);
 }
@@ -239,14 +338,22 @@ fn final_window_without_time_column() {
 #[test]
 fn toml_syntax_error_names_file_and_line() {
     let f = Fixture::new();
-    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = last-sample");
+    f.edit(
+        "ds/dataset.toml",
+        "rule = \"last-sample\"",
+        "rule = last-sample",
+    );
     fails_with(&f, &["ds/dataset.toml", "line 7"]);
 }
 
 #[test]
 fn unknown_posture_rule() {
     let f = Fixture::new();
-    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"first-sample\"");
+    f.edit(
+        "ds/dataset.toml",
+        "rule = \"last-sample\"",
+        "rule = \"first-sample\"",
+    );
     fails_with(&f, &["ds/dataset.toml", "first-sample"]);
 }
 
@@ -261,9 +368,15 @@ fn missing_recording_file() {
 fn hand_with_duplicate_joint() {
     let f = Fixture::new();
     f.edit("paradigmatic.toml", "name = \"MP\"", "name = \"MM\"");
-    fails_with(&f, &["paradigmatic.toml", "finger[2].joint[1].name", "joint `MM` is named twice"]);
+    fails_with(
+        &f,
+        &[
+            "paradigmatic.toml",
+            "finger[2].joint[1].name",
+            "joint `MM` is named twice",
+        ],
+    );
 }
-
 
 // ---- grasp layouts (objects.toml) ----
 
@@ -278,7 +391,9 @@ impl Fixture {
         let df = handsyn::report::read_parquet(&self.path("reports/bad/grasps.parquet")).unwrap();
         let o = df.column("object").unwrap().str().unwrap();
         let s = df.column("status").unwrap().str().unwrap();
-        (0..df.height()).map(|i| (o.get(i).unwrap().to_string(), s.get(i).unwrap().to_string())).collect()
+        (0..df.height())
+            .map(|i| (o.get(i).unwrap().to_string(), s.get(i).unwrap().to_string()))
+            .collect()
     }
 }
 
@@ -286,14 +401,28 @@ impl Fixture {
 fn layout_with_unknown_limb() {
     let f = Fixture::new();
     f.layouts("[object.match]\ncontacts = [\"thumb.distal\", \"index.tip\"]\n");
-    fails_with(&f, &["objects.toml", "object.match.contacts[1]", "no limb `index.tip`"]);
+    fails_with(
+        &f,
+        &[
+            "objects.toml",
+            "object.match.contacts[1]",
+            "no limb `index.tip`",
+        ],
+    );
 }
 
 #[test]
 fn layout_with_zero_length_limb() {
     let f = Fixture::new();
     f.layouts("[object.match]\ncontacts = [\"thumb.distal\", \"index.metacarpal\"]\n");
-    fails_with(&f, &["objects.toml", "object.match.contacts[1]", "`index.metacarpal` has zero length"]);
+    fails_with(
+        &f,
+        &[
+            "objects.toml",
+            "object.match.contacts[1]",
+            "`index.metacarpal` has zero length",
+        ],
+    );
 }
 
 #[test]
@@ -301,7 +430,14 @@ fn layout_centre_on_a_limb() {
     let f = Fixture::new();
     // one contact limb and centre = its own distal end
     f.layouts("[object.screw]\ncontacts = [\"index.distal\"]\ncenter = \"contact-ends\"\n");
-    fails_with(&f, &["objects.toml", "object.screw.center", "the centre lies on limb `index.distal`"]);
+    fails_with(
+        &f,
+        &[
+            "objects.toml",
+            "object.screw.center",
+            "the centre lies on limb `index.distal`",
+        ],
+    );
 }
 
 #[test]
@@ -310,21 +446,42 @@ fn layout_with_two_contacts_at_one_point() {
     // a centre beyond the index PIP joint, on the side where both index limbs are nearest at it
     let ds = handsyn::dataset::Dataset::load(&f.path("ds")).unwrap();
     let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
-    let (_, _, q) = ing.object_means().into_iter().find(|m| m.0 == "match").unwrap();
+    let (_, _, q) = ing
+        .object_means()
+        .into_iter()
+        .find(|m| m.0 == "match")
+        .unwrap();
     let pose = handsyn::hand::HandPose::new(&ds.hand, &q);
-    let (prox, dist) = (&pose.limbs[pose.limb_index("index.proximal").unwrap()], &pose.limbs[pose.limb_index("index.distal").unwrap()]);
+    let (prox, dist) = (
+        &pose.limbs[pose.limb_index("index.proximal").unwrap()],
+        &pose.limbs[pose.limb_index("index.distal").unwrap()],
+    );
     let u1 = (prox.end - prox.start).normalize();
     let u2 = (dist.end - dist.start).normalize();
     let g = prox.end + (u1 - u2) * 10.0;
     f.layouts(&format!("[object.match]\ncontacts = [\"index.proximal\", \"index.distal\"]\ncenter = [{}, {}, {}]\n", g.x, g.y, g.z));
-    fails_with(&f, &["objects.toml", "object.match.contacts", "`index.proximal` and `index.distal` touch the object at one point"]);
+    fails_with(
+        &f,
+        &[
+            "objects.toml",
+            "object.match.contacts",
+            "`index.proximal` and `index.distal` touch the object at one point",
+        ],
+    );
 }
 
 #[test]
 fn layout_naming_an_object_the_dataset_lacks() {
     let f = Fixture::new();
     f.layouts("[object.unicorn]\ncontacts = \"fingertips\"\n");
-    fails_with(&f, &["objects.toml", "object.unicorn", "has no trials in the dataset"]);
+    fails_with(
+        &f,
+        &[
+            "objects.toml",
+            "object.unicorn",
+            "has no trials in the dataset",
+        ],
+    );
 }
 
 #[test]
@@ -350,24 +507,48 @@ fn rank_deficient_grasp_is_recorded_not_an_error() {
 fn posture_outside_the_hands_limits_is_recorded() {
     let f = Fixture::new();
     // the hand allows less IP flexion than the profile accepts
-    f.edit("paradigmatic.toml", "limits = [0.0, 2.0],  limb = \"index.distal\"", "limits = [0.0, 0.5],  limb = \"index.distal\"");
+    f.edit(
+        "paradigmatic.toml",
+        "limits = [0.0, 2.0],  limb = \"index.distal\"",
+        "limits = [0.0, 0.5],  limb = \"index.distal\"",
+    );
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     let status = f.grasp_status();
-    assert!(status.values().all(|s| s.contains("posture outside the hand's limits: IP = ")), "{status:?}");
+    assert!(
+        status
+            .values()
+            .all(|s| s.contains("posture outside the hand's limits: IP = ")),
+        "{status:?}"
+    );
 }
 
 #[test]
 fn hand_base_rotation_that_is_not_a_rotation() {
     let f = Fixture::new();
-    f.edit("paradigmatic.toml", "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]", "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.1, 0.0], [0.0, 0.0, 1.0]]");
-    fails_with(&f, &["paradigmatic.toml", "finger[0].base_rotation", "is not a rotation"]);
+    f.edit(
+        "paradigmatic.toml",
+        "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]",
+        "base_rotation = [[0.0, -1.0, 0.0], [1.0, 0.1, 0.0], [0.0, 0.0, 1.0]]",
+    );
+    fails_with(
+        &f,
+        &[
+            "paradigmatic.toml",
+            "finger[0].base_rotation",
+            "is not a rotation",
+        ],
+    );
 }
 
 #[test]
 fn unknown_key_in_posture_table() {
     // a key meant for the top level but written after [posture] lands in that table
     let f = Fixture::new();
-    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"last-sample\"\nobjects = [\"match\"]");
+    f.edit(
+        "ds/dataset.toml",
+        "rule = \"last-sample\"",
+        "rule = \"last-sample\"\nobjects = [\"match\"]",
+    );
     fails_with(&f, &["ds/dataset.toml", "unknown field `objects`"]);
 }

@@ -3,7 +3,10 @@
 mod common;
 
 use faer::Mat;
-use handsyn::grasp::{self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, Contact, ContactModel, ContactRule, GraspMatrices, Layout};
+use handsyn::grasp::{
+    self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, Contact, ContactModel, ContactRule,
+    GraspMatrices, Layout,
+};
 use handsyn::hand::{Hand, HandPose};
 use handsyn::linalg::{largest_principal_angle, rank, RANK_RTOL};
 use nalgebra::{Matrix3, Vector3};
@@ -14,7 +17,10 @@ fn paradigmatic() -> Hand {
 
 /// Santello's mean posture on the 15 joints (shared reference), in hand order.
 fn santello_posture(hand: &Hand) -> Vec<f64> {
-    let text = std::fs::read_to_string(common::shared().join("reference/santello-synergies/mean_posture.csv")).unwrap();
+    let text = std::fs::read_to_string(
+        common::shared().join("reference/santello-synergies/mean_posture.csv"),
+    )
+    .unwrap();
     let mut q = vec![f64::NAN; hand.n_joints()];
     for line in text.lines().skip(1) {
         let (j, v) = line.split_once(',').unwrap();
@@ -41,8 +47,17 @@ fn matrices(hand: &Hand, q: &[f64], l: &Layout) -> GraspMatrices {
 
 const CHERRY: [&str; 3] = ["thumb.distal", "index.distal", "middle.distal"];
 const ASHTRAY: [&str; 11] = [
-    "thumb.proximal", "thumb.middle", "thumb.distal", "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal",
-    "ring.distal", "little.proximal", "little.distal",
+    "thumb.proximal",
+    "thumb.middle",
+    "thumb.distal",
+    "index.proximal",
+    "index.distal",
+    "middle.proximal",
+    "middle.distal",
+    "ring.proximal",
+    "ring.distal",
+    "little.proximal",
+    "little.distal",
 ];
 
 #[test]
@@ -50,21 +65,34 @@ fn cherry_and_ashtray_counts_match_the_paper() {
     let hand = paradigmatic();
     let q = santello_posture(&hand);
     let m = matrices(&hand, &q, &layout(&CHERRY));
-    assert_eq!((m.rank_g, m.c(), m.h(), m.e, m.p()), (6, 9, 3, 3, 0), "cherry: rank G, c, h, e, p");
+    assert_eq!(
+        (m.rank_g, m.c(), m.h(), m.e, m.p()),
+        (6, 9, 3, 3, 0),
+        "cherry: rank G, c, h, e, p"
+    );
     let m = matrices(&hand, &q, &layout(&ASHTRAY));
-    assert_eq!((m.rank_g, m.c(), m.h(), m.e, m.p()), (6, 33, 27, 15, 12), "ashtray: rank G, c, h, e, p");
+    assert_eq!(
+        (m.rank_g, m.c(), m.h(), m.e, m.p()),
+        (6, 33, 27, 15, 12),
+        "ashtray: rank G, c, h, e, p"
+    );
 }
 
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
     }
 }
 
 fn random_posture(hand: &Hand, rng: &mut Lcg) -> Vec<f64> {
-    hand.joints().map(|j| j.limits[0] + rng.next() * (j.limits[1] - j.limits[0])).collect()
+    hand.joints()
+        .map(|j| j.limits[0] + rng.next() * (j.limits[1] - j.limits[0]))
+        .collect()
 }
 
 /// Jacobians against central finite differences (1e-6 relative) at random postures, for a
@@ -89,11 +117,21 @@ fn check_jacobians(hand: &Hand, seed: u64) {
                 let dp = (at(&pp) - at(&pm)) / (2.0 * h);
                 let lin = Vector3::new(jac[l][0], jac[l][1], jac[l][2]);
                 let scale = 1.0 + lin.norm();
-                assert!((dp - lin).norm() < 1e-6 * scale, "{} joint {l}: FD {dp:?} vs J {lin:?}", limb.name);
+                assert!(
+                    (dp - lin).norm() < 1e-6 * scale,
+                    "{} joint {l}: FD {dp:?} vs J {lin:?}",
+                    limb.name
+                );
                 let d = pose.limbs[li].end - pose.limbs[li].start;
-                let dd = ((pp.limbs[li].end - pp.limbs[li].start) - (pm.limbs[li].end - pm.limbs[li].start)) / (2.0 * h);
+                let dd = ((pp.limbs[li].end - pp.limbs[li].start)
+                    - (pm.limbs[li].end - pm.limbs[li].start))
+                    / (2.0 * h);
                 let w = Vector3::new(jac[l][3], jac[l][4], jac[l][5]);
-                assert!((dd - w.cross(&d)).norm() < 1e-6 * (1.0 + d.norm()), "{} joint {l}: angular part", limb.name);
+                assert!(
+                    (dd - w.cross(&d)).norm() < 1e-6 * (1.0 + d.norm()),
+                    "{} joint {l}: angular part",
+                    limb.name
+                );
             }
         }
     }
@@ -109,7 +147,10 @@ fn a_second_hand_is_just_another_file() {
     let hand = Hand::load(&common::root().join("datasets/hands/three-finger.toml")).unwrap();
     assert_eq!(hand.n_joints(), 8);
     check_jacobians(&hand, 2);
-    let q: Vec<f64> = hand.joints().map(|j| 0.5 * (j.limits[0] + j.limits[1])).collect();
+    let q: Vec<f64> = hand
+        .joints()
+        .map(|j| 0.5 * (j.limits[0] + j.limits[1]))
+        .collect();
     let tips: Vec<&str> = ["left.distal", "right.distal", "thumb.distal"].to_vec();
     let m = matrices(&hand, &q, &layout(&tips));
     assert_eq!((m.rank_g, m.c(), m.h()), (6, 9, 3));
@@ -165,7 +206,9 @@ fn max_abs(m: &Mat<f64>) -> f64 {
 
 /// n × s matrix of the chosen columns of a random orthonormal basis.
 fn columns(basis: &Mat<f64>, mask: u32) -> Mat<f64> {
-    let cols: Vec<usize> = (0..basis.ncols()).filter(|k| mask & (1 << k) != 0).collect();
+    let cols: Vec<usize> = (0..basis.ncols())
+        .filter(|k| mask & (1 << k) != 0)
+        .collect();
     Mat::from_fn(basis.nrows(), cols.len(), |i, j| basis[(i, cols[j])])
 }
 
@@ -180,11 +223,23 @@ fn stiffness_and_internal_force_subspaces() {
     let hand = paradigmatic();
     let q = santello_posture(&hand);
     let mut rng = Lcg(9);
-    for limbs in [&CHERRY[..], &ASHTRAY[..], &["thumb.distal", "index.distal", "index.proximal", "ring.distal"][..]] {
+    for limbs in [
+        &CHERRY[..],
+        &ASHTRAY[..],
+        &[
+            "thumb.distal",
+            "index.distal",
+            "index.proximal",
+            "ring.distal",
+        ][..],
+    ] {
         let m = matrices(&hand, &q, &layout(limbs));
         let c = m.c();
         // K symmetric positive definite
-        let asym = (0..c).flat_map(|i| (0..c).map(move |j| (i, j))).map(|(i, j)| (m.k[(i, j)] - m.k[(j, i)]).abs()).fold(0.0, f64::max);
+        let asym = (0..c)
+            .flat_map(|i| (0..c).map(move |j| (i, j)))
+            .map(|(i, j)| (m.k[(i, j)] - m.k[(j, i)]).abs())
+            .fold(0.0, f64::max);
         assert!(asym < 1e-12 * max_abs(&m.k));
         let eig = m.k.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
         assert!(eig.iter().all(|&l| l > 0.0));
@@ -205,7 +260,11 @@ fn stiffness_and_internal_force_subspaces() {
             let mask = 1 + (rng.next() * ((1u32 << 15) - 1) as f64) as u32;
             let s = columns(&basis, mask);
             let sub = m.synergy_subspace(&s);
-            assert_eq!(sub.e_s(), sub.e_s_null.ncols(), "e_s by both routes, mask {mask:#x}");
+            assert_eq!(
+                sub.e_s(),
+                sub.e_s_null.ncols(),
+                "e_s by both routes, mask {mask:#x}"
+            );
             let angle = largest_principal_angle(&sub.e_s, &sub.e_s_null);
             assert!(angle < 1e-8, "principal angle {angle} for mask {mask:#x}");
             assert_eq!(sub.e_s(), rank(&(&m.f * &s), RANK_RTOL));
@@ -216,7 +275,10 @@ fn stiffness_and_internal_force_subspaces() {
                 let sig = Mat::from_fn(d.d_sigma.len(), 1, |i, _| d.d_sigma[i]);
                 let fs = &m.f * &s * &sig;
                 for i in 0..c {
-                    assert!((fs[(i, 0)] - d.d_f[i]).abs() < 1e-8 * (1.0 + d.d_f[i].abs()), "F S δσ ≠ δf");
+                    assert!(
+                        (fs[(i, 0)] - d.d_f[i]).abs() < 1e-8 * (1.0 + d.d_f[i].abs()),
+                        "F S δσ ≠ δf"
+                    );
                 }
                 let df = Mat::from_fn(c, 1, |i, _| d.d_f[i]);
                 let tau = m.j.transpose() * &df;
@@ -232,8 +294,18 @@ fn stiffness_and_internal_force_subspaces() {
                 let via_k = &m.k * (&m.j * &dqr - m.g.transpose() * &dxi);
                 let via_s = (&m.j * &dq - m.g.transpose() * &dxi) * m.k_stru;
                 for i in 0..c {
-                    assert!((via_k[(i, 0)] - d.d_f[i]).abs() < 1e-7 * (1.0 + d.d_f[i].abs()), "K congruence: {} vs {}", via_k[(i, 0)], d.d_f[i]);
-                    assert!((via_s[(i, 0)] - d.d_f[i]).abs() < 1e-7 * (1.0 + d.d_f[i].abs()), "C_s congruence: {} vs {}", via_s[(i, 0)], d.d_f[i]);
+                    assert!(
+                        (via_k[(i, 0)] - d.d_f[i]).abs() < 1e-7 * (1.0 + d.d_f[i].abs()),
+                        "K congruence: {} vs {}",
+                        via_k[(i, 0)],
+                        d.d_f[i]
+                    );
+                    assert!(
+                        (via_s[(i, 0)] - d.d_f[i]).abs() < 1e-7 * (1.0 + d.d_f[i].abs()),
+                        "C_s congruence: {} vs {}",
+                        via_s[(i, 0)],
+                        d.d_f[i]
+                    );
                 }
             }
         }

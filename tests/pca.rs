@@ -8,7 +8,10 @@ use handsyn::synergy::pca;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
     }
 }
@@ -44,10 +47,18 @@ fn recovers_known_axes_and_variances() {
     }
     for k in 0..n {
         let expected = 2.0 * a[k] * a[k] / (m - 1) as f64;
-        assert!((p.variance[k] - expected).abs() < 1e-12 * expected.max(1e-3), "variance[{k}] {} vs {expected}", p.variance[k]);
+        assert!(
+            (p.variance[k] - expected).abs() < 1e-12 * expected.max(1e-3),
+            "variance[{k}] {} vs {expected}",
+            p.variance[k]
+        );
         let qk: Vec<f64> = (0..n).map(|j| q[(j, k)]).collect();
         let c = dot(&p.synergies[k], &qk);
-        assert!((c.abs() - 1.0).abs() < 1e-10, "synergy {k} is not ±q_{k}: |cos| = {}", c.abs());
+        assert!(
+            (c.abs() - 1.0).abs() < 1e-10,
+            "synergy {k} is not ±q_{k}: |cos| = {}",
+            c.abs()
+        );
     }
 }
 
@@ -73,13 +84,22 @@ fn synergies_are_orthonormal_and_ordered() {
     for a in 0..n {
         for b in 0..n {
             let expected = if a == b { 1.0 } else { 0.0 };
-            assert!((dot(&p.synergies[a], &p.synergies[b]) - expected).abs() < 1e-12, "S{a}·S{b}");
+            assert!(
+                (dot(&p.synergies[a], &p.synergies[b]) - expected).abs() < 1e-12,
+                "S{a}·S{b}"
+            );
         }
     }
-    assert!(p.variance.windows(2).all(|w| w[0] >= w[1]), "variances not decreasing");
+    assert!(
+        p.variance.windows(2).all(|w| w[0] >= w[1]),
+        "variances not decreasing"
+    );
     // sign rule: the largest-magnitude component of each column is positive
     for s in &p.synergies {
-        let lead = s.iter().cloned().fold(0.0f64, |acc, v| if v.abs() > acc.abs() { v } else { acc });
+        let lead = s
+            .iter()
+            .cloned()
+            .fold(0.0f64, |acc, v| if v.abs() > acc.abs() { v } else { acc });
         assert!(lead > 0.0);
     }
     let cum = p.cumulative();
@@ -99,7 +119,11 @@ fn mean_and_variances_match_two_pass_reference() {
     for (k, s) in p.synergies.iter().enumerate() {
         let cs: Vec<f64> = (0..n).map(|i| dot(&cov[i], s)).collect();
         let v = dot(s, &cs);
-        assert!((p.variance[k] - v).abs() < 1e-12 * p.variance[0], "variance {k}: {} vs {v}", p.variance[k]);
+        assert!(
+            (p.variance[k] - v).abs() < 1e-12 * p.variance[0],
+            "variance {k}: {} vs {v}",
+            p.variance[k]
+        );
         // and s is an eigenvector: C s = λ s
         for i in 0..n {
             assert!((cs[i] - p.variance[k] * s[i]).abs() < 1e-10 * p.variance[0]);
@@ -123,14 +147,21 @@ fn unchanged_by_row_order() {
     // reverse and interleave the rows
     let mut order: Vec<usize> = (0..m).rev().collect();
     order.sort_by_key(|&i| (i % 7, i));
-    let permuted: Vec<f64> = order.iter().flat_map(|&i| data[i * n..(i + 1) * n].to_vec()).collect();
+    let permuted: Vec<f64> = order
+        .iter()
+        .flat_map(|&i| data[i * n..(i + 1) * n].to_vec())
+        .collect();
     let a = pca(&data, n).unwrap();
     let b = pca(&permuted, n).unwrap();
     for j in 0..n {
         assert!((a.mean[j] - b.mean[j]).abs() < 1e-14);
         assert!((a.variance[j] - b.variance[j]).abs() < 1e-12 * a.variance[0]);
         for i in 0..n {
-            assert!((a.synergies[j][i] - b.synergies[j][i]).abs() < 1e-9, "S{} joint {i}", j + 1);
+            assert!(
+                (a.synergies[j][i] - b.synergies[j][i]).abs() < 1e-9,
+                "S{} joint {i}",
+                j + 1
+            );
         }
     }
 }
@@ -139,5 +170,8 @@ fn unchanged_by_row_order() {
 fn fewer_postures_than_joints_is_an_error() {
     let data = vec![0.5; 14 * 15];
     let err = pca(&data, 15).unwrap_err().to_string();
-    assert!(err.contains("at least as many postures as joints (15), got 14"), "{err}");
+    assert!(
+        err.contains("at least as many postures as joints (15), got 14"),
+        "{err}"
+    );
 }

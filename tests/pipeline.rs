@@ -31,10 +31,17 @@ impl Project {
         let dir = tempfile::tempdir().unwrap();
         let root = common::root();
         for d in ["hands", "profiles", "santello-synthetic"] {
-            copy_dir(&root.join("datasets").join(d), &dir.path().join("datasets").join(d));
+            copy_dir(
+                &root.join("datasets").join(d),
+                &dir.path().join("datasets").join(d),
+            );
         }
         fs::create_dir_all(dir.path().join("pipelines")).unwrap();
-        fs::copy(root.join("pipelines/default.toml"), dir.path().join("pipelines/default.toml")).unwrap();
+        fs::copy(
+            root.join("pipelines/default.toml"),
+            dir.path().join("pipelines/default.toml"),
+        )
+        .unwrap();
         Project { dir }
     }
     fn path(&self, rel: &str) -> PathBuf {
@@ -42,7 +49,11 @@ impl Project {
     }
     fn handsyn(&self, args: &[&str]) -> (bool, String, String) {
         let out = common::handsyn(self.dir.path(), args);
-        (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
     }
     fn run(&self, extra: &[&str]) -> String {
         let mut args = vec!["run", "--quiet"];
@@ -65,7 +76,12 @@ impl Project {
         let mut v: Vec<(String, Vec<u8>)> = common::files_below(&self.reports())
             .into_iter()
             .filter(|p| !p.ends_with(".handsyn.run"))
-            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), fs::read(&p).unwrap()))
+            .map(|p| {
+                (
+                    p.file_name().unwrap().to_string_lossy().into_owned(),
+                    fs::read(&p).unwrap(),
+                )
+            })
             .collect();
         v.sort();
         v
@@ -76,17 +92,26 @@ fn ran(out: &str, stage: &str) -> bool {
     out.lines().any(|l| l.starts_with(&format!("{stage}: ran")))
 }
 fn skipped(out: &str, stage: &str) -> bool {
-    out.lines().any(|l| l == format!("{stage}: up to date, skipped"))
+    out.lines()
+        .any(|l| l == format!("{stage}: up to date, skipped"))
 }
 
 #[test]
 fn second_run_does_nothing_and_says_so() {
     let p = Project::new();
     let first = p.run(&[]);
-    assert!(["ingest", "pca", "grasps", "sweep"].iter().all(|s| ran(&first, s)), "{first}");
+    assert!(
+        ["ingest", "pca", "grasps", "sweep"]
+            .iter()
+            .all(|s| ran(&first, s)),
+        "{first}"
+    );
     let before = p.snapshot();
     let second = p.run(&[]);
-    assert!(second.contains("santello-synthetic: nothing to do, all 4 stages up to date"), "{second}");
+    assert!(
+        second.contains("santello-synthetic: nothing to do, all 4 stages up to date"),
+        "{second}"
+    );
     assert_eq!(p.snapshot(), before);
 }
 
@@ -95,7 +120,11 @@ fn touching_a_file_without_changing_it_reruns_nothing() {
     let p = Project::new();
     p.run(&[]);
     std::thread::sleep(Duration::from_millis(20));
-    for f in ["datasets/santello-synthetic/recordings.csv", "datasets/santello-synthetic/objects.toml", "datasets/hands/paradigmatic.toml"] {
+    for f in [
+        "datasets/santello-synthetic/recordings.csv",
+        "datasets/santello-synthetic/objects.toml",
+        "datasets/hands/paradigmatic.toml",
+    ] {
         let bytes = fs::read(p.path(f)).unwrap();
         fs::write(p.path(f), bytes).unwrap();
     }
@@ -107,33 +136,69 @@ fn touching_a_file_without_changing_it_reruns_nothing() {
 fn changing_mu_reruns_grasps_only() {
     let p = Project::new();
     p.run(&[]);
-    p.edit("datasets/santello-synthetic/objects.toml", "mu = 1.5", "mu = 1.2");
+    p.edit(
+        "datasets/santello-synthetic/objects.toml",
+        "mu = 1.5",
+        "mu = 1.2",
+    );
     let status = p.handsyn(&["status"]).1;
-    assert!(status.contains("grasps: stale (input `objects.toml` changed)"), "{status}");
+    assert!(
+        status.contains("grasps: stale (input `objects.toml` changed)"),
+        "{status}"
+    );
     let out = p.run(&[]);
     assert!(skipped(&out, "ingest") && skipped(&out, "pca"), "{out}");
-    assert!(out.contains("grasps: ran (input `objects.toml` changed)"), "{out}");
-    assert!(out.contains("sweep: ran (input `objects.toml` changed)"), "{out}");
+    assert!(
+        out.contains("grasps: ran (input `objects.toml` changed)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("sweep: ran (input `objects.toml` changed)"),
+        "{out}"
+    );
 }
 
 #[test]
 fn changing_one_recording_reruns_everything_downstream_of_ingest() {
     let p = Project::new();
     p.run(&[]);
-    p.edit("datasets/santello-synthetic/recordings.csv", "cherry,3,-0.", "cherry,3,-0.5");
+    p.edit(
+        "datasets/santello-synthetic/recordings.csv",
+        "cherry,3,-0.",
+        "cherry,3,-0.5",
+    );
     let out = p.run(&[]);
-    assert!(out.contains("ingest: ran (input `recording recordings.csv` changed)"), "{out}");
-    assert!(out.contains("pca: ran (upstream output `ingest:postures.parquet` changed)"), "{out}");
-    assert!(out.contains("grasps: ran (upstream output `ingest:postures.parquet` changed)"), "{out}");
+    assert!(
+        out.contains("ingest: ran (input `recording recordings.csv` changed)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("pca: ran (upstream output `ingest:postures.parquet` changed)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("grasps: ran (upstream output `ingest:postures.parquet` changed)"),
+        "{out}"
+    );
 }
 
 #[test]
 fn changing_only_one_layout_reruns_grasps_and_what_follows() {
     let p = Project::new();
     p.run(&[]);
-    p.edit("datasets/santello-synthetic/objects.toml", "[object.cherry]  # precision grasp, 20 mm\ncontacts = [", "[object.cherry]  # precision grasp, 20 mm\ncontacts = [\"ring.distal\", ");
+    p.edit(
+        "datasets/santello-synthetic/objects.toml",
+        "[object.cherry]  # precision grasp, 20 mm\ncontacts = [",
+        "[object.cherry]  # precision grasp, 20 mm\ncontacts = [\"ring.distal\", ",
+    );
     let out = p.run(&[]);
-    assert!(skipped(&out, "ingest") && skipped(&out, "pca") && ran(&out, "grasps") && ran(&out, "sweep"), "{out}");
+    assert!(
+        skipped(&out, "ingest")
+            && skipped(&out, "pca")
+            && ran(&out, "grasps")
+            && ran(&out, "sweep"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -147,12 +212,21 @@ fn status_and_dry_run_run_nothing() {
     let before = p.snapshot();
     let (ok, out, err) = p.handsyn(&["run", "--dry-run"]);
     assert!(ok, "{err}");
-    assert!(out.contains("grasps: would run (parameter `k_ss` changed)") && skipped(&out, "pca"), "{out}");
+    assert!(
+        out.contains("grasps: would run (parameter `k_ss` changed)") && skipped(&out, "pca"),
+        "{out}"
+    );
     let (_, st, _) = p.handsyn(&["status"]);
-    assert!(st.contains("grasps: stale (parameter `k_ss` changed)"), "{st}");
+    assert!(
+        st.contains("grasps: stale (parameter `k_ss` changed)"),
+        "{st}"
+    );
     assert_eq!(p.snapshot(), before, "status / dry run wrote something");
     let out = p.run(&[]);
-    assert!(out.contains("grasps: ran (parameter `k_ss` changed)"), "{out}");
+    assert!(
+        out.contains("grasps: ran (parameter `k_ss` changed)"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -161,12 +235,30 @@ fn force_reruns_a_stage_and_only_what_its_new_outputs_change() {
     p.run(&[]);
     let before = p.snapshot();
     let out = p.run(&["--force", "pca"]);
-    assert!(out.contains("pca: ran (forced)") && skipped(&out, "ingest") && skipped(&out, "grasps") && skipped(&out, "sweep"), "{out}");
+    assert!(
+        out.contains("pca: ran (forced)")
+            && skipped(&out, "ingest")
+            && skipped(&out, "grasps")
+            && skipped(&out, "sweep"),
+        "{out}"
+    );
     let out = p.run(&["--force"]);
-    assert!(["ingest", "pca", "grasps", "sweep"].iter().all(|s| out.contains(&format!("{s}: ran (forced)"))), "{out}");
-    assert_eq!(p.snapshot(), before, "a forced rerun on the same inputs writes the same bytes");
+    assert!(
+        ["ingest", "pca", "grasps", "sweep"]
+            .iter()
+            .all(|s| out.contains(&format!("{s}: ran (forced)"))),
+        "{out}"
+    );
+    assert_eq!(
+        p.snapshot(),
+        before,
+        "a forced rerun on the same inputs writes the same bytes"
+    );
     let (ok, _, err) = p.handsyn(&["run", "--force", "report"]);
-    assert!(!ok && err.contains("--force report: no such stage"), "{err}");
+    assert!(
+        !ok && err.contains("--force report: no such stage"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -175,10 +267,16 @@ fn a_modified_or_missing_output_is_rebuilt() {
     p.run(&[]);
     fs::remove_file(p.reports().join("variance.parquet")).unwrap();
     let out = p.run(&[]);
-    assert!(out.contains("pca: ran (output variance.parquet is missing)"), "{out}");
+    assert!(
+        out.contains("pca: ran (output variance.parquet is missing)"),
+        "{out}"
+    );
     fs::write(p.reports().join("grasps.parquet"), b"garbage").unwrap();
     let out = p.run(&[]);
-    assert!(out.contains("grasps: ran (output grasps.parquet was modified)"), "{out}");
+    assert!(
+        out.contains("grasps: ran (output grasps.parquet was modified)"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -186,7 +284,13 @@ fn dag_shows_stages_inputs_and_outputs() {
     let p = Project::new();
     let (ok, out, _) = p.handsyn(&["dag"]);
     assert!(ok);
-    for line in ["pca  ← ingest", "grasps  ← ingest", "    in:    recording recordings.csv", "    param: k_stru = 1.0", "    out:   grasps = grasps.parquet"] {
+    for line in [
+        "pca  ← ingest",
+        "grasps  ← ingest",
+        "    in:    recording recordings.csv",
+        "    param: k_stru = 1.0",
+        "    out:   grasps = grasps.parquet",
+    ] {
         assert!(out.contains(line), "dag lacks {line:?}:\n{out}");
     }
 }
@@ -195,9 +299,17 @@ fn dag_shows_stages_inputs_and_outputs() {
 fn outputs_outside_the_reports_folder_are_rejected_before_anything_runs() {
     for bad in ["../escape.parquet", "/tmp/abs.parquet", "a/../../b.parquet"] {
         let p = Project::new();
-        p.edit("pipelines/default.toml", "k_ss = 100.0     # N·mm/rad, nominal", &format!("k_ss = 100.0\noutputs = {{ grasps = \"{bad}\" }}"));
+        p.edit(
+            "pipelines/default.toml",
+            "k_ss = 100.0     # N·mm/rad, nominal",
+            &format!("k_ss = 100.0\noutputs = {{ grasps = \"{bad}\" }}"),
+        );
         let (ok, _, err) = p.handsyn(&["run"]);
-        assert!(!ok && err.contains("stage[2].outputs.grasps") && err.contains("is outside the reports folder"), "{bad}: {err}");
+        assert!(
+            !ok && err.contains("stage[2].outputs.grasps")
+                && err.contains("is outside the reports folder"),
+            "{bad}: {err}"
+        );
         assert!(!p.path("reports").exists(), "something ran for {bad}");
     }
 }
@@ -205,8 +317,15 @@ fn outputs_outside_the_reports_folder_are_rejected_before_anything_runs() {
 #[test]
 fn the_same_pipeline_runs_on_another_dataset() {
     let p = Project::new();
-    copy_dir(&p.path("datasets/santello-synthetic"), &p.path("datasets/other"));
-    p.edit("datasets/other/dataset.toml", "name = \"santello-synthetic\"", "name = \"other\"");
+    copy_dir(
+        &p.path("datasets/santello-synthetic"),
+        &p.path("datasets/other"),
+    );
+    p.edit(
+        "datasets/other/dataset.toml",
+        "name = \"santello-synthetic\"",
+        "name = \"other\"",
+    );
     let out = p.run(&["--dataset", "datasets/other"]);
     assert!(ran(&out, "grasps"), "{out}");
     assert!(p.path("reports/other/grasps.parquet").exists());
@@ -218,7 +337,10 @@ fn big_project() -> Project {
     let p = Project::new();
     let src = fs::read_to_string(p.path("datasets/santello-synthetic/recordings.csv")).unwrap();
     let mut lines = src.lines();
-    let header = lines.next().unwrap().replacen("object,trial,", "object,trial,time_s,", 1);
+    let header = lines
+        .next()
+        .unwrap()
+        .replacen("object,trial,", "object,trial,time_s,", 1);
     let mut csv = String::with_capacity(60 << 20);
     csv.push_str(&header);
     csv.push('\n');
@@ -230,7 +352,11 @@ fn big_project() -> Project {
         }
     }
     fs::write(p.path("datasets/santello-synthetic/recordings.csv"), csv).unwrap();
-    p.edit("datasets/santello-synthetic/dataset.toml", "rule = \"last-sample\"", "rule = \"final-window\"\nwindow_s = 0.5");
+    p.edit(
+        "datasets/santello-synthetic/dataset.toml",
+        "rule = \"last-sample\"",
+        "rule = \"final-window\"\nwindow_s = 0.5",
+    );
     p
 }
 
@@ -255,10 +381,18 @@ fn assert_consistent(p: &Project) {
     let v: toml::Value = toml::from_str(&text).expect("lock parses");
     for (_, st) in v["stage"].as_table().unwrap() {
         for (out, h) in st["outputs"].as_table().unwrap() {
-            let bytes = fs::read(p.reports().join(out)).unwrap_or_else(|_| panic!("lock lists missing output {out}"));
+            let bytes = fs::read(p.reports().join(out))
+                .unwrap_or_else(|_| panic!("lock lists missing output {out}"));
             use sha2::Digest;
-            let got: String = sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
-            assert_eq!(got, h.as_str().unwrap(), "{out} differs from its lock record");
+            let got: String = sha2::Sha256::digest(&bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            assert_eq!(
+                got,
+                h.as_str().unwrap(),
+                "{out} differs from its lock record"
+            );
         }
     }
 }
@@ -281,11 +415,21 @@ fn a_killed_run_leaves_things_consistent_and_the_next_run_finishes_identically()
         let _ = child.wait();
         assert_consistent(&p);
     }
-    assert!(interrupted >= 3, "only {interrupted} kills landed mid-run: make the dataset bigger");
+    assert!(
+        interrupted >= 3,
+        "only {interrupted} kills landed mid-run: make the dataset bigger"
+    );
     p.run(&[]);
     assert_consistent(&p);
-    assert_eq!(p.snapshot(), expected, "after kills, outputs and lock differ from an uninterrupted run");
-    let temps: Vec<_> = common::files_below(&p.reports()).into_iter().filter(|f| f.to_string_lossy().contains(".tmp-")).collect();
+    assert_eq!(
+        p.snapshot(),
+        expected,
+        "after kills, outputs and lock differ from an uninterrupted run"
+    );
+    let temps: Vec<_> = common::files_below(&p.reports())
+        .into_iter()
+        .filter(|f| f.to_string_lossy().contains(".tmp-"))
+        .collect();
     assert!(temps.is_empty(), "temporary files left: {temps:?}");
 }
 
@@ -305,8 +449,14 @@ fn a_concurrent_run_stops_with_a_clear_message_or_waits() {
     let (ok, _, err) = p.handsyn(&["run", "--quiet"]);
     let first_status = first.wait().unwrap();
     assert!(first_status.success());
-    assert!(!ok, "a second run went ahead while the first held the dataset");
-    assert!(err.contains("another handsyn run is working on this dataset"), "{err}");
+    assert!(
+        !ok,
+        "a second run went ahead while the first held the dataset"
+    );
+    assert!(
+        err.contains("another handsyn run is working on this dataset"),
+        "{err}"
+    );
     // with --wait, a second run waits for the first and then finds nothing to do
     let mut first = spawn_run(&p, &["--force"]);
     std::thread::sleep(Duration::from_millis(100));
@@ -320,9 +470,16 @@ fn a_concurrent_run_stops_with_a_clear_message_or_waits() {
 fn an_interrupted_sweep_resumes_from_its_checkpoints() {
     let p = Project::new();
     p.run(&[]);
-    let lock: toml::Value = toml::from_str(&fs::read_to_string(p.reports().join("handsyn.lock")).unwrap()).unwrap();
-    let fp = lock["stage"]["sweep"]["fingerprint"].as_str().unwrap().to_string();
-    assert!(!p.reports().join(".checkpoints").exists(), "checkpoints are removed once the run is committed");
+    let lock: toml::Value =
+        toml::from_str(&fs::read_to_string(p.reports().join("handsyn.lock")).unwrap()).unwrap();
+    let fp = lock["stage"]["sweep"]["fingerprint"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        !p.reports().join(".checkpoints").exists(),
+        "checkpoints are removed once the run is committed"
+    );
     // a checkpoint as an interrupted run of this very stage would have left it for the first
     // grasp, with one value marked so that its use shows in the report
     let out = p.run(&["--force", "sweep"]);
@@ -331,17 +488,43 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
     let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
-    let g = &handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap()[0];
-    let masks = handsyn::sweep::subsets(15, &[handsyn::sweep::SubsetFamily::NestedForward, handsyn::sweep::SubsetFamily::NestedBackward, handsyn::sweep::SubsetFamily::Singles]);
-    let settings = handsyn::sweep::SweepSettings { costs: handsyn::grasp::Cost::ALL.to_vec(), f_min: 0.1, shortcuts: true };
-    let mut r = handsyn::sweep::sweep_grasp(&g.matrices, &handsyn::stages::sweep::cones_of(g), &s, &masks, &settings);
+    let g =
+        &handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0)
+            .unwrap()[0];
+    let masks = handsyn::sweep::subsets(
+        15,
+        &[
+            handsyn::sweep::SubsetFamily::NestedForward,
+            handsyn::sweep::SubsetFamily::NestedBackward,
+            handsyn::sweep::SubsetFamily::Singles,
+        ],
+    );
+    let settings = handsyn::sweep::SweepSettings {
+        costs: handsyn::grasp::Cost::ALL.to_vec(),
+        f_min: 0.1,
+        shortcuts: true,
+        solver: handsyn::force::Solver::Dense,
+    };
+    let mut r = handsyn::sweep::sweep_grasp(
+        &g.matrices,
+        &handsyn::stages::sweep::cones_of(g),
+        &s,
+        &masks,
+        &settings,
+    );
     r[0].margin = Some(12345.0);
     let dir = p.reports().join(".checkpoints").join(&fp[..16]);
     fs::create_dir_all(&dir).unwrap();
     fs::write(dir.join("0-0.json"), serde_json::to_string(&r).unwrap()).unwrap();
     let out = p.run(&["--force", "sweep"]);
-    assert!(out.contains("resumed 1 of 57 grasps from checkpoints"), "{out}");
+    assert!(
+        out.contains("resumed 1 of 57 grasps from checkpoints"),
+        "{out}"
+    );
     let df = handsyn::report::read_parquet(&p.reports().join("subsets.parquet")).unwrap();
-    assert_eq!(df.column("fc_margin_N").unwrap().f64().unwrap().get(0), Some(12345.0));
+    assert_eq!(
+        df.column("fc_margin_N").unwrap().f64().unwrap().get(0),
+        Some(12345.0)
+    );
     assert!(!p.reports().join(".checkpoints").exists());
 }

@@ -5,7 +5,11 @@ use handsyn::dataset::window_mean;
 fn wm(samples: &[(f64, f64)], w: f64) -> f64 {
     let qs: Vec<[f64; 1]> = samples.iter().map(|s| [s.1]).collect();
     let mut out = [0.0];
-    window_mean(samples.iter().zip(&qs).map(|(s, q)| (s.0, &q[..])), w, &mut out);
+    window_mean(
+        samples.iter().zip(&qs).map(|(s, q)| (s.0, &q[..])),
+        w,
+        &mut out,
+    );
     out[0]
 }
 

@@ -29,13 +29,20 @@ fn documented(joints: &[&str]) -> BTreeMap<String, Vec<(String, String)>> {
             }
             let (name, ty) = (cells[0], cells[1].to_string());
             let names: Vec<String> = if name.contains("`<joint>`") {
-                joints.iter().map(|j| name.replace("`<joint>`", j)).collect()
+                joints
+                    .iter()
+                    .map(|j| name.replace("`<joint>`", j))
+                    .collect()
             } else if name.contains("`<k>`") {
-                (1..=joints.len()).map(|k| name.replace("`<k>`", &k.to_string())).collect()
+                (1..=joints.len())
+                    .map(|k| name.replace("`<k>`", &k.to_string()))
+                    .collect()
             } else {
                 vec![name.to_string()]
             };
-            out.get_mut(file).unwrap().extend(names.into_iter().map(|n| (n, ty.clone())));
+            out.get_mut(file)
+                .unwrap()
+                .extend(names.into_iter().map(|n| (n, ty.clone())));
         }
     }
     out
@@ -54,10 +61,20 @@ fn type_name(dt: &DataType) -> String {
 }
 
 fn run_default(reports: &Path) {
-    let out = common::handsyn(&common::root(), &["run", "--quiet", "--reports", reports.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = common::handsyn(
+        &common::root(),
+        &["run", "--quiet", "--reports", reports.to_str().unwrap()],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("285 rows, 285 trials, 57 objects"), "{stdout}");
+    assert!(
+        stdout.contains("285 rows, 285 trials, 57 objects"),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -85,14 +102,27 @@ fn default_run_writes_documented_reports_that_read_back() {
     for f in common::files_below(&dir) {
         let name = f.file_name().unwrap().to_string_lossy().into_owned();
         if name.ends_with(".parquet") {
-            assert!(docs.contains_key(&name), "{name} is not documented in reports/README.md");
+            assert!(
+                docs.contains_key(&name),
+                "{name} is not documented in reports/README.md"
+            );
         }
     }
     // (samples.parquet appears under the every-sample rule only; see the check below)
-    for (file, cols) in docs.iter().filter(|(f, _)| f.ends_with(".parquet") && f.as_str() != "samples.parquet") {
+    for (file, cols) in docs
+        .iter()
+        .filter(|(f, _)| f.ends_with(".parquet") && f.as_str() != "samples.parquet")
+    {
         let df = read_parquet(&dir.join(file)).unwrap();
-        let actual: Vec<(String, String)> = df.schema().iter().map(|(n, t)| (n.to_string(), type_name(t))).collect();
-        assert_eq!(&actual, cols, "{file}: schema differs from reports/README.md");
+        let actual: Vec<(String, String)> = df
+            .schema()
+            .iter()
+            .map(|(n, t)| (n.to_string(), type_name(t)))
+            .collect();
+        assert_eq!(
+            &actual, cols,
+            "{file}: schema differs from reports/README.md"
+        );
     }
 
     // the numbers are the library's, through a second look from the raw data
@@ -142,11 +172,19 @@ fn second_run_writes_identical_bytes() {
     let b = tempfile::tempdir().unwrap();
     run_default(a.path());
     run_default(b.path());
-    let fa: Vec<_> = common::files_below(a.path()).into_iter().filter(|p| !p.ends_with(".handsyn.run")).collect();
+    let fa: Vec<_> = common::files_below(a.path())
+        .into_iter()
+        .filter(|p| !p.ends_with(".handsyn.run"))
+        .collect();
     assert_eq!(fa.len(), 7, "{fa:?}");
     for f in fa {
         let rel = f.strip_prefix(a.path()).unwrap();
-        assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(b.path().join(rel)).unwrap(), "{}", rel.display());
+        assert_eq!(
+            std::fs::read(&f).unwrap(),
+            std::fs::read(b.path().join(rel)).unwrap(),
+            "{}",
+            rel.display()
+        );
     }
 }
 
@@ -160,7 +198,13 @@ fn default_run_has_the_papers_counts_for_cherry_and_ashtray() {
     let mut seen = std::collections::BTreeSet::new();
     for i in 0..df.height() {
         let o = object.get(i).unwrap();
-        let counts = (get("rank_g", i), get("c", i), get("h", i), get("e", i), get("p", i));
+        let counts = (
+            get("rank_g", i),
+            get("c", i),
+            get("h", i),
+            get("e", i),
+            get("p", i),
+        );
         // h = e + p and h = c − rank G for every object
         assert_eq!(counts.2, counts.3 + counts.4, "{o}");
         assert_eq!(counts.2, counts.1 - counts.0, "{o}");
@@ -183,7 +227,11 @@ fn every_sample_rule_writes_documented_samples() {
     let ds = tmp.path().join("ds");
     std::fs::create_dir_all(&ds).unwrap();
     // the default dataset's recordings, as a time series of one sample per trial
-    std::fs::copy(root.join("datasets/santello-synthetic/recordings.csv"), ds.join("recordings.csv")).unwrap();
+    std::fs::copy(
+        root.join("datasets/santello-synthetic/recordings.csv"),
+        ds.join("recordings.csv"),
+    )
+    .unwrap();
     std::fs::write(
         ds.join("dataset.toml"),
         format!(
@@ -193,15 +241,36 @@ fn every_sample_rule_writes_documented_samples() {
         ),
     )
     .unwrap();
-    let out = common::handsyn(&root, &["run", "--quiet", "--dataset", ds.to_str().unwrap(), "--reports", tmp.path().to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = common::handsyn(
+        &root,
+        &[
+            "run",
+            "--quiet",
+            "--dataset",
+            ds.to_str().unwrap(),
+            "--reports",
+            tmp.path().to_str().unwrap(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let df = read_parquet(&tmp.path().join("series/samples.parquet")).unwrap();
     let hand = handsyn::hand::Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
     let docs = documented(&hand.joint_names());
-    let actual: Vec<(String, String)> = df.schema().iter().map(|(n, t)| (n.to_string(), type_name(t))).collect();
+    let actual: Vec<(String, String)> = df
+        .schema()
+        .iter()
+        .map(|(n, t)| (n.to_string(), type_name(t)))
+        .collect();
     assert_eq!(&actual, &docs["samples.parquet"]);
     assert_eq!(df.height(), 285);
     // PCA ran on the samples: the same numbers as on the trials, one sample each
     let var = read_parquet(&tmp.path().join("series/variance.parquet")).unwrap();
-    assert_eq!(var.column("n_postures").unwrap().u64().unwrap().get(0), Some(285));
+    assert_eq!(
+        var.column("n_postures").unwrap().u64().unwrap().get(0),
+        Some(285)
+    );
 }

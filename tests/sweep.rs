@@ -14,7 +14,8 @@ fn setup() -> (Dataset, Vec<stages::grasps::ObjectGrasp>, faer::Mat<f64>) {
     let ing = ingest(&ds, &mut |_| {}).unwrap();
     let p = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| p.synergies[k][i]);
-    let grasps = stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+    let grasps =
+        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
     (ds, grasps, s)
 }
 
@@ -30,12 +31,27 @@ fn close(a: Option<f64>, b: Option<f64>) -> bool {
 fn shortcuts_agree_with_solving_every_subset_independently() {
     let (_, grasps, s) = setup();
     // a mix of sizes: nested, singles, and every subset of S1–S5 with S6 and S7 added
-    let mut masks = subsets(15, &[SubsetFamily::NestedForward, SubsetFamily::NestedBackward, SubsetFamily::Singles]);
+    let mut masks = subsets(
+        15,
+        &[
+            SubsetFamily::NestedForward,
+            SubsetFamily::NestedBackward,
+            SubsetFamily::Singles,
+        ],
+    );
     masks.extend((1..32u32).map(|m| m | 0b110_0000));
     masks.sort_unstable();
     masks.dedup();
-    let fast = SweepSettings { costs: Cost::ALL.to_vec(), f_min: 0.1, shortcuts: true };
-    let plain = SweepSettings { shortcuts: false, ..fast.clone() };
+    let fast = SweepSettings {
+        costs: Cost::ALL.to_vec(),
+        f_min: 0.1,
+        shortcuts: true,
+        solver: handsyn::force::Solver::Dense,
+    };
+    let plain = SweepSettings {
+        shortcuts: false,
+        ..fast.clone()
+    };
     for name in ["cherry", "ashtray", "scissors", "hammer", "golf_ball"] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
         let cones = stages::sweep::cones_of(g);
@@ -44,12 +60,32 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
         let mut shortcut_rows = 0;
         for (x, y) in a.iter().zip(&b) {
             let what = format!("{name} {}", sweep::subset_name(x.mask));
-            assert_eq!((x.mask, x.e_s, x.force_closure, x.fc_status), (y.mask, y.e_s, y.force_closure, y.fc_status), "{what}");
-            assert!(close(x.margin, y.margin), "{what}: margin {:?} vs {:?}", x.margin, y.margin);
+            assert_eq!(
+                (x.mask, x.e_s, x.force_closure, x.fc_status),
+                (y.mask, y.e_s, y.force_closure, y.fc_status),
+                "{what}"
+            );
+            assert!(
+                close(x.margin, y.margin),
+                "{what}: margin {:?} vs {:?}",
+                x.margin,
+                y.margin
+            );
             for i in 0..3 {
                 let (cx, cy) = (x.costs[i].unwrap(), y.costs[i].unwrap());
-                assert_eq!(cx.status.solved(), cy.status.solved(), "{what} cost {i}: {:?} vs {:?}", cx.status, cy.status);
-                assert!(close(cx.value, cy.value), "{what} cost {i}: {:?} vs {:?}", cx.value, cy.value);
+                assert_eq!(
+                    cx.status.solved(),
+                    cy.status.solved(),
+                    "{what} cost {i}: {:?} vs {:?}",
+                    cx.status,
+                    cy.status
+                );
+                assert!(
+                    close(cx.value, cy.value),
+                    "{what} cost {i}: {:?} vs {:?}",
+                    cx.value,
+                    cy.value
+                );
             }
             if x.e_s == g.matrices.e || x.e_s == 0 {
                 shortcut_rows += 1;
@@ -64,17 +100,46 @@ fn results_have_the_structure_of_the_theory() {
     let (_, grasps, s) = setup();
     let masks = subsets(15, &[SubsetFamily::All]);
     assert_eq!(masks.len(), 32_767);
-    let few: Vec<u32> = masks.iter().copied().filter(|m| m & !0b11111 == 0).collect(); // all subsets of S1–S5
-    let settings = SweepSettings { costs: vec![Cost::Force], f_min: 0.1, shortcuts: true };
+    let few: Vec<u32> = masks
+        .iter()
+        .copied()
+        .filter(|m| m & !0b11111 == 0)
+        .collect(); // all subsets of S1–S5
+    let settings = SweepSettings {
+        costs: vec![Cost::Force],
+        f_min: 0.1,
+        shortcuts: true,
+        solver: handsyn::force::Solver::Dense,
+    };
     for name in ["cherry", "ashtray", "credit_card"] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
-        let r = sweep::sweep_grasp(&g.matrices, &stages::sweep::cones_of(g), &s, &few, &settings);
+        let r = sweep::sweep_grasp(
+            &g.matrices,
+            &stages::sweep::cones_of(g),
+            &s,
+            &few,
+            &settings,
+        );
         // force closure is upward-closed, and growing a subset never raises the optimal Ψ_f
         for a in &r {
-            for b in r.iter().filter(|b| b.mask != a.mask && b.mask & a.mask == a.mask) {
-                assert!(!a.force_closure || b.force_closure, "{name}: {} is FC but its superset {} is not", a.mask, b.mask);
-                if let (Some(va), Some(vb)) = (a.costs[0].unwrap().value, b.costs[0].unwrap().value) {
-                    assert!(vb <= va * (1.0 + 1e-6), "{name}: Ψ_f({}) = {vb} > Ψ_f({}) = {va}", b.mask, a.mask);
+            for b in r
+                .iter()
+                .filter(|b| b.mask != a.mask && b.mask & a.mask == a.mask)
+            {
+                assert!(
+                    !a.force_closure || b.force_closure,
+                    "{name}: {} is FC but its superset {} is not",
+                    a.mask,
+                    b.mask
+                );
+                if let (Some(va), Some(vb)) = (a.costs[0].unwrap().value, b.costs[0].unwrap().value)
+                {
+                    assert!(
+                        vb <= va * (1.0 + 1e-6),
+                        "{name}: Ψ_f({}) = {vb} > Ψ_f({}) = {va}",
+                        b.mask,
+                        a.mask
+                    );
                 }
                 assert!(b.e_s >= a.e_s);
             }
@@ -84,7 +149,10 @@ fn results_have_the_structure_of_the_theory() {
         // the antichain: brute force over the visited subsets
         let anti = minimal_force_closure(&r);
         for x in &r {
-            let minimal = x.force_closure && !r.iter().any(|y| y.force_closure && y.mask != x.mask && y.mask & x.mask == y.mask);
+            let minimal = x.force_closure
+                && !r
+                    .iter()
+                    .any(|y| y.force_closure && y.mask != x.mask && y.mask & x.mask == y.mask);
             assert_eq!(anti.contains(&x.mask), minimal, "{name} {}", x.mask);
         }
     }
@@ -101,16 +169,30 @@ fn reports_are_byte_identical_for_one_and_two_threads() {
             .current_dir(common::root())
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let dir = tmp.path().join("santello-synthetic");
-        bytes.push(["subsets.parquet", "summary.parquet"].map(|f| std::fs::read(dir.join(f)).unwrap()));
+        bytes.push(
+            ["subsets.parquet", "summary.parquet"].map(|f| std::fs::read(dir.join(f)).unwrap()),
+        );
         if threads == "2" {
             let df = read_parquet(&dir.join("subsets.parquet")).unwrap();
             // 57 objects × (15 nested-forward + 15 nested-backward + 15 singles − 3 shared)
             assert_eq!(df.height(), 57 * 42);
             let fwd = df.column("nested_forward").unwrap().bool().unwrap();
-            assert_eq!((0..df.height()).filter(|&i| fwd.get(i) == Some(true)).count(), 57 * 15);
+            assert_eq!(
+                (0..df.height())
+                    .filter(|&i| fwd.get(i) == Some(true))
+                    .count(),
+                57 * 15
+            );
         }
     }
-    assert!(bytes[0] == bytes[1], "reports differ between 1 and 2 threads");
+    assert!(
+        bytes[0] == bytes[1],
+        "reports differ between 1 and 2 threads"
+    );
 }

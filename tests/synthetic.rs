@@ -15,11 +15,17 @@ fn dataset() -> Dataset {
 fn committed_files_are_what_the_generator_writes() {
     let root = common::root();
     let hand = Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
-    let committed = std::fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
-    assert!(committed == synth::recordings_csv(&hand, synth::DEFAULT_SEED), "recordings.csv differs from `handsyn synth` output");
-    let catalogue = std::fs::read_to_string(root.join("datasets/santello-synthetic/catalogue.csv")).unwrap();
+    let committed =
+        std::fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
+    assert!(
+        committed == synth::recordings_csv(&hand, synth::DEFAULT_SEED),
+        "recordings.csv differs from `handsyn synth` output"
+    );
+    let catalogue =
+        std::fs::read_to_string(root.join("datasets/santello-synthetic/catalogue.csv")).unwrap();
     assert_eq!(catalogue, synth::catalogue_csv());
-    let objects = std::fs::read_to_string(root.join("datasets/santello-synthetic/objects.toml")).unwrap();
+    let objects =
+        std::fs::read_to_string(root.join("datasets/santello-synthetic/objects.toml")).unwrap();
     assert_eq!(objects, synth::objects_toml());
     // another seed gives other data
     assert_ne!(committed, synth::recordings_csv(&hand, 1));
@@ -34,7 +40,12 @@ fn fifty_seven_objects_five_trials_within_limits() {
     let limits: Vec<[f64; 2]> = ds.hand.joints().map(|j| j.limits).collect();
     for t in &ing.trials {
         for (q, [lo, hi]) in t.posture.iter().zip(&limits) {
-            assert!(lo <= q && q <= hi, "{} trial {}: {q} outside [{lo}, {hi}]", t.object, t.trial);
+            assert!(
+                lo <= q && q <= hi,
+                "{} trial {}: {q} outside [{lo}, {hi}]",
+                t.object,
+                t.trial
+            );
         }
     }
     assert!(ing.warnings.is_empty());
@@ -63,7 +74,12 @@ fn aperture_follows_object_size_and_grasp_kind_shapes_the_hand() {
     let ing = ingest(&ds, &mut |_| {}).unwrap();
     let idx = |j: &str| ds.hand.joint_index(j).unwrap();
     let means = ing.object_means();
-    let flexion = |q: &[f64]| ["IM", "IP", "MM", "MP"].iter().map(|j| q[idx(j)]).sum::<f64>();
+    let flexion = |q: &[f64]| {
+        ["IM", "IP", "MM", "MP"]
+            .iter()
+            .map(|j| q[idx(j)])
+            .sum::<f64>()
+    };
     for kind in [GraspKind::Precision, GraspKind::Power] {
         let (sizes, flex): (Vec<f64>, Vec<f64>) = CATALOGUE
             .iter()
@@ -75,11 +91,19 @@ fn aperture_follows_object_size_and_grasp_kind_shapes_the_hand() {
             })
             .unzip();
         let r = pearson(&sizes, &flex);
-        assert!(r < -0.7, "{kind:?}: finger flexion should fall as objects grow, r = {r}");
+        assert!(
+            r < -0.7,
+            "{kind:?}: finger flexion should fall as objects grow, r = {r}"
+        );
     }
     // ring and little wrap around power-grasped objects
     let curl = |kind: GraspKind| {
-        let v: Vec<f64> = CATALOGUE.iter().zip(&means).filter(|(c, _)| c.2 == kind).map(|(_, (_, _, q))| q[idx("RM")] + q[idx("LM")]).collect();
+        let v: Vec<f64> = CATALOGUE
+            .iter()
+            .zip(&means)
+            .filter(|(c, _)| c.2 == kind)
+            .map(|(_, (_, _, q))| q[idx("RM")] + q[idx("LM")])
+            .collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
     assert!(curl(GraspKind::Power) > curl(GraspKind::Precision) + 0.3);
@@ -93,14 +117,36 @@ fn trials_scatter_around_their_object() {
     let mut count = 0.0;
     for (o, _, m) in &means {
         for t in ing.trials.iter().filter(|t| &t.object == o) {
-            within += t.posture.iter().zip(m).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+            within += t
+                .posture
+                .iter()
+                .zip(m)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>();
             count += 1.0;
         }
     }
     let within_sd = (within / (count * 15.0)).sqrt();
-    assert!((0.02..0.08).contains(&within_sd), "within-object SD {within_sd} rad");
-    let (grand, _) = common::two_pass(&means.iter().flat_map(|m| m.2.clone()).collect::<Vec<_>>(), 15);
-    let between: f64 = means.iter().map(|(_, _, m)| m.iter().zip(&grand).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum();
+    assert!(
+        (0.02..0.08).contains(&within_sd),
+        "within-object SD {within_sd} rad"
+    );
+    let (grand, _) = common::two_pass(
+        &means.iter().flat_map(|m| m.2.clone()).collect::<Vec<_>>(),
+        15,
+    );
+    let between: f64 = means
+        .iter()
+        .map(|(_, _, m)| {
+            m.iter()
+                .zip(&grand)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
     let between_sd = (between / (means.len() as f64 * 15.0)).sqrt();
-    assert!(between_sd > 3.0 * within_sd, "between {between_sd} vs within {within_sd}");
+    assert!(
+        between_sd > 3.0 * within_sd,
+        "between {between_sd} vs within {within_sd}"
+    );
 }

@@ -18,7 +18,8 @@ fn read_by_hand() -> BTreeMap<Key, Vec<(f64, [f64; 15])>> {
     let h: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     let c: Vec<usize> = [
-        "T_Rot", "T_ABD", "T_MCP", "T_IP", "I_ABD", "M_ABD", "I_MCP", "I_PIP", "M_MCP", "M_PIP", "R_ABD", "R_MCP", "R_PIP", "L_ABD", "L_MCP", "L_PIP",
+        "T_Rot", "T_ABD", "T_MCP", "T_IP", "I_ABD", "M_ABD", "I_MCP", "I_PIP", "M_MCP", "M_PIP",
+        "R_ABD", "R_MCP", "R_PIP", "L_ABD", "L_MCP", "L_PIP",
     ]
     .iter()
     .map(|n| col(n))
@@ -45,7 +46,10 @@ fn read_by_hand() -> BTreeMap<Key, Vec<(f64, [f64; 15])>> {
             -v(15),
         ];
         let t: f64 = r[3].parse().unwrap();
-        trials.entry((r[0].to_string(), r[1].to_string(), r[2].to_string())).or_default().push((t, q));
+        trials
+            .entry((r[0].to_string(), r[1].to_string(), r[2].to_string()))
+            .or_default()
+            .push((t, q));
     }
     trials
 }
@@ -57,7 +61,11 @@ fn load(rule: PostureRule) -> Dataset {
 }
 
 fn key(t: &handsyn::dataset::Trial) -> Key {
-    (t.subject.clone().unwrap(), t.object.clone(), t.trial.clone())
+    (
+        t.subject.clone().unwrap(),
+        t.object.clone(),
+        t.trial.clone(),
+    )
 }
 
 /// Mean over [T − w, T] by a second route: cumulative trapezoid integral I(t), then
@@ -92,13 +100,27 @@ fn ingests_all_trials_with_each_posture_rule() {
     let last = ingest(&load(PostureRule::LastSample {}), &mut |_| {}).unwrap();
     assert_eq!(last.n_rows, 165_174);
     assert_eq!(last.trials.len(), 140);
-    assert_eq!(last.objects, ["scissors", "zip_tie", "screwdriver", "harness_tied", "harness_untied"]);
+    assert_eq!(
+        last.objects,
+        [
+            "scissors",
+            "zip_tie",
+            "screwdriver",
+            "harness_tied",
+            "harness_untied"
+        ]
+    );
     for t in &last.trials {
         let s = &reference[&key(t)];
         assert_eq!(t.n_samples as usize, s.len());
         assert_eq!(t.t_end, Some(s.last().unwrap().0));
         for j in 0..15 {
-            assert_eq!(t.posture[j], s.last().unwrap().1[j], "last sample {:?} joint {j}", key(t));
+            assert_eq!(
+                t.posture[j],
+                s.last().unwrap().1[j],
+                "last sample {:?} joint {j}",
+                key(t)
+            );
         }
     }
 
@@ -109,7 +131,12 @@ fn ingests_all_trials_with_each_posture_rule() {
         let s = &reference[&key(t)];
         for j in 0..15 {
             let r = window_reference(s, w, j);
-            assert!((t.posture[j] - r).abs() < 1e-12, "window {:?} joint {j}: {} vs {r}", key(t), t.posture[j]);
+            assert!(
+                (t.posture[j] - r).abs() < 1e-12,
+                "window {:?} joint {j}: {} vs {r}",
+                key(t),
+                t.posture[j]
+            );
         }
     }
     // the window rule differs from the last sample somewhere (the hand still moves at the end)
@@ -119,7 +146,10 @@ fn ingests_all_trials_with_each_posture_rule() {
         .zip(&window.trials)
         .flat_map(|(a, b)| a.posture.iter().zip(&b.posture).map(|(x, y)| (x - y).abs()))
         .fold(0.0, f64::max);
-    assert!(max_diff > 1e-3, "window and last-sample postures coincide: {max_diff}");
+    assert!(
+        max_diff > 1e-3,
+        "window and last-sample postures coincide: {max_diff}"
+    );
 
     // per-object mean over the object's trials
     for (o, k, mean) in window.object_means() {
@@ -138,10 +168,18 @@ fn ingests_all_trials_with_each_posture_rule() {
 
 #[test]
 fn explained_variance_equals_svd_of_centred_matrix() {
-    for rule in [PostureRule::LastSample {}, PostureRule::FinalWindow { window_s: 0.5 }, PostureRule::EverySample {}] {
+    for rule in [
+        PostureRule::LastSample {},
+        PostureRule::FinalWindow { window_s: 0.5 },
+        PostureRule::EverySample {},
+    ] {
         let ing = ingest(&load(rule), &mut |_| {}).unwrap();
         let x = ing.pca_postures();
-        let expected_rows = if rule == (PostureRule::EverySample {}) { 165_174 } else { 140 };
+        let expected_rows = if rule == (PostureRule::EverySample {}) {
+            165_174
+        } else {
+            140
+        };
         assert_eq!(x.len(), expected_rows * 15);
         let p = pca(&x, 15).unwrap();
         let svd = common::svd_explained(&x, 15);
@@ -154,13 +192,27 @@ fn explained_variance_equals_svd_of_centred_matrix() {
 #[test]
 fn a_dataset_without_objects_toml_runs_on_the_automatic_layout() {
     let ds = load(PostureRule::FinalWindow { window_s: 0.5 });
-    assert!(ds.layouts.path.is_none(), "west-hogan-r2g has no objects.toml");
+    assert!(
+        ds.layouts.path.is_none(),
+        "west-hogan-r2g has no objects.toml"
+    );
     let ing = ingest(&ds, &mut |_| {}).unwrap();
-    let grasps = handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+    let grasps =
+        handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0)
+            .unwrap();
     assert_eq!(grasps.len(), 5);
     for g in &grasps {
         // centre = mean of the five fingertips; contacts = the fingertips, PCWF
-        assert_eq!(g.limb_names, ["thumb.distal", "index.distal", "middle.distal", "ring.distal", "little.distal"]);
+        assert_eq!(
+            g.limb_names,
+            [
+                "thumb.distal",
+                "index.distal",
+                "middle.distal",
+                "ring.distal",
+                "little.distal"
+            ]
+        );
         let pose = handsyn::hand::HandPose::new(&ds.hand, &g.posture);
         let tips = pose.fingertips();
         let centroid = tips.iter().fold(nalgebra::Vector3::zeros(), |a, t| a + t) / 5.0;
@@ -169,6 +221,11 @@ fn a_dataset_without_objects_toml_runs_on_the_automatic_layout() {
         assert_eq!((m.rank_g, m.c(), m.h()), (6, 15, 9), "{}", g.object);
         assert_eq!(m.h(), m.e + m.p(), "{}", g.object);
         // the glove's thumb zero differs from the model's: the posture is flagged, not rejected
-        assert!(g.status.contains("posture outside the hand's limits"), "{}: {}", g.object, g.status);
+        assert!(
+            g.status.contains("posture outside the hand's limits"),
+            "{}: {}",
+            g.object,
+            g.status
+        );
     }
 }

@@ -102,11 +102,17 @@ impl Dataset {
         let (dir, config_path) = if path.is_dir() {
             (path.to_path_buf(), path.join("dataset.toml"))
         } else {
-            (path.parent().unwrap_or(Path::new(".")).to_path_buf(), path.to_path_buf())
+            (
+                path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+                path.to_path_buf(),
+            )
         };
         let file: DatasetFile = read_toml(&config_path)?;
         if file.name.is_empty()
-            || !file.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+            || !file
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
             || file.name.starts_with('.')
         {
             return Err(Error::config(
@@ -116,18 +122,30 @@ impl Dataset {
             ));
         }
         if file.recordings.is_empty() {
-            return Err(Error::config(&config_path, "recordings", "no recording files listed"));
+            return Err(Error::config(
+                &config_path,
+                "recordings",
+                "no recording files listed",
+            ));
         }
         if let PostureRule::FinalWindow { window_s } = file.posture {
             if !(window_s.is_finite() && window_s >= 0.0) {
-                return Err(Error::config(&config_path, "posture.window_s", format!("must be a finite number ≥ 0 s, got {window_s}")));
+                return Err(Error::config(
+                    &config_path,
+                    "posture.window_s",
+                    format!("must be a finite number ≥ 0 s, got {window_s}"),
+                ));
             }
         }
         if let Some(objects) = &file.objects {
             let mut seen = std::collections::HashSet::new();
             for (i, o) in objects.iter().enumerate() {
                 if !seen.insert(o) {
-                    return Err(Error::config(&config_path, format!("objects[{i}]"), format!("object `{o}` is listed twice")));
+                    return Err(Error::config(
+                        &config_path,
+                        format!("objects[{i}]"),
+                        format!("object `{o}` is listed twice"),
+                    ));
                 }
             }
         }
@@ -142,8 +160,15 @@ impl Dataset {
             config: ("dataset.toml".into(), config_path.clone()),
             hand: (label("hand", &file.hand), hand_path.clone()),
             profile: (label("profile", &file.profile), profile_path.clone()),
-            recordings: file.recordings.iter().map(|r| (label("recording", r), join_normalized(&dir, r))).collect(),
-            layouts: layouts.path.clone().map(|p| ("objects.toml".to_string(), p)),
+            recordings: file
+                .recordings
+                .iter()
+                .map(|r| (label("recording", r), join_normalized(&dir, r)))
+                .collect(),
+            layouts: layouts
+                .path
+                .clone()
+                .map(|p| ("objects.toml".to_string(), p)),
         };
         Ok(Dataset {
             config_path,
@@ -154,9 +179,18 @@ impl Dataset {
             profile_path,
             profile,
             units,
-            recordings: file.recordings.iter().map(|r| join_normalized(&dir, r)).collect(),
+            recordings: file
+                .recordings
+                .iter()
+                .map(|r| join_normalized(&dir, r))
+                .collect(),
             objects: file.objects,
-            columns: file.columns.unwrap_or(KeyColumns { subject: None, object: None, trial: None, time: None }),
+            columns: file.columns.unwrap_or(KeyColumns {
+                subject: None,
+                object: None,
+                trial: None,
+                time: None,
+            }),
             posture: file.posture,
             layouts,
             files,

@@ -79,7 +79,11 @@ impl Ingested {
     pub fn pca_postures(&self) -> Vec<f64> {
         match &self.samples {
             Some(s) => s.clone(),
-            None => self.trials.iter().flat_map(|t| t.posture.iter().copied()).collect(),
+            None => self
+                .trials
+                .iter()
+                .flat_map(|t| t.posture.iter().copied())
+                .collect(),
         }
     }
 
@@ -115,7 +119,12 @@ struct ResolvedJoint {
 /// `progress` is called now and then with the bytes read so far over all files.
 pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingested> {
     let profile = &dataset.profile;
-    let joint_names: Vec<String> = dataset.hand.joint_names().iter().map(|s| s.to_string()).collect();
+    let joint_names: Vec<String> = dataset
+        .hand
+        .joint_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let n = joint_names.len();
     let rule = dataset.posture;
     // recorded unit → profile unit, then profile unit → rad
@@ -135,19 +144,38 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
         let file = File::open(path).map_err(|e| Error::io(path, "cannot open recording", e))?;
         let file_len = file.metadata().map(|m| m.len()).unwrap_or(0);
-        let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(std::io::BufReader::with_capacity(1 << 16, file));
+        let mut rdr = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
         let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
-        let names: Vec<String> = header.iter().map(|h| String::from_utf8_lossy(h).into_owned()).collect();
+        let names: Vec<String> = header
+            .iter()
+            .map(|h| String::from_utf8_lossy(h).into_owned())
+            .collect();
         let mut index: HashMap<&str, usize> = HashMap::new();
         for (i, name) in names.iter().enumerate() {
             if name.is_empty() {
-                return Err(Error::csv(path, 1, None, format!("header field {} is empty", i + 1)));
+                return Err(Error::csv(
+                    path,
+                    1,
+                    None,
+                    format!("header field {} is empty", i + 1),
+                ));
             }
             if let Some(prev) = index.insert(name.as_str(), i) {
-                return Err(Error::csv(path, 1, Some(name), format!("column appears twice (fields {} and {})", prev + 1, i + 1)));
+                return Err(Error::csv(
+                    path,
+                    1,
+                    Some(name),
+                    format!("column appears twice (fields {} and {})", prev + 1, i + 1),
+                ));
             }
         }
-        let key_col = |configured: &Option<String>, default: &str, required: bool, what: &str| -> Result<Option<usize>> {
+        let key_col = |configured: &Option<String>,
+                       default: &str,
+                       required: bool,
+                       what: &str|
+         -> Result<Option<usize>> {
             let explicit = configured.is_some();
             let name = configured.as_deref().unwrap_or(default);
             match index.get(name) {
@@ -156,7 +184,10 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                     path,
                     1,
                     Some(name),
-                    format!("the {what} column is missing (set `columns.{what}` in {})", dataset.config_path.display()),
+                    format!(
+                        "the {what} column is missing (set `columns.{what}` in {})",
+                        dataset.config_path.display()
+                    ),
                 )),
                 None => Ok(None),
             }
@@ -185,7 +216,12 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                     return Err(Error::config(
                         &profile.path,
                         format!("joint.{}.terms[{k}].column", joint_names[j]),
-                        format!("column `{}` is not in {} (its columns: {})", t.column, path.display(), names.join(" ")),
+                        format!(
+                            "column `{}` is not in {} (its columns: {})",
+                            t.column,
+                            path.display(),
+                            names.join(" ")
+                        ),
                     ));
                 };
                 let slot = match sensor_cols.iter().position(|&s| s == col) {
@@ -197,7 +233,11 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                 };
                 terms.push((slot, t.factor * unit_factor));
             }
-            resolved.push(ResolvedJoint { terms, offset: map.offset, limits: map.limits });
+            resolved.push(ResolvedJoint {
+                terms,
+                offset: map.offset,
+                limits: map.limits,
+            });
         }
 
         let mut record = csv::ByteRecord::new();
@@ -263,10 +303,18 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
             let obj = &record[object_col];
             let tri = &record[trial_col];
             let idx = match &last_key {
-                Some((s, o, tr, i)) if subj.unwrap_or(b"") == s.as_slice() && obj == o.as_slice() && tri == tr.as_slice() => *i,
+                Some((s, o, tr, i))
+                    if subj.unwrap_or(b"") == s.as_slice()
+                        && obj == o.as_slice()
+                        && tri == tr.as_slice() =>
+                {
+                    *i
+                }
                 _ => {
                     let text = |c: usize, b: &[u8]| -> Result<String> {
-                        let s = std::str::from_utf8(b).map_err(|_| Error::csv(path, line, Some(&names[c]), "not valid UTF-8"))?;
+                        let s = std::str::from_utf8(b).map_err(|_| {
+                            Error::csv(path, line, Some(&names[c]), "not valid UTF-8")
+                        })?;
                         if s.is_empty() {
                             return Err(Error::csv(path, line, Some(&names[c]), "empty value"));
                         }
@@ -284,7 +332,11 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                                     path,
                                     line,
                                     None,
-                                    format!("trial {} also appears in {}", describe_key(&key), dataset.recordings[trial_file[i]].display()),
+                                    format!(
+                                        "trial {} also appears in {}",
+                                        describe_key(&key),
+                                        dataset.recordings[trial_file[i]].display()
+                                    ),
                                 ));
                             }
                             i
@@ -296,7 +348,11 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                                         path,
                                         line,
                                         Some(&names[object_col]),
-                                        format!("object `{}` is not among the objects declared in {}", key.1, dataset.config_path.display()),
+                                        format!(
+                                            "object `{}` is not among the objects declared in {}",
+                                            key.1,
+                                            dataset.config_path.display()
+                                        ),
                                     ));
                                 }
                             }
@@ -322,7 +378,10 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                         path,
                         line,
                         Some(&names[time_col.unwrap()]),
-                        format!("time goes backwards within trial {}: {t} after {prev}", describe_key(&trial_keys[idx])),
+                        format!(
+                            "time goes backwards within trial {}: {t} after {prev}",
+                            describe_key(&trial_keys[idx])
+                        ),
                     ));
                 }
             }
@@ -350,7 +409,10 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
         None => object_order,
     };
     if accs.is_empty() {
-        return Err(Error::data(dataset.config_path.display().to_string(), "the recordings hold no data rows"));
+        return Err(Error::data(
+            dataset.config_path.display().to_string(),
+            "the recordings hold no data rows",
+        ));
     }
     let mut trials: Vec<Trial> = Vec::with_capacity(accs.len());
     for o in &objects {
@@ -386,21 +448,39 @@ fn describe_key(key: &(Option<String>, String, String)) -> String {
 }
 
 fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -> Result<f64> {
-    let text = std::str::from_utf8(field).map_err(|_| Error::csv(path, line, Some(column), "not valid UTF-8"))?;
+    let text = std::str::from_utf8(field)
+        .map_err(|_| Error::csv(path, line, Some(column), "not valid UTF-8"))?;
     if text.is_empty() {
-        return Err(Error::csv(path, line, Some(column), "empty value where a number is expected"));
+        return Err(Error::csv(
+            path,
+            line,
+            Some(column),
+            "empty value where a number is expected",
+        ));
     }
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(Error::csv(path, line, Some(column), format!("`{text}` is not a finite number"))),
-        Err(_) => Err(Error::csv(path, line, Some(column), format!("`{text}` is not a number"))),
+        Ok(_) => Err(Error::csv(
+            path,
+            line,
+            Some(column),
+            format!("`{text}` is not a finite number"),
+        )),
+        Err(_) => Err(Error::csv(
+            path,
+            line,
+            Some(column),
+            format!("`{text}` is not a number"),
+        )),
     }
 }
 
 fn csv_error(path: &Path, e: csv::Error) -> Error {
     let line = e.position().map(|p| p.line()).unwrap_or(0);
     let message = match e.kind() {
-        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => {
             format!("row has {len} fields, the header has {expected_len}")
         }
         _ => e.to_string(),

@@ -42,28 +42,48 @@ impl Layouts {
     /// Reads `objects.toml` from `path` if it exists.
     pub fn load(path: &Path) -> Result<Layouts> {
         if !path.exists() {
-            return Ok(Layouts { path: None, defaults: LayoutSpec::default(), objects: BTreeMap::new() });
+            return Ok(Layouts {
+                path: None,
+                defaults: LayoutSpec::default(),
+                objects: BTreeMap::new(),
+            });
         }
         let file: LayoutFile = read_toml(path)?;
         let check = |field: String, spec: &LayoutSpec| -> Result<()> {
             if let Some(mu) = spec.mu {
                 if !(mu > 0.0 && mu.is_finite()) {
-                    return Err(Error::config(path, format!("{field}.mu"), format!("μ must be > 0, got {mu}")));
+                    return Err(Error::config(
+                        path,
+                        format!("{field}.mu"),
+                        format!("μ must be > 0, got {mu}"),
+                    ));
                 }
             }
             if let Some(mt) = spec.mu_torsion {
                 if !(mt > 0.0 && mt.is_finite()) {
-                    return Err(Error::config(path, format!("{field}.mu_torsion"), format!("μ_t must be > 0, got {mt}")));
+                    return Err(Error::config(
+                        path,
+                        format!("{field}.mu_torsion"),
+                        format!("μ_t must be > 0, got {mt}"),
+                    ));
                 }
             }
             if let Some(ContactRule::Within { within_mm }) = spec.contacts {
                 if !(within_mm > 0.0 && within_mm.is_finite()) {
-                    return Err(Error::config(path, format!("{field}.contacts.within_mm"), "must be > 0"));
+                    return Err(Error::config(
+                        path,
+                        format!("{field}.contacts.within_mm"),
+                        "must be > 0",
+                    ));
                 }
             }
             if let Some(CenterRule::At(c)) = spec.center {
                 if !c.iter().all(|v| v.is_finite()) {
-                    return Err(Error::config(path, format!("{field}.center"), "must be finite"));
+                    return Err(Error::config(
+                        path,
+                        format!("{field}.center"),
+                        "must be finite",
+                    ));
                 }
             }
             Ok(())
@@ -72,7 +92,11 @@ impl Layouts {
         for (name, spec) in &file.object {
             check(format!("object.{name}"), spec)?;
         }
-        Ok(Layouts { path: Some(path.to_path_buf()), defaults: file.defaults, objects: file.object })
+        Ok(Layouts {
+            path: Some(path.to_path_buf()),
+            defaults: file.defaults,
+            objects: file.object,
+        })
     }
 
     /// Objects named in the file.
@@ -84,12 +108,22 @@ impl Layouts {
     pub fn layout(&self, object: &str) -> Layout {
         let o = self.objects.get(object);
         let auto = Layout::default();
-        fn pick<T>(o: Option<&LayoutSpec>, d: &LayoutSpec, f: fn(&LayoutSpec) -> Option<T>) -> Option<T> {
+        fn pick<T>(
+            o: Option<&LayoutSpec>,
+            d: &LayoutSpec,
+            f: fn(&LayoutSpec) -> Option<T>,
+        ) -> Option<T> {
             o.and_then(f).or_else(|| f(d))
         }
         Layout {
-            center: o.and_then(|s| s.center.clone()).or_else(|| self.defaults.center.clone()).unwrap_or(auto.center),
-            contacts: o.and_then(|s| s.contacts.clone()).or_else(|| self.defaults.contacts.clone()).unwrap_or(auto.contacts),
+            center: o
+                .and_then(|s| s.center.clone())
+                .or_else(|| self.defaults.center.clone())
+                .unwrap_or(auto.center),
+            contacts: o
+                .and_then(|s| s.contacts.clone())
+                .or_else(|| self.defaults.contacts.clone())
+                .unwrap_or(auto.contacts),
             model: pick(o, &self.defaults, |s| s.model).unwrap_or(auto.model),
             mu: pick(o, &self.defaults, |s| s.mu).unwrap_or(auto.mu),
             mu_torsion: pick(o, &self.defaults, |s| s.mu_torsion).unwrap_or(auto.mu_torsion),
@@ -99,10 +133,21 @@ impl Layouts {
     /// Places `object`'s layout on `pose`; an error names this file, the object and the field.
     pub fn place(&self, object: &str, pose: &HandPose) -> Result<PlacedGrasp> {
         place(&self.layout(object), pose).map_err(|e| {
-            let field = if self.objects.contains_key(object) { format!("object.{object}") } else { "defaults".to_string() };
+            let field = if self.objects.contains_key(object) {
+                format!("object.{object}")
+            } else {
+                "defaults".to_string()
+            };
             match &self.path {
-                Some(p) => Error::config(p, format!("{field}.{}", e.field), format!("object `{object}`: {}", e.message)),
-                None => Error::data(format!("object `{object}` (automatic layout)"), e.to_string()),
+                Some(p) => Error::config(
+                    p,
+                    format!("{field}.{}", e.field),
+                    format!("object `{object}`: {}", e.message),
+                ),
+                None => Error::data(
+                    format!("object `{object}` (automatic layout)"),
+                    e.to_string(),
+                ),
             }
         })
     }

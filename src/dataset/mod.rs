@@ -8,7 +8,7 @@ mod posture;
 mod profile;
 
 pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
-pub use layouts::{LayoutSpec, Layouts};
 pub use ingest::{ingest, Ingested, LimitWarning, Trial};
+pub use layouts::{LayoutSpec, Layouts};
 pub use posture::window_mean;
 pub use profile::{AngleUnit, JointMap, OnLimit, Profile, Term};

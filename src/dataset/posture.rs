@@ -17,7 +17,10 @@ where
     I::IntoIter: DoubleEndedIterator + Clone,
 {
     let it = samples.into_iter();
-    let (t_end, last) = it.clone().next_back().expect("window_mean needs at least one sample");
+    let (t_end, last) = it
+        .clone()
+        .next_back()
+        .expect("window_mean needs at least one sample");
     let t_first = it.clone().next().map(|(t, _)| t).unwrap();
     let a = (t_end - window_s).max(t_first);
     let span = t_end - a;
@@ -96,7 +99,11 @@ impl TrialAccumulator {
             }
             Some(w) => {
                 let start = t - w;
-                let recycled = if self.window.len() >= 2 && self.window[1].0 <= start { self.window.pop_front() } else { None };
+                let recycled = if self.window.len() >= 2 && self.window[1].0 <= start {
+                    self.window.pop_front()
+                } else {
+                    None
+                };
                 while self.window.len() >= 2 && self.window[1].0 <= start {
                     self.window.pop_front();
                 }
@@ -116,7 +123,11 @@ impl TrialAccumulator {
         let mut out = vec![0.0; self.n_joints];
         match self.window_s {
             None => out.copy_from_slice(&self.window.back().expect("trial has a sample").1),
-            Some(w) => window_mean(self.window.iter().map(|(t, q)| (*t, q.as_slice())), w, &mut out),
+            Some(w) => window_mean(
+                self.window.iter().map(|(t, q)| (*t, q.as_slice())),
+                w,
+                &mut out,
+            ),
         }
         out
     }

@@ -101,23 +101,43 @@ impl Profile {
                 return Err(Error::config(
                     path,
                     format!("joint.{name}"),
-                    format!("the hand `{}` has no joint `{name}` (its joints: {})", hand.name, hand.joint_names().join(" ")),
+                    format!(
+                        "the hand `{}` has no joint `{name}` (its joints: {})",
+                        hand.name,
+                        hand.joint_names().join(" ")
+                    ),
                 ));
             }
             if map.terms.is_empty() {
-                return Err(Error::config(path, format!("joint.{name}.terms"), "needs at least one term"));
+                return Err(Error::config(
+                    path,
+                    format!("joint.{name}.terms"),
+                    "needs at least one term",
+                ));
             }
             for (k, t) in map.terms.iter().enumerate() {
                 if !t.factor.is_finite() {
-                    return Err(Error::config(path, format!("joint.{name}.terms[{k}].factor"), "must be finite"));
+                    return Err(Error::config(
+                        path,
+                        format!("joint.{name}.terms[{k}].factor"),
+                        "must be finite",
+                    ));
                 }
             }
             let [lo, hi] = map.limits;
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(Error::config(path, format!("joint.{name}.limits"), format!("must be finite with lo < hi, got [{lo}, {hi}]")));
+                return Err(Error::config(
+                    path,
+                    format!("joint.{name}.limits"),
+                    format!("must be finite with lo < hi, got [{lo}, {hi}]"),
+                ));
             }
             if !map.offset.is_finite() {
-                return Err(Error::config(path, format!("joint.{name}.offset"), "must be finite"));
+                return Err(Error::config(
+                    path,
+                    format!("joint.{name}.offset"),
+                    "must be finite",
+                ));
             }
         }
         let mut joints = Vec::with_capacity(hand.n_joints());
@@ -128,7 +148,10 @@ impl Profile {
                     return Err(Error::config(
                         path,
                         format!("joint.{}", j.name),
-                        format!("the hand `{}` has joint `{}` but the profile does not map it", hand.name, j.name),
+                        format!(
+                            "the hand `{}` has joint `{}` but the profile does not map it",
+                            hand.name, j.name
+                        ),
                     ))
                 }
             }

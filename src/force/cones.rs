@@ -16,7 +16,11 @@ pub struct ContactCone {
 
 impl From<&Contact> for ContactCone {
     fn from(c: &Contact) -> Self {
-        ContactCone { model: c.model, mu: c.mu, mu_torsion: c.mu_torsion }
+        ContactCone {
+            model: c.model,
+            mu: c.mu,
+            mu_torsion: c.mu_torsion,
+        }
     }
 }
 
@@ -36,7 +40,9 @@ pub fn cone_margin(cone: &ContactCone, f: &[f64]) -> f64 {
     match cone.model {
         ContactModel::Fpc => f[0],
         ContactModel::Pcwf => mu * f[2] - f[0].hypot(f[1]),
-        ContactModel::Sfce => f[2] - ((f[0] / mu).powi(2) + (f[1] / mu).powi(2) + (f[3] / mt).powi(2)).sqrt(),
+        ContactModel::Sfce => {
+            f[2] - ((f[0] / mu).powi(2) + (f[1] / mu).powi(2) + (f[3] / mt).powi(2)).sqrt()
+        }
         ContactModel::Sfcl => mu * f[2] - (mu / mt) * f[3].abs() - f[0].hypot(f[1]),
     }
 }
@@ -47,7 +53,11 @@ pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine
     let (mu, mt) = (cone.mu, cone.mu_torsion);
     match cone.model {
         ContactModel::Fpc => prog.nonneg(vec![f[0].clone().plus(-1.0, t)]),
-        ContactModel::Pcwf => prog.soc(vec![f[2].clone().scaled(mu).plus(-1.0, t), f[0].clone(), f[1].clone()]),
+        ContactModel::Pcwf => prog.soc(vec![
+            f[2].clone().scaled(mu).plus(-1.0, t),
+            f[0].clone(),
+            f[1].clone(),
+        ]),
         ContactModel::Sfce => prog.soc(vec![
             f[2].clone().plus(-1.0, t),
             f[0].clone().scaled(1.0 / mu),
@@ -56,7 +66,11 @@ pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine
         ]),
         ContactModel::Sfcl => {
             for sign in [1.0, -1.0] {
-                let a = f[2].clone().scaled(mu).plus(sign * mu / mt, &f[3]).plus(-1.0, t);
+                let a = f[2]
+                    .clone()
+                    .scaled(mu)
+                    .plus(sign * mu / mt, &f[3])
+                    .plus(-1.0, t);
                 prog.soc(vec![a, f[0].clone(), f[1].clone()]);
             }
         }
@@ -72,11 +86,19 @@ pub fn log_det(cone: &ContactCone, f: &[f64]) -> f64 {
         ContactModel::Pcwf => {
             let a = mu * f[2];
             let t2 = f[0] * f[0] + f[1] * f[1];
-            if a <= 0.0 { f64::NEG_INFINITY } else { ln(a) + ln(a * a - t2) }
+            if a <= 0.0 {
+                f64::NEG_INFINITY
+            } else {
+                ln(a) + ln(a * a - t2)
+            }
         }
         ContactModel::Sfce => {
             let v2 = (f[0] / mu).powi(2) + (f[1] / mu).powi(2) + (f[3] / mt).powi(2);
-            if f[2] <= 0.0 { f64::NEG_INFINITY } else { 2.0 * ln(f[2]) + ln(f[2] * f[2] - v2) }
+            if f[2] <= 0.0 {
+                f64::NEG_INFINITY
+            } else {
+                2.0 * ln(f[2]) + ln(f[2] * f[2] - v2)
+            }
         }
         ContactModel::Sfcl => {
             let t2 = f[0] * f[0] + f[1] * f[1];
@@ -84,7 +106,11 @@ pub fn log_det(cone: &ContactCone, f: &[f64]) -> f64 {
                 .iter()
                 .map(|s| {
                     let a = mu * f[2] + s * mu / mt * f[3];
-                    if a <= 0.0 { f64::NEG_INFINITY } else { ln(a) + ln(a * a - t2) }
+                    if a <= 0.0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        ln(a) + ln(a * a - t2)
+                    }
                 })
                 .sum()
         }
@@ -99,17 +125,28 @@ pub fn log_det(cone: &ContactCone, f: &[f64]) -> f64 {
 /// SFCE: eigenvalues f_n (twice), f_n ± ‖v‖: L = 2u₁ + 2u₂, u₁ ≤ log f_n, u₂ ≤ log s,
 /// ‖(v, s)‖ ≤ f_n. SFCL: its two 3×3 blocks, each as PCWF with a = μ f_n ± (μ/μ_t) m_n.
 /// FPC: L = u ≤ log f_n.
-pub(crate) fn add_log_det(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine], next_var: &mut dyn FnMut() -> usize) -> Affine {
+pub(crate) fn add_log_det(
+    prog: &mut ConeProgram,
+    cone: &ContactCone,
+    f: &[Affine],
+    next_var: &mut dyn FnMut() -> usize,
+) -> Affine {
     let n = prog.n_vars();
     let (mu, mt) = (cone.mu, cone.mu_torsion);
     let one = Affine::constant(n, 1.0);
-    let log_of = |prog: &mut ConeProgram, arg: Affine, next_var: &mut dyn FnMut() -> usize| -> Affine {
-        let u = Affine::var(n, next_var());
-        prog.exp(u.clone(), one.clone(), arg);
-        u
-    };
+    let log_of =
+        |prog: &mut ConeProgram, arg: Affine, next_var: &mut dyn FnMut() -> usize| -> Affine {
+            let u = Affine::var(n, next_var());
+            prog.exp(u.clone(), one.clone(), arg);
+            u
+        };
     // one "a (a² − ‖w‖²)" block: log a + 2 log s, ‖(w, s)‖ ≤ a
-    let block = |prog: &mut ConeProgram, a: Affine, w: &[Affine], weight_a: f64, next_var: &mut dyn FnMut() -> usize| -> Affine {
+    let block = |prog: &mut ConeProgram,
+                 a: Affine,
+                 w: &[Affine],
+                 weight_a: f64,
+                 next_var: &mut dyn FnMut() -> usize|
+     -> Affine {
         let s = Affine::var(n, next_var());
         let mut rows = vec![a.clone()];
         rows.extend(w.iter().cloned());
@@ -121,9 +158,19 @@ pub(crate) fn add_log_det(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affin
     };
     match cone.model {
         ContactModel::Fpc => log_of(prog, f[0].clone(), next_var),
-        ContactModel::Pcwf => block(prog, f[2].clone().scaled(mu), &[f[0].clone(), f[1].clone()], 1.0, next_var),
+        ContactModel::Pcwf => block(
+            prog,
+            f[2].clone().scaled(mu),
+            &[f[0].clone(), f[1].clone()],
+            1.0,
+            next_var,
+        ),
         ContactModel::Sfce => {
-            let w = [f[0].clone().scaled(1.0 / mu), f[1].clone().scaled(1.0 / mu), f[3].clone().scaled(1.0 / mt)];
+            let w = [
+                f[0].clone().scaled(1.0 / mu),
+                f[1].clone().scaled(1.0 / mu),
+                f[3].clone().scaled(1.0 / mt),
+            ];
             block(prog, f[2].clone(), &w, 2.0, next_var)
         }
         ContactModel::Sfcl => {

@@ -3,9 +3,13 @@
 //! §5, §6). Takes plain matrices; knows nothing of hands or files.
 
 mod cones;
+pub mod dense;
 mod problem;
 mod program;
 
 pub use cones::{cone_margin, log_det, ContactCone};
-pub use problem::{force_closure, ForceClosure, ForceProblem, ForceSolution, JointLimits, Objective, FORCE_CLOSURE_TOL};
-pub use program::{Affine, ConeProgram, ConeSolution, Status};
+pub use problem::{
+    force_closure, ForceClosure, ForceProblem, ForceSolution, JointLimits, Objective,
+    FORCE_CLOSURE_TOL,
+};
+pub use program::{Affine, ConeProgram, ConeSolution, Solver, Status};

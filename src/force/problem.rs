@@ -5,7 +5,7 @@
 use faer::Mat;
 
 use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
-use super::program::{Affine, ConeProgram, Status};
+use super::program::{Affine, ConeProgram, Solver, Status};
 use crate::grasp::ContactModel;
 
 /// Force-closure margin tolerance: force closure iff t* > `FORCE_CLOSURE_TOL` (N, with the
@@ -106,7 +106,11 @@ impl ForceProblem {
         let mut rows = Vec::new();
         if let Some(fmin) = self.f_min {
             for (k, o) in self.cones.iter().zip(self.offsets()) {
-                rows.push(f[o + k.model.normal_index()].clone().plus(-fmin, &Affine::constant(n_vars, 1.0)));
+                rows.push(
+                    f[o + k.model.normal_index()]
+                        .clone()
+                        .plus(-fmin, &Affine::constant(n_vars, 1.0)),
+                );
             }
         }
         if let Some([lo, hi]) = self.bounds {
@@ -122,7 +126,10 @@ impl ForceProblem {
                 for (i, fi) in f.iter().enumerate() {
                     tau = tau.plus(j.jt[(l, i)], fi);
                 }
-                rows.push(tau.clone().plus(-j.lower[l], &Affine::constant(n_vars, 1.0)));
+                rows.push(
+                    tau.clone()
+                        .plus(-j.lower[l], &Affine::constant(n_vars, 1.0)),
+                );
                 rows.push(Affine::constant(n_vars, j.upper[l]).plus(-1.0, &tau));
             }
         }
@@ -131,11 +138,15 @@ impl ForceProblem {
 
     /// How many rows [`Self::linear_slacks`] gives.
     fn n_linear_slacks(&self) -> usize {
-        self.f_min.map_or(0, |_| self.cones.len()) + self.bounds.map_or(0, |_| 2 * self.c()) + self.joints.as_ref().map_or(0, |j| 2 * j.jt.nrows())
+        self.f_min.map_or(0, |_| self.cones.len())
+            + self.bounds.map_or(0, |_| 2 * self.c())
+            + self.joints.as_ref().map_or(0, |j| 2 * j.jt.nrows())
     }
 
     fn f_of(&self, z: &[f64]) -> Vec<f64> {
-        (0..self.c()).map(|i| self.f0[i] + (0..z.len()).map(|k| self.basis[(i, k)] * z[k]).sum::<f64>()).collect()
+        (0..self.c())
+            .map(|i| self.f0[i] + (0..z.len()).map(|k| self.basis[(i, k)] * z[k]).sum::<f64>())
+            .collect()
     }
 
     /// Smallest cone margin of f.
@@ -149,16 +160,30 @@ impl ForceProblem {
 
     /// Σ log det P_i at f.
     pub fn sum_log_det(&self, f: &[f64]) -> f64 {
-        self.cones.iter().zip(self.offsets()).map(|(k, o)| log_det(k, &f[o..o + k.dims()])).sum()
+        self.cones
+            .iter()
+            .zip(self.offsets())
+            .map(|(k, o)| log_det(k, &f[o..o + k.dims()]))
+            .sum()
     }
 
     /// Σ w_i f_n,i.
     pub fn normal_sum(&self, w: &[f64], f: &[f64]) -> f64 {
-        self.cones.iter().zip(self.offsets()).zip(w).map(|((k, o), wi)| wi * f[o + k.model.normal_index()]).sum()
+        self.cones
+            .iter()
+            .zip(self.offsets())
+            .zip(w)
+            .map(|((k, o), wi)| wi * f[o + k.model.normal_index()])
+            .sum()
     }
 
-    /// Solves `objective` over the admissible forces.
+    /// Solves `objective` over the admissible forces with clarabel.
     pub fn solve(&self, objective: &Objective) -> ForceSolution {
+        self.solve_with(objective, Solver::Clarabel)
+    }
+
+    /// Solves `objective` over the admissible forces with the chosen solver.
+    pub fn solve_with(&self, objective: &Objective, solver: Solver) -> ForceSolution {
         let m = self.basis.ncols();
         let extras_logdet: usize = self
             .cones
@@ -202,15 +227,29 @@ impl ForceProblem {
                         prog.q = obj.coeffs;
                     }
                     Objective::Norm(mat) => {
-                        let r = Affine::var(n_vars, m);
-                        let mut rows = vec![r];
-                        for a in 0..mat.nrows() {
-                            let mut e = Affine::zero(n_vars);
-                            for (i, fi) in f.iter().enumerate() {
-                                if mat[(a, i)] != 0.0 {
-                                    e = e.plus(mat[(a, i)], fi);
-                                }
+                        // ‖M (f₀ + V z)‖ = ‖R (z; 1)‖ with Q R = [M V, M f₀] (Q orthonormal
+                        // columns): the same cone, at most m + 2 rows instead of rows(M) + 1
+                        let f0 = Mat::from_fn(self.c(), 1, |i, _| self.f0[i]);
+                        let mv = mat * &self.basis;
+                        let mf0 = mat * &f0;
+                        let stacked = Mat::from_fn(mat.nrows(), m + 1, |i, k| {
+                            if k < m {
+                                mv[(i, k)]
+                            } else {
+                                mf0[(i, 0)]
                             }
+                        });
+                        let reduced = if mat.nrows() > m + 1 {
+                            stacked.qr().thin_R().to_owned()
+                        } else {
+                            stacked
+                        };
+                        let mut rows = vec![Affine::var(n_vars, m)];
+                        for a in 0..reduced.nrows() {
+                            let mut e = Affine::constant(n_vars, reduced[(a, m)]);
+                            e.coeffs[..m].copy_from_slice(
+                                &(0..m).map(|k| reduced[(a, k)]).collect::<Vec<_>>(),
+                            );
                             rows.push(e);
                         }
                         prog.soc(rows);
@@ -247,9 +286,16 @@ impl ForceProblem {
                 prog.q = obj.coeffs;
             }
         }
-        let sol = prog.solve();
+        let sol = prog.solve_with(solver);
         if !sol.status.solved() {
-            return ForceSolution { status: sol.status, objective: None, f: None, z: None, margin: None, iterations: sol.iterations };
+            return ForceSolution {
+                status: sol.status,
+                objective: None,
+                f: None,
+                z: None,
+                margin: None,
+                iterations: sol.iterations,
+            };
         }
         let z: Vec<f64> = sol.x[..m].to_vec();
         let fv = self.f_of(&z);
@@ -259,16 +305,30 @@ impl ForceProblem {
             Objective::Norm(mat) => {
                 let fm = Mat::from_fn(fv.len(), 1, |i, _| fv[i]);
                 let v = mat * &fm;
-                (0..v.nrows()).map(|i| v[(i, 0)] * v[(i, 0)]).sum::<f64>().sqrt()
+                (0..v.nrows())
+                    .map(|i| v[(i, 0)] * v[(i, 0)])
+                    .sum::<f64>()
+                    .sqrt()
             }
             Objective::MaxMargin => sol.x[m],
             Objective::MaxDet1(w) => self.normal_sum(w, &fv) - self.sum_log_det(&fv),
             Objective::MaxDet2(w) => {
-                let lin_vals: f64 = self.linear_slacks(&self.force_exprs(m), m).iter().map(|r| r.eval(&z).ln()).sum();
+                let lin_vals: f64 = self
+                    .linear_slacks(&self.force_exprs(m), m)
+                    .iter()
+                    .map(|r| r.eval(&z).ln())
+                    .sum();
                 self.normal_sum(w, &fv) - self.sum_log_det(&fv) - lin_vals
             }
         };
-        ForceSolution { status: sol.status, objective: Some(value), margin: Some(self.min_margin(&fv)), f: Some(fv), z: Some(z), iterations: sol.iterations }
+        ForceSolution {
+            status: sol.status,
+            objective: Some(value),
+            margin: Some(self.min_margin(&fv)),
+            f: Some(fv),
+            z: Some(z),
+            iterations: sol.iterations,
+        }
     }
 }
 
@@ -288,14 +348,32 @@ pub struct ForceClosure {
 
 /// Force closure (SPEC §5) of a grasp with rank G = `rank_g` and admissible internal forces
 /// spanned by the columns of `basis` (c × m, e.g. E_s).
-pub fn force_closure(cones: &[ContactCone], basis: &Mat<f64>, rank_g: usize) -> ForceClosure {
+pub fn force_closure(
+    cones: &[ContactCone],
+    basis: &Mat<f64>,
+    rank_g: usize,
+    solver: Solver,
+) -> ForceClosure {
     let c: usize = cones.iter().map(|k| k.dims()).sum();
     let m = basis.ncols();
     if m == 0 {
         // f = 0 is the only internal force: t* = 0, never interior
-        return ForceClosure { force_closure: false, margin: Some(0.0), f: Some(vec![0.0; c]), status: Status::Optimal, iterations: 0 };
+        return ForceClosure {
+            force_closure: false,
+            margin: Some(0.0),
+            f: Some(vec![0.0; c]),
+            status: Status::Optimal,
+            iterations: 0,
+        };
     }
-    let problem = ForceProblem { cones: cones.to_vec(), f0: vec![0.0; c], basis: basis.clone(), f_min: None, bounds: None, joints: None };
+    let problem = ForceProblem {
+        cones: cones.to_vec(),
+        f0: vec![0.0; c],
+        basis: basis.clone(),
+        f_min: None,
+        bounds: None,
+        joints: None,
+    };
     let n_vars = m + 1;
     let mut prog = ConeProgram::new(n_vars);
     let f = problem.force_exprs(n_vars);
@@ -312,12 +390,24 @@ pub fn force_closure(cones: &[ContactCone], basis: &Mat<f64>, rank_g: usize) -> 
     normals.push(sum);
     prog.nonneg(normals);
     prog.q[m] = -1.0;
-    let sol = prog.solve();
+    let sol = prog.solve_with(solver);
     if !sol.status.solved() {
-        return ForceClosure { force_closure: false, margin: None, f: None, status: sol.status, iterations: sol.iterations };
+        return ForceClosure {
+            force_closure: false,
+            margin: None,
+            f: None,
+            status: sol.status,
+            iterations: sol.iterations,
+        };
     }
     let z = &sol.x[..m];
     let fv = problem.f_of(z);
     let t_star = sol.x[m];
-    ForceClosure { force_closure: rank_g == 6 && t_star > FORCE_CLOSURE_TOL, margin: Some(t_star), f: Some(fv), status: sol.status, iterations: sol.iterations }
+    ForceClosure {
+        force_closure: rank_g == 6 && t_star > FORCE_CLOSURE_TOL,
+        margin: Some(t_star),
+        f: Some(fv),
+        status: sol.status,
+        iterations: sol.iterations,
+    }
 }

@@ -4,6 +4,8 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+use super::dense::{self, Block, DenseProgram, DenseSettings, DenseSolution, DenseWorkspace};
+
 /// An affine expression `aᵀ x + c` over the program's variables (dense; problems are small).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Affine {
@@ -13,10 +15,16 @@ pub struct Affine {
 
 impl Affine {
     pub fn zero(n: usize) -> Affine {
-        Affine { coeffs: vec![0.0; n], constant: 0.0 }
+        Affine {
+            coeffs: vec![0.0; n],
+            constant: 0.0,
+        }
     }
     pub fn constant(n: usize, c: f64) -> Affine {
-        Affine { coeffs: vec![0.0; n], constant: c }
+        Affine {
+            coeffs: vec![0.0; n],
+            constant: c,
+        }
     }
     /// The variable x_i.
     pub fn var(n: usize, i: usize) -> Affine {
@@ -26,7 +34,10 @@ impl Affine {
     }
     /// self + k · other.
     pub fn plus(mut self, k: f64, other: &Affine) -> Affine {
-        self.coeffs.iter_mut().zip(&other.coeffs).for_each(|(a, b)| *a += k * b);
+        self.coeffs
+            .iter_mut()
+            .zip(&other.coeffs)
+            .for_each(|(a, b)| *a += k * b);
         self.constant += k * other.constant;
         self
     }
@@ -118,6 +129,35 @@ pub struct ConeSolution {
     pub iterations: u32,
 }
 
+/// Which interior-point solver runs a [`ConeProgram`].
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// clarabel (sparse, general; the reference).
+    Clarabel,
+    /// handsyn's small dense solver ([`super::dense`]) for programs with only non-negative and
+    /// second-order cones; programs with other cones, and any it does not end as optimal,
+    /// infeasible or unbounded, go to clarabel.
+    #[default]
+    Dense,
+}
+
+impl Solver {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Solver::Clarabel => "clarabel",
+            Solver::Dense => "dense",
+        }
+    }
+}
+
+thread_local! {
+    // one dense program, workspace and solution per thread, reused from solve to solve
+    static DENSE: std::cell::RefCell<(DenseProgram, DenseWorkspace, DenseSolution)> = Default::default();
+}
+
 /// min qᵀx subject to affine rows lying in cones.
 #[derive(Debug, Clone)]
 pub struct ConeProgram {
@@ -129,7 +169,12 @@ pub struct ConeProgram {
 
 impl ConeProgram {
     pub fn new(n_vars: usize) -> ConeProgram {
-        ConeProgram { n: n_vars, q: vec![0.0; n_vars], rows: Vec::new(), cones: Vec::new() }
+        ConeProgram {
+            n: n_vars,
+            q: vec![0.0; n_vars],
+            rows: Vec::new(),
+            cones: Vec::new(),
+        }
     }
     pub fn n_vars(&self) -> usize {
         self.n
@@ -170,6 +215,64 @@ impl ConeProgram {
 
     /// Solves with clarabel (silent, default tolerances). Never panics on the problem's account.
     pub fn solve(&self) -> ConeSolution {
+        self.solve_with(Solver::Clarabel)
+    }
+
+    /// Solves with the chosen solver (default tolerances of clarabel for both).
+    pub fn solve_with(&self, solver: Solver) -> ConeSolution {
+        let dense_ok = self
+            .cones
+            .iter()
+            .all(|(k, _)| matches!(k, Kind::Nonneg | Kind::Soc));
+        if solver == Solver::Dense && dense_ok {
+            let sol = self.solve_dense();
+            // the fast path answers the well-posed programs of the sweep; anything it cannot
+            // settle cleanly (rank-deficient data, stalls) is handed to the reference solver
+            if matches!(
+                sol.status,
+                Status::Optimal | Status::Infeasible | Status::Unbounded
+            ) {
+                return sol;
+            }
+        }
+        self.solve_clarabel()
+    }
+
+    fn solve_dense(&self) -> ConeSolution {
+        DENSE.with(|cell| {
+            let (prog, ws, sol) = &mut *cell.borrow_mut();
+            prog.reset(self.n);
+            prog.c.copy_from_slice(&self.q);
+            let mut r = 0;
+            for &(k, d) in &self.cones {
+                for row in &self.rows[r..r + d] {
+                    prog.push_row(&row.coeffs, row.constant);
+                }
+                r += d;
+                prog.close_block(if k == Kind::Soc {
+                    Block::Soc(d)
+                } else {
+                    Block::Nonneg(d)
+                });
+            }
+            dense::solve(prog, ws, &DenseSettings::default(), sol);
+            let status = sol.status.unwrap_or(Status::NumericalError);
+            let objective = if status.solved() {
+                self.q.iter().zip(&sol.x).map(|(a, b)| a * b).sum()
+            } else {
+                f64::NAN
+            };
+            ConeSolution {
+                status,
+                x: sol.x.clone(),
+                z: sol.z.clone(),
+                objective,
+                iterations: sol.iterations,
+            }
+        })
+    }
+
+    fn solve_clarabel(&self) -> ConeSolution {
         let m = self.rows.len();
         // clarabel: A x + s = b, s ∈ K; our rows are s = aᵀx + c, so A = −a, b = c
         let mut colptr = Vec::with_capacity(self.n + 1);
@@ -199,14 +302,29 @@ impl ConeProgram {
                 Kind::Exp => SupportedConeT::ExponentialConeT(),
             })
             .collect();
-        let settings = DefaultSettings { verbose: false, ..DefaultSettings::default() };
+        let settings = DefaultSettings {
+            verbose: false,
+            ..DefaultSettings::default()
+        };
         match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
             Ok(mut solver) => {
                 solver.solve();
                 let s = &solver.solution;
-                ConeSolution { status: s.status.into(), x: s.x.clone(), z: s.z.clone(), objective: s.obj_val, iterations: s.iterations }
+                ConeSolution {
+                    status: s.status.into(),
+                    x: s.x.clone(),
+                    z: s.z.clone(),
+                    objective: s.obj_val,
+                    iterations: s.iterations,
+                }
             }
-            Err(_) => ConeSolution { status: Status::SetupError, x: vec![f64::NAN; self.n], z: vec![f64::NAN; m], objective: f64::NAN, iterations: 0 },
+            Err(_) => ConeSolution {
+                status: Status::SetupError,
+                x: vec![f64::NAN; self.n],
+                z: vec![f64::NAN; m],
+                objective: f64::NAN,
+                iterations: 0,
+            },
         }
     }
 }

@@ -52,7 +52,9 @@ impl ContactModel {
         match self {
             ContactModel::Fpc => &[(false, 2)],
             ContactModel::Pcwf => &[(false, 0), (false, 1), (false, 2)],
-            ContactModel::Sfce | ContactModel::Sfcl => &[(false, 0), (false, 1), (false, 2), (true, 2)],
+            ContactModel::Sfce | ContactModel::Sfcl => {
+                &[(false, 0), (false, 1), (false, 2), (true, 2)]
+            }
         }
     }
 }

@@ -86,7 +86,10 @@ pub struct LayoutError {
 }
 
 fn lerr(field: impl Into<String>, message: impl Into<String>) -> LayoutError {
-    LayoutError { field: field.into(), message: message.into() }
+    LayoutError {
+        field: field.into(),
+        message: message.into(),
+    }
 }
 
 /// Contacts placed on a posed hand: centre, contacts and the limb of each.
@@ -106,20 +109,36 @@ pub const COINCIDENT_MM: f64 = 1e-6;
 pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutError> {
     let nonzero = |i: &usize| pose.limbs[*i].length() > 0.0;
     let tips: Vec<usize> = (0..pose.limbs.len())
-        .filter(|&i| pose.limbs.get(i + 1).is_none_or(|n| n.finger != pose.limbs[i].finger))
+        .filter(|&i| {
+            pose.limbs
+                .get(i + 1)
+                .is_none_or(|n| n.finger != pose.limbs[i].finger)
+        })
         .collect();
     let named_limbs = |names: &[String]| -> Result<Vec<usize>, LayoutError> {
         let mut out = Vec::new();
         for (k, name) in names.iter().enumerate() {
             let Some(i) = pose.limb_index(name) else {
                 let all: Vec<&str> = pose.limbs.iter().map(|l| l.name.as_str()).collect();
-                return Err(lerr(format!("contacts[{k}]"), format!("no limb `{name}` in the hand (its limbs: {})", all.join(" "))));
+                return Err(lerr(
+                    format!("contacts[{k}]"),
+                    format!(
+                        "no limb `{name}` in the hand (its limbs: {})",
+                        all.join(" ")
+                    ),
+                ));
             };
             if !nonzero(&i) {
-                return Err(lerr(format!("contacts[{k}]"), format!("limb `{name}` has zero length and carries no contact")));
+                return Err(lerr(
+                    format!("contacts[{k}]"),
+                    format!("limb `{name}` has zero length and carries no contact"),
+                ));
             }
             if out.contains(&i) {
-                return Err(lerr(format!("contacts[{k}]"), format!("limb `{name}` is listed twice")));
+                return Err(lerr(
+                    format!("contacts[{k}]"),
+                    format!("limb `{name}` is listed twice"),
+                ));
             }
             out.push(i);
         }
@@ -132,7 +151,9 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
     let fixed_limbs = match &layout.contacts {
         ContactRule::Limbs(names) => Some(named_limbs(names)?),
         ContactRule::Rule(ContactKind::Fingertips) => Some(tips.clone()),
-        ContactRule::Rule(ContactKind::All) => Some((0..pose.limbs.len()).filter(nonzero).collect()),
+        ContactRule::Rule(ContactKind::All) => {
+            Some((0..pose.limbs.len()).filter(nonzero).collect())
+        }
         ContactRule::Within { .. } => None,
     };
     let mean = |pts: &mut dyn Iterator<Item = Vector3<f64>>| {
@@ -141,10 +162,17 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
     };
     let center = match &layout.center {
         CenterRule::At(c) => Vector3::new(c[0], c[1], c[2]),
-        CenterRule::Rule(CenterKind::Fingertips) => mean(&mut tips.iter().map(|&i| pose.limbs[i].end)),
+        CenterRule::Rule(CenterKind::Fingertips) => {
+            mean(&mut tips.iter().map(|&i| pose.limbs[i].end))
+        }
         CenterRule::Rule(CenterKind::ContactEnds) => match &fixed_limbs {
             Some(l) => mean(&mut l.iter().map(|&i| pose.limbs[i].end)),
-            None => return Err(lerr("center", "\"contact-ends\" needs the contacts named, not found by distance")),
+            None => {
+                return Err(lerr(
+                    "center",
+                    "\"contact-ends\" needs the contacts named, not found by distance",
+                ))
+            }
         },
     };
     let limbs = match (fixed_limbs, &layout.contacts) {
@@ -155,7 +183,10 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
                 .filter(|&i| (pose.limbs[i].nearest_point(&center) - center).norm() <= within_mm)
                 .collect();
             if l.is_empty() {
-                return Err(lerr("contacts.within_mm", format!("no limb within {within_mm} mm of the centre")));
+                return Err(lerr(
+                    "contacts.within_mm",
+                    format!("no limb within {within_mm} mm of the centre"),
+                ));
             }
             l
         }
@@ -167,12 +198,25 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
         let p = limb.nearest_point(&center);
         let to_center = center - p;
         if to_center.norm() < COINCIDENT_MM {
-            return Err(lerr("center", format!("the centre lies on limb `{}`: the inward normal is undefined", limb.name)));
+            return Err(lerr(
+                "center",
+                format!(
+                    "the centre lies on limb `{}`: the inward normal is undefined",
+                    limb.name
+                ),
+            ));
         }
-        if let Some((k, _)) = contacts.iter().enumerate().find(|(_, c)| (c.point - p).norm() < COINCIDENT_MM) {
+        if let Some((k, _)) = contacts
+            .iter()
+            .enumerate()
+            .find(|(_, c)| (c.point - p).norm() < COINCIDENT_MM)
+        {
             return Err(lerr(
                 "contacts",
-                format!("limbs `{}` and `{}` touch the object at one point", pose.limbs[limbs[k]].name, limb.name),
+                format!(
+                    "limbs `{}` and `{}` touch the object at one point",
+                    pose.limbs[limbs[k]].name, limb.name
+                ),
             ));
         }
         contacts.push(Contact {
@@ -183,5 +227,9 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
             mu_torsion: layout.mu_torsion,
         });
     }
-    Ok(PlacedGrasp { center, contacts, limbs })
+    Ok(PlacedGrasp {
+        center,
+        contacts,
+        limbs,
+    })
 }

@@ -24,7 +24,11 @@ pub fn grasp_matrix(contacts: &[Contact], center: &Vector3<f64>) -> Mat<f64> {
         let r = k.point - center;
         for &(angular, axis) in k.model.components() {
             let d: Vector3<f64> = k.frame.column(axis).into_owned();
-            let (f, m) = if angular { (Vector3::zeros(), d) } else { (d, r.cross(&d)) };
+            let (f, m) = if angular {
+                (Vector3::zeros(), d)
+            } else {
+                (d, r.cross(&d))
+            };
             for i in 0..3 {
                 g[(i, col)] = f[i];
                 g[(3 + i, col)] = m[i];
@@ -109,7 +113,20 @@ impl GraspMatrices {
         let p = null_space(&stack_rows(&g, &j.transpose().to_owned()), rtol);
         let rank_g = rank(&g, rtol);
         let e = rank(&f, rtol);
-        GraspMatrices { g, j, k_stru, k_ss, k, g_kr, f, a, p, rank_g, e, rtol }
+        GraspMatrices {
+            g,
+            j,
+            k_stru,
+            k_ss,
+            k,
+            g_kr,
+            f,
+            a,
+            p,
+            rank_g,
+            e,
+            rtol,
+        }
     }
 
     /// c, the number of contact force components.
@@ -130,10 +147,15 @@ impl GraspMatrices {
         1.0 / self.k_ss
     }
 
+    /// E_s = colbasis(F S) (c × e_s, orthonormal columns): the active internal forces of a
+    /// synergy subset with synergy matrix `s` (n × s columns of S̃), alone (SPEC §4).
+    pub fn active_internal_forces(&self, s: &Mat<f64>) -> Mat<f64> {
+        column_basis(&(&self.f * s), self.rtol)
+    }
+
     /// The subspaces of a synergy subset with synergy matrix `s` (n × s columns of S̃).
     pub fn synergy_subspace(&self, s: &Mat<f64>) -> SynergySubspace {
-        let f_s = &self.f * s;
-        let e_s = column_basis(&f_s, self.rtol);
+        let e_s = self.active_internal_forces(s);
         let kjs = &self.k * &self.j * s;
         let kgt = &self.k * self.g.transpose();
         let (h, ns) = (self.h(), s.ncols());
@@ -157,7 +179,15 @@ impl GraspMatrices {
         let e_s_null = column_basis(&ab1, self.rtol);
         let js_t = (&self.j * s).transpose().to_owned();
         let p_s = null_space(&stack_rows(&self.g, &js_t), self.rtol);
-        SynergySubspace { s: s.clone(), e_s, e_s_null, ab1_pinv: pinv(&ab1, self.rtol), b2, b3, p_s }
+        SynergySubspace {
+            s: s.clone(),
+            e_s,
+            e_s_null,
+            ab1_pinv: pinv(&ab1, self.rtol),
+            b2,
+            b3,
+            p_s,
+        }
     }
 
     /// The motions that an internal force δf = E_s ŷ implies (SPEC §4, G-23…G-28).
@@ -229,5 +259,11 @@ pub struct DerivedMotions {
 /// [a; b], stacked by rows.
 fn stack_rows(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
     assert_eq!(a.ncols(), b.ncols());
-    Mat::from_fn(a.nrows() + b.nrows(), a.ncols(), |i, j| if i < a.nrows() { a[(i, j)] } else { b[(i - a.nrows(), j)] })
+    Mat::from_fn(a.nrows() + b.nrows(), a.ncols(), |i, j| {
+        if i < a.nrows() {
+            a[(i, j)]
+        } else {
+            b[(i - a.nrows(), j)]
+        }
+    })
 }

@@ -9,7 +9,11 @@ mod optimal;
 
 pub use contact::{contact_frame, frame_with_tangent, Contact, ContactModel};
 pub use layout::{
-    place, CenterKind, CenterRule, ContactKind, ContactRule, Layout, LayoutError, PlacedGrasp, COINCIDENT_MM, DEFAULT_MU, DEFAULT_MU_TORSION,
+    place, CenterKind, CenterRule, ContactKind, ContactRule, Layout, LayoutError, PlacedGrasp,
+    COINCIDENT_MM, DEFAULT_MU, DEFAULT_MU_TORSION,
 };
-pub use optimal::{optimal_grasp_force, Cost, SynergyOptimum};
-pub use matrices::{grasp_matrix, hand_jacobian, DerivedMotions, GraspMatrices, SynergySubspace, NOMINAL_K_SS, NOMINAL_K_STRU};
+pub use matrices::{
+    grasp_matrix, hand_jacobian, DerivedMotions, GraspMatrices, SynergySubspace, NOMINAL_K_SS,
+    NOMINAL_K_STRU,
+};
+pub use optimal::{optimal_cost, optimal_grasp_force, Cost, SynergyOptimum};

@@ -4,7 +4,7 @@
 use faer::Mat;
 
 use super::matrices::{DerivedMotions, GraspMatrices, SynergySubspace};
-use crate::force::{ContactCone, ForceProblem, Objective, Status};
+use crate::force::{ContactCone, ForceProblem, ForceSolution, Objective, Solver, Status};
 
 /// Gabiccini's costs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -44,17 +44,57 @@ pub struct SynergyOptimum {
     pub motions: Option<DerivedMotions>,
 }
 
-/// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N).
-pub fn optimal_grasp_force(m: &GraspMatrices, sub: &SynergySubspace, cones: &[ContactCone], cost: Cost, f_min: f64) -> SynergyOptimum {
+/// The optimum of `cost` alone (value, f, y, status): f = E_s y (`e_s`, c × e_s) with every
+/// contact in its cone and every f_n ≥ `f_min` (N); `s` is the subset's synergy matrix (n × s).
+pub fn optimal_cost(
+    m: &GraspMatrices,
+    s: &Mat<f64>,
+    e_s: &Mat<f64>,
+    cones: &[ContactCone],
+    cost: Cost,
+    f_min: f64,
+    solver: Solver,
+) -> ForceSolution {
     let c = m.c();
     let weight = match cost {
         Cost::Force => Mat::identity(c, c),
         Cost::Torque => m.j.transpose().to_owned(),
-        Cost::SynergyTorque => sub.s.transpose() * m.j.transpose(),
+        Cost::SynergyTorque => s.transpose() * m.j.transpose(),
     };
-    let problem = ForceProblem { cones: cones.to_vec(), f0: vec![0.0; c], basis: sub.e_s.clone(), f_min: Some(f_min), bounds: None, joints: None };
-    let sol = problem.solve(&Objective::Norm(weight));
-    let mut out = SynergyOptimum { cost, status: sol.status, iterations: sol.iterations, value: sol.objective, f: None, y: None, tau: None, eta: None, motions: None };
+    let problem = ForceProblem {
+        cones: cones.to_vec(),
+        f0: vec![0.0; c],
+        basis: e_s.clone(),
+        f_min: Some(f_min),
+        bounds: None,
+        joints: None,
+    };
+    problem.solve_with(&Objective::Norm(weight), solver)
+}
+
+/// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N),
+/// with the torques and motions that optimum implies.
+pub fn optimal_grasp_force(
+    m: &GraspMatrices,
+    sub: &SynergySubspace,
+    cones: &[ContactCone],
+    cost: Cost,
+    f_min: f64,
+    solver: Solver,
+) -> SynergyOptimum {
+    let c = m.c();
+    let sol = optimal_cost(m, &sub.s, &sub.e_s, cones, cost, f_min, solver);
+    let mut out = SynergyOptimum {
+        cost,
+        status: sol.status,
+        iterations: sol.iterations,
+        value: sol.objective,
+        f: None,
+        y: None,
+        tau: None,
+        eta: None,
+        motions: None,
+    };
     if let (Some(f), Some(y)) = (sol.f, sol.z) {
         let fm = Mat::from_fn(c, 1, |i, _| f[i]);
         let tau = m.j.transpose() * &fm;

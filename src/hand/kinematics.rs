@@ -71,7 +71,13 @@ impl HandPose {
     /// frame before A_i.
     pub fn new(hand: &Hand, q: &[f64]) -> HandPose {
         let n = hand.n_joints();
-        assert_eq!(q.len(), n, "posture has {} angles, the hand {} joints", q.len(), n);
+        assert_eq!(
+            q.len(),
+            n,
+            "posture has {} angles, the hand {} joints",
+            q.len(),
+            n
+        );
         let mut axis = Vec::with_capacity(n);
         let mut origin = Vec::with_capacity(n);
         let mut finger_start = Vec::with_capacity(n);
@@ -79,7 +85,9 @@ impl HandPose {
         let mut l = 0;
         for (fi, finger) in hand.finger.iter().enumerate() {
             let b = finger.base_rotation;
-            let mut r = Matrix3::new(b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2]);
+            let mut r = Matrix3::new(
+                b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2],
+            );
             let t = finger.base_translation;
             let mut o = Vector3::new(t[0], t[1], t[2]);
             let first = l;
@@ -89,13 +97,24 @@ impl HandPose {
                 finger_start.push(first);
                 let rz = r * rot_z(q[l]);
                 let next_o = o + rz * Vector3::new(j.a, 0.0, j.d);
-                limbs.push(LimbPose { name: j.limb.clone(), finger: fi, joint: l, start: o, end: next_o });
+                limbs.push(LimbPose {
+                    name: j.limb.clone(),
+                    finger: fi,
+                    joint: l,
+                    start: o,
+                    end: next_o,
+                });
                 r = rz * rot_x(j.alpha);
                 o = next_o;
                 l += 1;
             }
         }
-        HandPose { axis, origin, finger_start, limbs }
+        HandPose {
+            axis,
+            origin,
+            finger_start,
+            limbs,
+        }
     }
 
     /// Index of a limb by name.
@@ -122,7 +141,11 @@ impl HandPose {
     pub fn fingertips(&self) -> Vec<Vector3<f64>> {
         let mut tips = Vec::new();
         for (i, l) in self.limbs.iter().enumerate() {
-            if self.limbs.get(i + 1).is_none_or(|next| next.finger != l.finger) {
+            if self
+                .limbs
+                .get(i + 1)
+                .is_none_or(|next| next.finger != l.finger)
+            {
                 tips.push(l.end);
             }
         }

@@ -60,7 +60,11 @@ impl Hand {
 
     fn validate(&self, path: &Path) -> Result<()> {
         if self.finger.is_empty() {
-            return Err(Error::config(path, "finger", "a hand needs at least one finger"));
+            return Err(Error::config(
+                path,
+                "finger",
+                "a hand needs at least one finger",
+            ));
         }
         let mut names = HashSet::new();
         let mut limbs = HashSet::new();
@@ -69,11 +73,13 @@ impl Hand {
             let mut worst = 0.0f64;
             for a in 0..3 {
                 for b in 0..3 {
-                    let d: f64 = (0..3).map(|k| r[k][a] * r[k][b]).sum::<f64>() - if a == b { 1.0 } else { 0.0 };
+                    let d: f64 = (0..3).map(|k| r[k][a] * r[k][b]).sum::<f64>()
+                        - if a == b { 1.0 } else { 0.0 };
                     worst = worst.max(d.abs());
                 }
             }
-            let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+            let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+                - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
                 + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
             if worst > 1e-9 || det < 0.0 {
                 return Err(Error::config(
@@ -83,7 +89,11 @@ impl Hand {
                 ));
             }
             if !finger.base_translation.iter().all(|v| v.is_finite()) {
-                return Err(Error::config(path, format!("finger[{fi}].base_translation"), "must be finite"));
+                return Err(Error::config(
+                    path,
+                    format!("finger[{fi}].base_translation"),
+                    "must be finite",
+                ));
             }
             if finger.joint.is_empty() {
                 return Err(Error::config(
@@ -95,20 +105,35 @@ impl Hand {
             for (ji, j) in finger.joint.iter().enumerate() {
                 let field = format!("finger[{fi}].joint[{ji}]");
                 if !names.insert(j.name.as_str()) {
-                    return Err(Error::config(path, field + ".name", format!("joint `{}` is named twice", j.name)));
+                    return Err(Error::config(
+                        path,
+                        field + ".name",
+                        format!("joint `{}` is named twice", j.name),
+                    ));
                 }
                 if !limbs.insert(j.limb.as_str()) {
-                    return Err(Error::config(path, field + ".limb", format!("limb `{}` is named twice", j.limb)));
+                    return Err(Error::config(
+                        path,
+                        field + ".limb",
+                        format!("limb `{}` is named twice", j.limb),
+                    ));
                 }
                 if !(j.a.is_finite() && j.alpha.is_finite() && j.d.is_finite()) {
-                    return Err(Error::config(path, field + ".a", format!("D-H row of `{}` must be finite", j.name)));
+                    return Err(Error::config(
+                        path,
+                        field + ".a",
+                        format!("D-H row of `{}` must be finite", j.name),
+                    ));
                 }
                 let [lo, hi] = j.limits;
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                     return Err(Error::config(
                         path,
                         field + ".limits",
-                        format!("limits of `{}` must be finite with lo < hi, got [{lo}, {hi}]", j.name),
+                        format!(
+                            "limits of `{}` must be finite with lo < hi, got [{lo}, {hi}]",
+                            j.name
+                        ),
                     ));
                 }
             }

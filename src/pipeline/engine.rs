@@ -65,7 +65,11 @@ struct Context {
 
 fn context(pipeline: &Pipeline, options: &RunOptions) -> Result<Context> {
     let ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
-    let dir = options.reports.as_deref().unwrap_or(&pipeline.reports).join(&ds.name);
+    let dir = options
+        .reports
+        .as_deref()
+        .unwrap_or(&pipeline.reports)
+        .join(&ds.name);
     Ok(Context { ds, dir })
 }
 
@@ -94,8 +98,15 @@ fn input_files(stage: StageKind, ds: &Dataset) -> Vec<(String, PathBuf)> {
 
 /// The record a stage would have if it ran now on the current inputs (outputs empty), or why
 /// it cannot be known (an upstream stage has not run).
-fn plan(stage: &Stage, ds: &Dataset, lock: &LockFile) -> Result<std::result::Result<StageLock, String>> {
-    let mut entry = StageLock { params: stage.params.clone(), ..StageLock::default() };
+fn plan(
+    stage: &Stage,
+    ds: &Dataset,
+    lock: &LockFile,
+) -> Result<std::result::Result<StageLock, String>> {
+    let mut entry = StageLock {
+        params: stage.params.clone(),
+        ..StageLock::default()
+    };
     for (label, path) in input_files(stage.kind, ds) {
         entry.inputs.insert(label, hash_file(&path)?);
     }
@@ -103,14 +114,21 @@ fn plan(stage: &Stage, ds: &Dataset, lock: &LockFile) -> Result<std::result::Res
         match lock.stage.get(up.name()) {
             Some(u) => {
                 for (out, h) in &u.outputs {
-                    entry.upstream.insert(format!("{}:{out}", up.name()), h.clone());
+                    entry
+                        .upstream
+                        .insert(format!("{}:{out}", up.name()), h.clone());
                 }
             }
             None => return Ok(Err(format!("upstream stage {} has not run", up.name()))),
         }
     }
     let mut parts: Vec<String> = vec![TOOL.into(), stage.kind.name().into()];
-    for (k, v) in entry.params.iter().chain(&entry.inputs).chain(&entry.upstream) {
+    for (k, v) in entry
+        .params
+        .iter()
+        .chain(&entry.inputs)
+        .chain(&entry.upstream)
+    {
         parts.push(format!("{k}={v}"));
     }
     entry.fingerprint = hash_strings(parts.iter().map(String::as_str));
@@ -118,10 +136,19 @@ fn plan(stage: &Stage, ds: &Dataset, lock: &LockFile) -> Result<std::result::Res
 }
 
 /// Why `stage` is stale against its lock record, or None when it is up to date.
-fn staleness(planned: &StageLock, locked: Option<&StageLock>, dir: &Path) -> Result<Option<String>> {
-    let Some(old) = locked else { return Ok(Some("never ran".into())) };
+fn staleness(
+    planned: &StageLock,
+    locked: Option<&StageLock>,
+    dir: &Path,
+) -> Result<Option<String>> {
+    let Some(old) = locked else {
+        return Ok(Some("never ran".into()));
+    };
     if old.fingerprint != planned.fingerprint {
-        let changed = |a: &BTreeMap<String, String>, b: &BTreeMap<String, String>, what: &str| -> Option<String> {
+        let changed = |a: &BTreeMap<String, String>,
+                       b: &BTreeMap<String, String>,
+                       what: &str|
+         -> Option<String> {
             for (k, v) in a {
                 match b.get(k) {
                     None => return Some(format!("{what} `{k}` is new")),
@@ -129,7 +156,9 @@ fn staleness(planned: &StageLock, locked: Option<&StageLock>, dir: &Path) -> Res
                     _ => {}
                 }
             }
-            b.keys().find(|k| !a.contains_key(*k)).map(|k| format!("{what} `{k}` is gone"))
+            b.keys()
+                .find(|k| !a.contains_key(*k))
+                .map(|k| format!("{what} `{k}` is gone"))
         };
         let reason = changed(&planned.inputs, &old.inputs, "input")
             .or_else(|| changed(&planned.params, &old.params, "parameter"))
@@ -164,39 +193,103 @@ fn out_path(pipeline: &Pipeline, dir: &Path, kind: StageKind, key: &str) -> Path
 /// Where an output can be read now: its staged temporary file if this run wrote it, else its
 /// place in the reports folder.
 fn readable(staged: &[(PathBuf, PathBuf)], dest: PathBuf) -> PathBuf {
-    staged.iter().find(|(_, d)| *d == dest).map(|(t, _)| t.clone()).unwrap_or(dest)
+    staged
+        .iter()
+        .find(|(_, d)| *d == dest)
+        .map(|(t, _)| t.clone())
+        .unwrap_or(dest)
 }
 
 /// Folder of a sweep's checkpoints for one stage fingerprint.
 fn checkpoint_dir(dir: &Path, fingerprint: &str) -> PathBuf {
-    dir.join(".checkpoints").join(&fingerprint[..16.min(fingerprint.len())])
+    dir.join(".checkpoints")
+        .join(&fingerprint[..16.min(fingerprint.len())])
 }
 
-fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf, PathBuf)], fingerprint: &str, progress: &mut dyn FnMut(u64, u64)) -> Result<Computed> {
+fn compute(
+    stage: &Stage,
+    pipeline: &Pipeline,
+    cx: &Context,
+    staged: &[(PathBuf, PathBuf)],
+    fingerprint: &str,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Computed> {
     let ds = &cx.ds;
-    let joints: Vec<String> = ds.hand.joint_names().iter().map(|s| s.to_string()).collect();
+    let joints: Vec<String> = ds
+        .hand
+        .joint_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let path = |key: &str| out_path(pipeline, &cx.dir, stage.kind, key);
     let rel = |key: &str| stage.outputs[key].display().to_string();
     match stage.kind {
         StageKind::Ingest => {
-            let total: u64 = ds.recordings.iter().filter_map(|p| std::fs::metadata(p).ok()).map(|m| m.len()).sum();
+            let total: u64 = ds
+                .recordings
+                .iter()
+                .filter_map(|p| std::fs::metadata(p).ok())
+                .map(|m| m.len())
+                .sum();
             let ing = dataset::ingest(ds, &mut |done| progress(done, total))?;
-            let mut outputs = vec![(rel("postures"), Output { path: path("postures"), frame: stages::ingest::postures_table(&ing) })];
+            let mut outputs = vec![(
+                rel("postures"),
+                Output {
+                    path: path("postures"),
+                    frame: stages::ingest::postures_table(&ing),
+                },
+            )];
             if let Some(s) = &ing.samples {
-                outputs.push((rel("samples"), Output { path: path("samples"), frame: stages::ingest::samples_table(s, &joints) }));
+                outputs.push((
+                    rel("samples"),
+                    Output {
+                        path: path("samples"),
+                        frame: stages::ingest::samples_table(s, &joints),
+                    },
+                ));
             }
-            let notes = vec![format!("{} rows, {} trials, {} objects", ing.n_rows, ing.trials.len(), ing.objects.len())];
-            Ok(Computed { outputs, notes, warnings: ing.warnings })
+            let notes = vec![format!(
+                "{} rows, {} trials, {} objects",
+                ing.n_rows,
+                ing.trials.len(),
+                ing.objects.len()
+            )];
+            Ok(Computed {
+                outputs,
+                notes,
+                warnings: ing.warnings,
+            })
         }
         StageKind::Sweep => {
-            let postures = readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"));
+            let postures = readable(
+                staged,
+                out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"),
+            );
             let set = stages::ingest::read_postures(&postures, None, &joints)?;
-            let s_full = stages::sweep::read_synergies(&readable(staged, out_path(pipeline, &cx.dir, StageKind::Pca, "synergies")), &joints)?;
-            let sp = stage.sweep.as_ref().expect("sweep parameters checked at load");
+            let s_full = stages::sweep::read_synergies(
+                &readable(
+                    staged,
+                    out_path(pipeline, &cx.dir, StageKind::Pca, "synergies"),
+                ),
+                &joints,
+            )?;
+            let sp = stage
+                .sweep
+                .as_ref()
+                .expect("sweep parameters checked at load");
             let masks = crate::sweep::subsets(joints.len(), &sp.subsets);
-            let settings = crate::sweep::SweepSettings { costs: sp.costs.clone(), f_min: sp.f_min, shortcuts: true };
+            let settings = crate::sweep::SweepSettings {
+                costs: sp.costs.clone(),
+                f_min: sp.f_min,
+                shortcuts: true,
+                solver: sp.solver,
+            };
             let mut sweeps = Vec::new();
-            let points: Vec<(f64, f64)> = sp.k_ss.iter().flat_map(|&a| sp.k_stru.iter().map(move |&b| (a, b))).collect();
+            let points: Vec<(f64, f64)> = sp
+                .k_ss
+                .iter()
+                .flat_map(|&a| sp.k_stru.iter().map(move |&b| (a, b)))
+                .collect();
             let total = (points.len() * set.object_means.len()) as u64;
             // checkpoints: one file per finished (stiffness point, object), keyed by this
             // stage's fingerprint, so an interrupted sweep resumes and stale parts never count
@@ -204,13 +297,23 @@ fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf,
             let mut done = 0u64;
             let mut resumed = 0usize;
             for (pi, &(k_ss, k_stru)) in points.iter().enumerate() {
-                let grasps = stages::grasps::analyse(&ds.hand, &ds.layouts, &set.object_means, k_stru, k_ss)?;
+                let grasps = stages::grasps::analyse(
+                    &ds.hand,
+                    &ds.layouts,
+                    &set.object_means,
+                    k_stru,
+                    k_ss,
+                )?;
                 for (oi, g) in grasps.iter().enumerate() {
                     let part = parts.join(format!("{pi}-{oi}.json"));
                     let cached: Option<Vec<crate::sweep::SubsetResult>> =
-                        std::fs::read_to_string(&part).ok().and_then(|t| serde_json::from_str(&t).ok()).filter(|r: &Vec<crate::sweep::SubsetResult>| {
-                            r.len() == masks.len() && r.iter().zip(&masks).all(|(x, m)| x.mask == *m)
-                        });
+                        std::fs::read_to_string(&part)
+                            .ok()
+                            .and_then(|t| serde_json::from_str(&t).ok())
+                            .filter(|r: &Vec<crate::sweep::SubsetResult>| {
+                                r.len() == masks.len()
+                                    && r.iter().zip(&masks).all(|(x, m)| x.mask == *m)
+                            });
                     let results = match cached {
                         Some(r) => {
                             resumed += 1;
@@ -218,19 +321,36 @@ fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf,
                         }
                         None => {
                             let cones = stages::sweep::cones_of(g);
-                            let r = crate::sweep::sweep_grasp(&g.matrices, &cones, &s_full, &masks, &settings);
-                            std::fs::create_dir_all(&parts).map_err(|e| Error::io(&parts, "cannot create folder", e))?;
-                            let text = serde_json::to_string(&r).map_err(|e| Error::data(part.display().to_string(), e.to_string()))?;
+                            let r = crate::sweep::sweep_grasp(
+                                &g.matrices,
+                                &cones,
+                                &s_full,
+                                &masks,
+                                &settings,
+                            );
+                            std::fs::create_dir_all(&parts)
+                                .map_err(|e| Error::io(&parts, "cannot create folder", e))?;
+                            let text = serde_json::to_string(&r).map_err(|e| {
+                                Error::data(part.display().to_string(), e.to_string())
+                            })?;
                             crate::report::write_text_atomic(&part, &text)?;
                             r
                         }
                     };
-                    sweeps.push(stages::sweep::GraspSweep { object: g.object.clone(), k_ss, k_stru, results });
+                    sweeps.push(stages::sweep::GraspSweep {
+                        object: g.object.clone(),
+                        k_ss,
+                        k_stru,
+                        results,
+                    });
                     done += 1;
                     progress(done, total);
                 }
             }
-            let n_fc = sweeps.iter().filter(|s| s.results.iter().any(|r| r.force_closure)).count();
+            let n_fc = sweeps
+                .iter()
+                .filter(|s| s.results.iter().any(|r| r.force_closure))
+                .count();
             let mut notes = vec![format!(
                 "{} subsets × {} objects × {} stiffness points; force closure with some subset in {n_fc} of {} grasps",
                 masks.len(),
@@ -239,36 +359,110 @@ fn compute(stage: &Stage, pipeline: &Pipeline, cx: &Context, staged: &[(PathBuf,
                 sweeps.len()
             )];
             if resumed > 0 {
-                notes.push(format!("resumed {resumed} of {total} grasps from checkpoints"));
+                notes.push(format!(
+                    "resumed {resumed} of {total} grasps from checkpoints"
+                ));
             }
             let n = joints.len();
             let outputs = vec![
-                (rel("subsets"), Output { path: path("subsets"), frame: stages::sweep::subsets_table(&sweeps, n) }),
-                (rel("summary"), Output { path: path("summary"), frame: stages::sweep::summary_table(&sweeps, n) }),
+                (
+                    rel("subsets"),
+                    Output {
+                        path: path("subsets"),
+                        frame: stages::sweep::subsets_table(&sweeps, n),
+                    },
+                ),
+                (
+                    rel("summary"),
+                    Output {
+                        path: path("summary"),
+                        frame: stages::sweep::summary_table(&sweeps, n),
+                    },
+                ),
             ];
-            Ok(Computed { outputs, notes, warnings: vec![] })
+            Ok(Computed {
+                outputs,
+                notes,
+                warnings: vec![],
+            })
         }
         StageKind::Pca | StageKind::Grasps => {
-            let postures = readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"));
-            let samples = matches!(ds.posture, PostureRule::EverySample {}).then(|| readable(staged, out_path(pipeline, &cx.dir, StageKind::Ingest, "samples")));
+            let postures = readable(
+                staged,
+                out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"),
+            );
+            let samples = matches!(ds.posture, PostureRule::EverySample {}).then(|| {
+                readable(
+                    staged,
+                    out_path(pipeline, &cx.dir, StageKind::Ingest, "samples"),
+                )
+            });
             let set = stages::ingest::read_postures(&postures, samples.as_deref(), &joints)?;
             if stage.kind == StageKind::Pca {
-                let p = synergy::pca(&set.pca_postures, joints.len())
-                    .map_err(|e| Error::data(format!("{}: stage pca", ds.config_path.display()), e.to_string()))?;
+                let p = synergy::pca(&set.pca_postures, joints.len()).map_err(|e| {
+                    Error::data(
+                        format!("{}: stage pca", ds.config_path.display()),
+                        e.to_string(),
+                    )
+                })?;
                 let cum = p.cumulative();
-                let show: Vec<String> = cum.iter().take(5).enumerate().map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c)).collect();
-                let notes = vec![format!("PCA of {} postures; cumulative variance {}", p.n_postures, show.join(", "))];
+                let show: Vec<String> = cum
+                    .iter()
+                    .take(5)
+                    .enumerate()
+                    .map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c))
+                    .collect();
+                let notes = vec![format!(
+                    "PCA of {} postures; cumulative variance {}",
+                    p.n_postures,
+                    show.join(", ")
+                )];
                 let outputs = vec![
-                    (rel("synergies"), Output { path: path("synergies"), frame: stages::pca::synergies_table(&p, &joints) }),
-                    (rel("variance"), Output { path: path("variance"), frame: stages::pca::variance_table(&p) }),
+                    (
+                        rel("synergies"),
+                        Output {
+                            path: path("synergies"),
+                            frame: stages::pca::synergies_table(&p, &joints),
+                        },
+                    ),
+                    (
+                        rel("variance"),
+                        Output {
+                            path: path("variance"),
+                            frame: stages::pca::variance_table(&p),
+                        },
+                    ),
                 ];
-                Ok(Computed { outputs, notes, warnings: vec![] })
+                Ok(Computed {
+                    outputs,
+                    notes,
+                    warnings: vec![],
+                })
             } else {
-                let g: Vec<ObjectGrasp> = stages::grasps::analyse(&ds.hand, &ds.layouts, &set.object_means, stage.stiffness.0, stage.stiffness.1)?;
+                let g: Vec<ObjectGrasp> = stages::grasps::analyse(
+                    &ds.hand,
+                    &ds.layouts,
+                    &set.object_means,
+                    stage.stiffness.0,
+                    stage.stiffness.1,
+                )?;
                 let full = g.iter().filter(|x| x.matrices.rank_g == 6).count();
-                let notes = vec![format!("grasps of {} objects; rank G = 6 for {full}", g.len())];
-                let outputs = vec![(rel("grasps"), Output { path: path("grasps"), frame: stages::grasps::grasps_table(&g, &joints) })];
-                Ok(Computed { outputs, notes, warnings: vec![] })
+                let notes = vec![format!(
+                    "grasps of {} objects; rank G = 6 for {full}",
+                    g.len()
+                )];
+                let outputs = vec![(
+                    rel("grasps"),
+                    Output {
+                        path: path("grasps"),
+                        frame: stages::grasps::grasps_table(&g, &joints),
+                    },
+                )];
+                Ok(Computed {
+                    outputs,
+                    notes,
+                    warnings: vec![],
+                })
             }
         }
     }
@@ -282,7 +476,12 @@ struct RunLock {
 fn acquire(dir: &Path, wait: bool) -> Result<RunLock> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
     let path = dir.join(".handsyn.run");
-    let file = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| Error::io(&path, "cannot open run lock", e))?;
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, "cannot open run lock", e))?;
     match file.try_lock() {
         Ok(()) => Ok(RunLock { _file: file }),
         Err(std::fs::TryLockError::WouldBlock) if wait => {
@@ -322,9 +521,17 @@ fn lock_of(mut lock: LockFile) -> LockFile {
 /// computed from its inputs. Outputs are staged in temporary files and renamed into place only
 /// when every stage has succeeded, then recorded in the lock file: a failed run writes nothing.
 /// `progress(done, total)` reports ingest bytes.
-pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u64, u64)) -> Result<RunReport> {
+pub fn run(
+    pipeline: &Pipeline,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RunReport> {
     let cx = context(pipeline, options)?;
-    let _guard = if options.dry_run { None } else { Some(acquire(&cx.dir, options.wait)?) };
+    let _guard = if options.dry_run {
+        None
+    } else {
+        Some(acquire(&cx.dir, options.wait)?)
+    };
     if !options.dry_run {
         remove_stale_temps(&cx.dir);
     }
@@ -336,10 +543,22 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
     let mut staged: Vec<(PathBuf, PathBuf)> = Vec::new();
     let mut first_new = 0;
     for stage in &pipeline.stages {
-        let forced = options.force.as_ref().is_some_and(|f| f.is_empty() || f.contains(&stage.kind));
+        let forced = options
+            .force
+            .as_ref()
+            .is_some_and(|f| f.is_empty() || f.contains(&stage.kind));
         let planned = plan(stage, &cx.ds, &lock)?;
-        let reason = match (&planned, stage.kind.upstream().iter().find(|u| stale_upstream.contains(u))) {
-            (_, Some(up)) if options.dry_run => Some(format!("upstream stage {} would run", up.name())),
+        let reason = match (
+            &planned,
+            stage
+                .kind
+                .upstream()
+                .iter()
+                .find(|u| stale_upstream.contains(u)),
+        ) {
+            (_, Some(up)) if options.dry_run => {
+                Some(format!("upstream stage {} would run", up.name()))
+            }
             (Err(why), _) => Some(why.clone()),
             (Ok(p), _) => match staleness(p, lock.stage.get(stage.kind.name()), &cx.dir)? {
                 Some(r) => Some(r),
@@ -348,15 +567,28 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
             },
         };
         let Some(reason) = reason else {
-            reports.push(StageReport { stage: stage.kind, action: StageAction::Skipped, notes: vec![], written: vec![] });
+            reports.push(StageReport {
+                stage: stage.kind,
+                action: StageAction::Skipped,
+                notes: vec![],
+                written: vec![],
+            });
             continue;
         };
         if options.dry_run {
             stale_upstream.push(stage.kind);
-            reports.push(StageReport { stage: stage.kind, action: StageAction::Stale(reason), notes: vec![], written: vec![] });
+            reports.push(StageReport {
+                stage: stage.kind,
+                action: StageAction::Stale(reason),
+                notes: vec![],
+                written: vec![],
+            });
             continue;
         }
-        let fingerprint = planned.as_ref().map(|p| p.fingerprint.clone()).unwrap_or_default();
+        let fingerprint = planned
+            .as_ref()
+            .map(|p| p.fingerprint.clone())
+            .unwrap_or_default();
         let computed = match compute(stage, pipeline, &cx, &staged, &fingerprint, progress) {
             Ok(c) => c,
             Err(e) => {
@@ -383,7 +615,12 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
         warnings.extend(computed.warnings);
         let written = staged[first_new..].iter().map(|(_, d)| d.clone()).collect();
         first_new = staged.len();
-        reports.push(StageReport { stage: stage.kind, action: StageAction::Ran(reason), notes: computed.notes, written });
+        reports.push(StageReport {
+            stage: stage.kind,
+            action: StageAction::Ran(reason),
+            notes: computed.notes,
+            written,
+        });
     }
     // every stage succeeded: outputs into place, then the lock (a kill in between only makes
     // the next run redo the work, with the same bytes)
@@ -396,12 +633,25 @@ pub fn run(pipeline: &Pipeline, options: &RunOptions, progress: &mut dyn FnMut(u
         // committed: checkpoints are no longer needed
         let _ = std::fs::remove_dir_all(cx.dir.join(".checkpoints"));
     }
-    Ok(RunReport { dataset: cx.ds.name.clone(), reports_dir: cx.dir, stages: reports, warnings })
+    Ok(RunReport {
+        dataset: cx.ds.name.clone(),
+        reports_dir: cx.dir,
+        stages: reports,
+        warnings,
+    })
 }
 
 /// Every stage with whether it is up to date and, if not, why; runs and writes nothing.
 pub fn status(pipeline: &Pipeline, options: &RunOptions) -> Result<RunReport> {
-    run(pipeline, &RunOptions { dry_run: true, force: None, ..options.clone() }, &mut |_, _| {})
+    run(
+        pipeline,
+        &RunOptions {
+            dry_run: true,
+            force: None,
+            ..options.clone()
+        },
+        &mut |_, _| {},
+    )
 }
 
 /// The stage graph, for a person: each stage with its inputs, parameters and outputs.
@@ -409,10 +659,27 @@ pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
     use std::fmt::Write;
     let cx = context(pipeline, options)?;
     let mut s = String::new();
-    writeln!(s, "pipeline {} on dataset {} → {}", pipeline.name, cx.ds.name, cx.dir.display()).unwrap();
+    writeln!(
+        s,
+        "pipeline {} on dataset {} → {}",
+        pipeline.name,
+        cx.ds.name,
+        cx.dir.display()
+    )
+    .unwrap();
     for stage in &pipeline.stages {
         let ups: Vec<&str> = stage.kind.upstream().iter().map(|u| u.name()).collect();
-        writeln!(s, "{}{}", stage.kind.name(), if ups.is_empty() { String::new() } else { format!("  ← {}", ups.join(", ")) }).unwrap();
+        writeln!(
+            s,
+            "{}{}",
+            stage.kind.name(),
+            if ups.is_empty() {
+                String::new()
+            } else {
+                format!("  ← {}", ups.join(", "))
+            }
+        )
+        .unwrap();
         for (label, _) in input_files(stage.kind, &cx.ds) {
             writeln!(s, "    in:    {label}").unwrap();
         }
@@ -428,12 +695,20 @@ pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
 
 /// Ingests `dataset` and analyses its grasps at (k_stru, k_ss), writing nothing; for
 /// `handsyn inspect`. With `object`, only that object (an error if the dataset lacks it).
-pub fn inspect(dataset: &Path, object: Option<&str>, k_stru: f64, k_ss: f64) -> Result<(Vec<String>, Vec<ObjectGrasp>)> {
+pub fn inspect(
+    dataset: &Path,
+    object: Option<&str>,
+    k_stru: f64,
+    k_ss: f64,
+) -> Result<(Vec<String>, Vec<ObjectGrasp>)> {
     let ds = Dataset::load(dataset)?;
     let ing = dataset::ingest(&ds, &mut |_| {})?;
     if let Some(o) = object {
         if !ing.objects.iter().any(|x| x == o) {
-            return Err(Error::data(ds.config_path.display().to_string(), format!("no object `{o}` (objects: {})", ing.objects.join(" "))));
+            return Err(Error::data(
+                ds.config_path.display().to_string(),
+                format!("no object `{o}` (objects: {})", ing.objects.join(" ")),
+            ));
         }
     }
     let mut g = stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), k_stru, k_ss)?;

@@ -36,12 +36,18 @@ pub const LOCK_NAME: &str = "handsyn.lock";
 impl LockFile {
     /// Reads the lock file; a missing or unreadable one is an empty lock (everything stale).
     pub fn read(path: &Path) -> LockFile {
-        std::fs::read_to_string(path).ok().and_then(|s| toml::from_str(&s).ok()).unwrap_or_default()
+        std::fs::read_to_string(path)
+            .ok()
+            .and_then(|s| toml::from_str(&s).ok())
+            .unwrap_or_default()
     }
 
     pub fn write(&self, path: &Path) -> Result<()> {
-        let body = toml::to_string(self).map_err(|e| Error::data(path.display().to_string(), e.to_string()))?;
-        let text = format!("# Written by `handsyn run`: what each stage last ran on. Do not edit.\n{body}");
+        let body = toml::to_string(self)
+            .map_err(|e| Error::data(path.display().to_string(), e.to_string()))?;
+        let text = format!(
+            "# Written by `handsyn run`: what each stage last ran on. Do not edit.\n{body}"
+        );
         crate::report::write_text_atomic(path, &text)
     }
 }
@@ -52,7 +58,9 @@ pub fn hash_file(path: &Path) -> Result<String> {
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {
-        let n = f.read(&mut buf).map_err(|e| Error::io(path, "cannot read", e))?;
+        let n = f
+            .read(&mut buf)
+            .map_err(|e| Error::io(path, "cannot read", e))?;
         if n == 0 {
             break;
         }

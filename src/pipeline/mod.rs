@@ -25,6 +25,7 @@
 //! f_min = 0.1                                  # N
 //! costs = ["psi_f", "psi_tau", "psi_eta"]
 //! subsets = ["all"]                            # or "nested-forward", "nested-backward", "singles"
+//! solver = "dense"                             # or "clarabel" (the reference; slower)
 //! ```
 
 mod engine;
@@ -36,9 +37,10 @@ use std::path::{Component, Path, PathBuf};
 use serde::Deserialize;
 
 use crate::error::{read_toml, Error, Result};
+use crate::force::Solver;
 use crate::grasp::{Cost, NOMINAL_K_SS, NOMINAL_K_STRU};
-use crate::sweep::SubsetFamily;
 use crate::paths::join_normalized;
+use crate::sweep::SubsetFamily;
 
 pub use engine::{dag, inspect, run, status, RunOptions, RunReport, StageAction, StageReport};
 
@@ -76,10 +78,19 @@ impl StageKind {
     /// Output keys and their default file names.
     pub fn default_outputs(self) -> &'static [(&'static str, &'static str)] {
         match self {
-            StageKind::Ingest => &[("postures", "postures.parquet"), ("samples", "samples.parquet")],
-            StageKind::Pca => &[("synergies", "synergies.parquet"), ("variance", "variance.parquet")],
+            StageKind::Ingest => &[
+                ("postures", "postures.parquet"),
+                ("samples", "samples.parquet"),
+            ],
+            StageKind::Pca => &[
+                ("synergies", "synergies.parquet"),
+                ("variance", "variance.parquet"),
+            ],
             StageKind::Grasps => &[("grasps", "grasps.parquet")],
-            StageKind::Sweep => &[("subsets", "subsets.parquet"), ("summary", "summary.parquet")],
+            StageKind::Sweep => &[
+                ("subsets", "subsets.parquet"),
+                ("summary", "summary.parquet"),
+            ],
         }
     }
 }
@@ -95,6 +106,7 @@ struct StageEntry {
     f_min: Option<f64>,
     costs: Option<Vec<String>>,
     subsets: Option<Vec<SubsetFamily>>,
+    solver: Option<Solver>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -124,6 +136,7 @@ pub struct SweepParams {
     pub f_min: f64,
     pub costs: Vec<Cost>,
     pub subsets: Vec<SubsetFamily>,
+    pub solver: Solver,
 }
 
 /// Nominal f_min, N (Gabiccini & Bicchi, Table III).
@@ -173,7 +186,11 @@ pub struct Pipeline {
 /// Checks that `p` stays inside the folder it is relative to: not absolute, no `..`, not empty.
 fn inside(p: &str) -> bool {
     let path = Path::new(p);
-    !p.is_empty() && path.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir)) && path.components().any(|c| matches!(c, Component::Normal(_)))
+    !p.is_empty()
+        && path
+            .components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+        && path.components().any(|c| matches!(c, Component::Normal(_)))
 }
 
 impl Pipeline {
@@ -187,11 +204,23 @@ impl Pipeline {
         for (i, e) in file.stage.iter().enumerate() {
             let field = |f: &str| format!("stage[{i}].{f}");
             if stages.iter().any(|s| s.kind == e.name) {
-                return Err(Error::config(path, field("name"), format!("stage `{}` is listed twice", e.name.name())));
+                return Err(Error::config(
+                    path,
+                    field("name"),
+                    format!("stage `{}` is listed twice", e.name.name()),
+                ));
             }
             for up in e.name.upstream() {
                 if !stages.iter().any(|s| s.kind == *up) {
-                    return Err(Error::config(path, field("name"), format!("stage `{}` needs stage `{}` before it", e.name.name(), up.name())));
+                    return Err(Error::config(
+                        path,
+                        field("name"),
+                        format!(
+                            "stage `{}` needs stage `{}` before it",
+                            e.name.name(),
+                            up.name()
+                        ),
+                    ));
                 }
             }
             let mut params = BTreeMap::new();
@@ -202,13 +231,21 @@ impl Pipeline {
                     return Err(Error::config(path, field(k), "needs at least one value"));
                 }
                 match vs.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
-                    Some(v) => Err(Error::config(path, field(k), format!("must be > 0, got {v}"))),
+                    Some(v) => Err(Error::config(
+                        path,
+                        field(k),
+                        format!("must be > 0, got {v}"),
+                    )),
                     None => Ok(()),
                 }
             };
             let takes = |k: &str, present: bool, ok: bool| -> Result<()> {
                 if present && !ok {
-                    return Err(Error::config(path, field(k), format!("stage `{}` takes no `{k}`", e.name.name())));
+                    return Err(Error::config(
+                        path,
+                        field(k),
+                        format!("stage `{}` takes no `{k}`", e.name.name()),
+                    ));
                 }
                 Ok(())
             };
@@ -219,43 +256,93 @@ impl Pipeline {
             takes("f_min", e.f_min.is_some(), is_sweep)?;
             takes("costs", e.costs.is_some(), is_sweep)?;
             takes("subsets", e.subsets.is_some(), is_sweep)?;
+            takes("solver", e.solver.is_some(), is_sweep)?;
             if is_grasps {
                 let one = |k: &str, v: &Option<OneOrMany>, d: f64| -> Result<f64> {
                     match v {
                         None => Ok(d),
                         Some(OneOrMany::One(x)) => positive(k, &[*x]).map(|_| *x),
-                        Some(OneOrMany::Many(_)) => Err(Error::config(path, field(k), "stage `grasps` takes one value (the sweep takes a list)")),
+                        Some(OneOrMany::Many(_)) => Err(Error::config(
+                            path,
+                            field(k),
+                            "stage `grasps` takes one value (the sweep takes a list)",
+                        )),
                     }
                 };
-                stiffness = (one("k_stru", &e.k_stru, NOMINAL_K_STRU)?, one("k_ss", &e.k_ss, NOMINAL_K_SS)?);
+                stiffness = (
+                    one("k_stru", &e.k_stru, NOMINAL_K_STRU)?,
+                    one("k_ss", &e.k_ss, NOMINAL_K_SS)?,
+                );
                 params.insert("k_stru".to_string(), format!("{:?}", stiffness.0));
                 params.insert("k_ss".to_string(), format!("{:?}", stiffness.1));
             }
             if is_sweep {
-                let k_ss = e.k_ss.as_ref().map(OneOrMany::values).unwrap_or(vec![NOMINAL_K_SS]);
-                let k_stru = e.k_stru.as_ref().map(OneOrMany::values).unwrap_or(vec![NOMINAL_K_STRU]);
+                let k_ss = e
+                    .k_ss
+                    .as_ref()
+                    .map(OneOrMany::values)
+                    .unwrap_or(vec![NOMINAL_K_SS]);
+                let k_stru = e
+                    .k_stru
+                    .as_ref()
+                    .map(OneOrMany::values)
+                    .unwrap_or(vec![NOMINAL_K_STRU]);
                 positive("k_ss", &k_ss)?;
                 positive("k_stru", &k_stru)?;
                 let f_min = e.f_min.unwrap_or(NOMINAL_F_MIN);
                 positive("f_min", &[f_min])?;
                 let mut costs = Vec::new();
-                for (k, c) in e.costs.clone().unwrap_or_else(|| Cost::ALL.iter().map(|c| c.as_str().to_string()).collect()).iter().enumerate() {
+                for (k, c) in e
+                    .costs
+                    .clone()
+                    .unwrap_or_else(|| Cost::ALL.iter().map(|c| c.as_str().to_string()).collect())
+                    .iter()
+                    .enumerate()
+                {
                     match Cost::ALL.into_iter().find(|x| x.as_str() == c) {
                         Some(x) if !costs.contains(&x) => costs.push(x),
-                        Some(_) => return Err(Error::config(path, field(&format!("costs[{k}]")), format!("`{c}` is listed twice"))),
-                        None => return Err(Error::config(path, field(&format!("costs[{k}]")), format!("unknown cost `{c}` (costs: psi_f psi_tau psi_eta)"))),
+                        Some(_) => {
+                            return Err(Error::config(
+                                path,
+                                field(&format!("costs[{k}]")),
+                                format!("`{c}` is listed twice"),
+                            ))
+                        }
+                        None => {
+                            return Err(Error::config(
+                                path,
+                                field(&format!("costs[{k}]")),
+                                format!("unknown cost `{c}` (costs: psi_f psi_tau psi_eta)"),
+                            ))
+                        }
                     }
                 }
                 let subsets = e.subsets.clone().unwrap_or(vec![SubsetFamily::All]);
                 if subsets.is_empty() {
-                    return Err(Error::config(path, field("subsets"), "needs at least one family"));
+                    return Err(Error::config(
+                        path,
+                        field("subsets"),
+                        "needs at least one family",
+                    ));
                 }
                 params.insert("k_ss".into(), format!("{k_ss:?}"));
                 params.insert("k_stru".into(), format!("{k_stru:?}"));
                 params.insert("f_min".into(), format!("{f_min:?}"));
-                params.insert("costs".into(), format!("{:?}", costs.iter().map(|c| c.as_str()).collect::<Vec<_>>()));
+                params.insert(
+                    "costs".into(),
+                    format!("{:?}", costs.iter().map(|c| c.as_str()).collect::<Vec<_>>()),
+                );
                 params.insert("subsets".into(), format!("{subsets:?}"));
-                sweep = Some(SweepParams { k_ss, k_stru, f_min, costs, subsets });
+                let solver = e.solver.unwrap_or_default();
+                params.insert("solver".into(), solver.as_str().into());
+                sweep = Some(SweepParams {
+                    k_ss,
+                    k_stru,
+                    f_min,
+                    costs,
+                    subsets,
+                    solver,
+                });
             }
             let mut outputs = BTreeMap::new();
             for (key, default) in e.name.default_outputs() {
@@ -264,7 +351,15 @@ impl Pipeline {
             for (key, name) in &e.outputs {
                 if !outputs.contains_key(key) {
                     let keys: Vec<&str> = e.name.default_outputs().iter().map(|k| k.0).collect();
-                    return Err(Error::config(path, field(&format!("outputs.{key}")), format!("stage `{}` has no output `{key}` (its outputs: {})", e.name.name(), keys.join(" "))));
+                    return Err(Error::config(
+                        path,
+                        field(&format!("outputs.{key}")),
+                        format!(
+                            "stage `{}` has no output `{key}` (its outputs: {})",
+                            e.name.name(),
+                            keys.join(" ")
+                        ),
+                    ));
                 }
                 if !inside(name) {
                     return Err(Error::config(
@@ -276,14 +371,29 @@ impl Pipeline {
                 outputs.insert(key.clone(), PathBuf::from(name));
             }
             for (key, name) in &outputs {
-                if let Some(other) = taken.insert(name.clone(), format!("{}.{key}", e.name.name())) {
-                    return Err(Error::config(path, field("outputs"), format!("`{}` is also the output {other}", name.display())));
+                if let Some(other) = taken.insert(name.clone(), format!("{}.{key}", e.name.name()))
+                {
+                    return Err(Error::config(
+                        path,
+                        field("outputs"),
+                        format!("`{}` is also the output {other}", name.display()),
+                    ));
                 }
             }
-            stages.push(Stage { kind: e.name, params, outputs, stiffness, sweep });
+            stages.push(Stage {
+                kind: e.name,
+                params,
+                outputs,
+                stiffness,
+                sweep,
+            });
         }
         if stages.is_empty() {
-            return Err(Error::config(path, "stage", "a pipeline needs at least one stage"));
+            return Err(Error::config(
+                path,
+                "stage",
+                "a pipeline needs at least one stage",
+            ));
         }
         Ok(Pipeline {
             path: path.to_path_buf(),

@@ -14,7 +14,10 @@ pub struct Output {
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
@@ -29,9 +32,14 @@ pub fn write_temp(out: &mut Output) -> Result<PathBuf> {
         ParquetWriter::new(&mut file)
             .with_compression(ParquetCompression::Zstd(None))
             .finish(&mut out.frame)
-            .map_err(|e| Error::Parquet { path: out.path.clone(), message: e.to_string() })?;
-        file.flush().map_err(|e| Error::io(&tmp, "cannot write", e))?;
-        file.sync_all().map_err(|e| Error::io(&tmp, "cannot sync", e))?;
+            .map_err(|e| Error::Parquet {
+                path: out.path.clone(),
+                message: e.to_string(),
+            })?;
+        file.flush()
+            .map_err(|e| Error::io(&tmp, "cannot write", e))?;
+        file.sync_all()
+            .map_err(|e| Error::io(&tmp, "cannot sync", e))?;
         Ok(())
     })();
     match result {
@@ -63,7 +71,10 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame> {
     let file = File::open(path).map_err(|e| Error::io(path, "cannot open", e))?;
     ParquetReader::new(file)
         .finish()
-        .map_err(|e| Error::Parquet { path: path.to_path_buf(), message: e.to_string() })
+        .map_err(|e| Error::Parquet {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
 }
 
 /// Writes a text file atomically (temporary file beside it, then rename).
@@ -71,7 +82,9 @@ pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
     let tmp = temp_path(path);
     let result = std::fs::write(&tmp, text)
         .map_err(|e| Error::io(&tmp, "cannot write", e))
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot rename into place", e)));
+        .and_then(|()| {
+            std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "cannot rename into place", e))
+        });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }

@@ -27,11 +27,21 @@ pub struct ObjectGrasp {
 
 /// Places every object's layout on its mean posture and builds its matrices at
 /// (k_stru N/mm, k_ss N·mm/rad). Layouts naming objects the dataset lacks are an error.
-pub fn analyse(hand: &Hand, layouts: &Layouts, object_means: &[(String, usize, Vec<f64>)], k_stru: f64, k_ss: f64) -> Result<Vec<ObjectGrasp>> {
+pub fn analyse(
+    hand: &Hand,
+    layouts: &Layouts,
+    object_means: &[(String, usize, Vec<f64>)],
+    k_stru: f64,
+    k_ss: f64,
+) -> Result<Vec<ObjectGrasp>> {
     if let Some(path) = &layouts.path {
         for o in layouts.named_objects() {
             if !object_means.iter().any(|x| x.0 == o) {
-                return Err(Error::config(path, format!("object.{o}"), format!("object `{o}` has no trials in the dataset")));
+                return Err(Error::config(
+                    path,
+                    format!("object.{o}"),
+                    format!("object `{o}` has no trials in the dataset"),
+                ));
             }
         }
     }
@@ -44,17 +54,38 @@ pub fn analyse(hand: &Hand, layouts: &Layouts, object_means: &[(String, usize, V
         let matrices = GraspMatrices::new(g, j, k_stru, k_ss, RANK_RTOL);
         let mut notes = Vec::new();
         if matrices.rank_g < 6 {
-            notes.push(format!("rank G = {} < 6: cannot be force-closure", matrices.rank_g));
+            notes.push(format!(
+                "rank G = {} < 6: cannot be force-closure",
+                matrices.rank_g
+            ));
         }
         for (jnt, q) in hand.joints().zip(&posture) {
             let [lo, hi] = jnt.limits;
             if !(lo..=hi).contains(q) {
-                notes.push(format!("posture outside the hand's limits: {} = {q:.4} rad not in [{lo}, {hi}]", jnt.name));
+                notes.push(format!(
+                    "posture outside the hand's limits: {} = {q:.4} rad not in [{lo}, {hi}]",
+                    jnt.name
+                ));
             }
         }
-        let status = if notes.is_empty() { "ok".to_string() } else { notes.join("; ") };
-        let limb_names = placed.limbs.iter().map(|&l| pose.limbs[l].name.clone()).collect();
-        out.push(ObjectGrasp { object, posture, placed, limb_names, matrices, status });
+        let status = if notes.is_empty() {
+            "ok".to_string()
+        } else {
+            notes.join("; ")
+        };
+        let limb_names = placed
+            .limbs
+            .iter()
+            .map(|&l| pose.limbs[l].name.clone())
+            .collect();
+        out.push(ObjectGrasp {
+            object,
+            posture,
+            placed,
+            limb_names,
+            matrices,
+            status,
+        });
     }
     Ok(out)
 }
@@ -97,7 +128,10 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> DataFrame
             k_stru.push(m.k_stru);
             k_ss.push(m.k_ss);
             status.push(g.status.clone());
-            angles.iter_mut().zip(&g.posture).for_each(|(a, q)| a.push(*q));
+            angles
+                .iter_mut()
+                .zip(&g.posture)
+                .for_each(|(a, q)| a.push(*q));
         }
     }
     let xyz = ["x", "y", "z"];
@@ -140,7 +174,11 @@ pub fn describe(g: &ObjectGrasp, joint_names: &[String]) -> String {
     let m = &g.matrices;
     let mut s = String::new();
     writeln!(s, "{}", g.object).unwrap();
-    let q: Vec<String> = joint_names.iter().zip(&g.posture).map(|(j, q)| format!("{j} {q:.3}")).collect();
+    let q: Vec<String> = joint_names
+        .iter()
+        .zip(&g.posture)
+        .map(|(j, q)| format!("{j} {q:.3}"))
+        .collect();
     writeln!(s, "  posture (rad): {}", q.join(", ")).unwrap();
     let c = g.placed.center;
     writeln!(s, "  centre (mm): ({:.2}, {:.2}, {:.2})", c.x, c.y, c.z).unwrap();

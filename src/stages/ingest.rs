@@ -30,7 +30,10 @@ pub fn postures_table(ing: &Ingested) -> DataFrame {
         n_samples.push(t.n_samples);
         t_start.push(t.t_start);
         t_end.push(t.t_end);
-        angles.iter_mut().zip(&t.posture).for_each(|(a, q)| a.push(*q));
+        angles
+            .iter_mut()
+            .zip(&t.posture)
+            .for_each(|(a, q)| a.push(*q));
     }
     for (o, k, mean) in &means {
         level.push("object");
@@ -38,7 +41,13 @@ pub fn postures_table(ing: &Ingested) -> DataFrame {
         object.push(o.clone());
         trial.push(None);
         n_trials.push(*k as u32);
-        n_samples.push(ing.trials.iter().filter(|t| &t.object == o).map(|t| t.n_samples).sum());
+        n_samples.push(
+            ing.trials
+                .iter()
+                .filter(|t| &t.object == o)
+                .map(|t| t.n_samples)
+                .sum(),
+        );
         t_start.push(None);
         t_end.push(None);
         angles.iter_mut().zip(mean).for_each(|(a, q)| a.push(*q));
@@ -66,26 +75,47 @@ pub fn samples_table(samples: &[f64], joint_names: &[String]) -> DataFrame {
     let cols: Vec<Column> = joint_names
         .iter()
         .enumerate()
-        .map(|(j, name)| Column::new(joint_column(name).into(), samples.iter().skip(j).step_by(n).copied().collect::<Vec<f64>>()))
+        .map(|(j, name)| {
+            Column::new(
+                joint_column(name).into(),
+                samples
+                    .iter()
+                    .skip(j)
+                    .step_by(n)
+                    .copied()
+                    .collect::<Vec<f64>>(),
+            )
+        })
         .collect();
     DataFrame::new(rows, cols).expect("columns have equal length")
 }
 
 /// Joint-angle rows of a report table (`<joint>_rad` columns), row-major, for rows where
 /// `keep(row)` holds.
-pub fn angle_rows(df: &DataFrame, path: &std::path::Path, joint_names: &[String], keep: &dyn Fn(usize) -> bool) -> crate::Result<Vec<f64>> {
+pub fn angle_rows(
+    df: &DataFrame,
+    path: &std::path::Path,
+    joint_names: &[String],
+    keep: &dyn Fn(usize) -> bool,
+) -> crate::Result<Vec<f64>> {
     let cols: Vec<&Float64Chunked> = joint_names
         .iter()
         .map(|j| {
             df.column(&joint_column(j))
                 .and_then(|c| c.f64())
-                .map_err(|e| crate::Error::Parquet { path: path.to_path_buf(), message: format!("column {}: {e}", joint_column(j)) })
+                .map_err(|e| crate::Error::Parquet {
+                    path: path.to_path_buf(),
+                    message: format!("column {}: {e}", joint_column(j)),
+                })
         })
         .collect::<crate::Result<_>>()?;
     let mut out = Vec::new();
     for i in (0..df.height()).filter(|&i| keep(i)) {
         for c in &cols {
-            out.push(c.get(i).ok_or_else(|| crate::Error::Parquet { path: path.to_path_buf(), message: format!("null angle in row {i}") })?);
+            out.push(c.get(i).ok_or_else(|| crate::Error::Parquet {
+                path: path.to_path_buf(),
+                message: format!("null angle in row {i}"),
+            })?);
         }
     }
     Ok(out)
@@ -100,25 +130,60 @@ pub struct PostureSet {
     pub object_means: Vec<(String, usize, Vec<f64>)>,
 }
 
-pub fn read_postures(postures: &std::path::Path, samples: Option<&std::path::Path>, joint_names: &[String]) -> crate::Result<PostureSet> {
+pub fn read_postures(
+    postures: &std::path::Path,
+    samples: Option<&std::path::Path>,
+    joint_names: &[String],
+) -> crate::Result<PostureSet> {
     let df = crate::report::read_parquet(postures)?;
-    let bad = |e: PolarsError| crate::Error::Parquet { path: postures.to_path_buf(), message: e.to_string() };
-    let level = df.column("level").and_then(|c| c.str()).map_err(bad)?.clone();
-    let object = df.column("object").and_then(|c| c.str()).map_err(bad)?.clone();
-    let n_trials = df.column("n_trials").and_then(|c| c.u32()).map_err(bad)?.clone();
+    let bad = |e: PolarsError| crate::Error::Parquet {
+        path: postures.to_path_buf(),
+        message: e.to_string(),
+    };
+    let level = df
+        .column("level")
+        .and_then(|c| c.str())
+        .map_err(bad)?
+        .clone();
+    let object = df
+        .column("object")
+        .and_then(|c| c.str())
+        .map_err(bad)?
+        .clone();
+    let n_trials = df
+        .column("n_trials")
+        .and_then(|c| c.u32())
+        .map_err(bad)?
+        .clone();
     let pca_postures = match samples {
         Some(s) => {
             let sdf = crate::report::read_parquet(s)?;
             angle_rows(&sdf, s, joint_names, &|_| true)?
         }
-        None => angle_rows(&df, postures, joint_names, &|i| level.get(i) == Some("trial"))?,
+        None => angle_rows(&df, postures, joint_names, &|i| {
+            level.get(i) == Some("trial")
+        })?,
     };
     let n = joint_names.len();
-    let means = angle_rows(&df, postures, joint_names, &|i| level.get(i) == Some("object"))?;
+    let means = angle_rows(&df, postures, joint_names, &|i| {
+        level.get(i) == Some("object")
+    })?;
     let names: Vec<(String, usize)> = (0..df.height())
         .filter(|&i| level.get(i) == Some("object"))
-        .map(|i| (object.get(i).unwrap_or_default().to_string(), n_trials.get(i).unwrap_or(0) as usize))
+        .map(|i| {
+            (
+                object.get(i).unwrap_or_default().to_string(),
+                n_trials.get(i).unwrap_or(0) as usize,
+            )
+        })
         .collect();
-    let object_means = names.into_iter().zip(means.chunks(n)).map(|((o, k), q)| (o, k, q.to_vec())).collect();
-    Ok(PostureSet { pca_postures, object_means })
+    let object_means = names
+        .into_iter()
+        .zip(means.chunks(n))
+        .map(|((o, k), q)| (o, k, q.to_vec()))
+        .collect();
+    Ok(PostureSet {
+        pca_postures,
+        object_means,
+    })
 }

@@ -28,10 +28,16 @@ pub fn synergies_table(pca: &Pca, joint_names: &[String]) -> DataFrame {
 pub fn variance_table(pca: &Pca) -> DataFrame {
     let n = pca.variance.len();
     let cols = vec![
-        Column::new("synergy".into(), (0..n).map(synergy_name).collect::<Vec<_>>()),
+        Column::new(
+            "synergy".into(),
+            (0..n).map(synergy_name).collect::<Vec<_>>(),
+        ),
         Column::new("component".into(), (1..=n as u32).collect::<Vec<_>>()),
         Column::new("variance_rad2".into(), pca.variance.clone()),
-        Column::new("std_rad".into(), pca.variance.iter().map(|v| v.sqrt()).collect::<Vec<_>>()),
+        Column::new(
+            "std_rad".into(),
+            pca.variance.iter().map(|v| v.sqrt()).collect::<Vec<_>>(),
+        ),
         Column::new("explained_fraction".into(), pca.explained()),
         Column::new("cumulative_fraction".into(), pca.cumulative()),
         Column::new("n_postures".into(), vec![pca.n_postures as u64; n]),

@@ -20,18 +20,33 @@ pub struct GraspSweep {
 /// in the hand's joint order).
 pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<Mat<f64>> {
     let df = crate::report::read_parquet(path)?;
-    let bad = |m: String| crate::Error::Parquet { path: path.to_path_buf(), message: m };
-    let joints = df.column("joint").and_then(|c| c.str()).map_err(|e| bad(e.to_string()))?;
-    let names: Vec<&str> = (0..df.height()).map(|i| joints.get(i).unwrap_or("")).collect();
+    let bad = |m: String| crate::Error::Parquet {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let joints = df
+        .column("joint")
+        .and_then(|c| c.str())
+        .map_err(|e| bad(e.to_string()))?;
+    let names: Vec<&str> = (0..df.height())
+        .map(|i| joints.get(i).unwrap_or(""))
+        .collect();
     if names != joint_names.iter().map(String::as_str).collect::<Vec<_>>() {
-        return Err(bad(format!("joints {names:?} are not the hand's {joint_names:?}")));
+        return Err(bad(format!(
+            "joints {names:?} are not the hand's {joint_names:?}"
+        )));
     }
     let n = joint_names.len();
     let mut s = Mat::<f64>::zeros(n, n);
     for k in 0..n {
-        let col = df.column(&format!("S{}", k + 1)).and_then(|c| c.f64()).map_err(|e| bad(e.to_string()))?;
+        let col = df
+            .column(&format!("S{}", k + 1))
+            .and_then(|c| c.f64())
+            .map_err(|e| bad(e.to_string()))?;
         for i in 0..n {
-            s[(i, k)] = col.get(i).ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
+            s[(i, k)] = col
+                .get(i)
+                .ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
         }
     }
     Ok(s)
@@ -47,11 +62,24 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
     let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
     let mut object = Vec::with_capacity(rows);
     let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let (mut mask, mut name, mut size, mut e_s) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let (mut fc, mut margin, mut fc_status) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut mask, mut name, mut size, mut e_s) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
+    let (mut fc, mut margin, mut fc_status) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
     let mut val: [Vec<Option<f64>>; 3] = Default::default();
     let mut st: [Vec<&'static str>; 3] = Default::default();
-    let (mut fwd, mut bwd, mut single) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut fwd, mut bwd, mut single) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
     for s in sweeps {
         for r in &s.results {
             object.push(s.object.clone());
@@ -67,7 +95,11 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
             fc_status.push(r.fc_status.as_str());
             for i in 0..3 {
                 val[i].push(r.costs[i].and_then(|c| c.value));
-                st[i].push(r.costs[i].map(|c| c.status.as_str()).unwrap_or("not-computed"));
+                st[i].push(
+                    r.costs[i]
+                        .map(|c| c.status.as_str())
+                        .unwrap_or("not-computed"),
+                );
             }
             fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
             bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
@@ -108,10 +140,23 @@ pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
     let (mut min_size, mut minimal) = (Vec::<Option<u32>>::new(), Vec::<String>::new());
     for s in sweeps {
         let anti = minimal_force_closure(&s.results);
-        let smallest = s.results.iter().filter(|r| r.force_closure).map(|r| r.mask.count_ones()).min();
-        let anti_names = anti.iter().map(|&m| subset_name(m)).collect::<Vec<_>>().join("; ");
+        let smallest = s
+            .results
+            .iter()
+            .filter(|r| r.force_closure)
+            .map(|r| r.mask.count_ones())
+            .min();
+        let anti_names = anti
+            .iter()
+            .map(|&m| subset_name(m))
+            .collect::<Vec<_>>()
+            .join("; ");
         for k in 1..=n as u32 {
-            let of_size: Vec<&SubsetResult> = s.results.iter().filter(|r| r.mask.count_ones() == k).collect();
+            let of_size: Vec<&SubsetResult> = s
+                .results
+                .iter()
+                .filter(|r| r.mask.count_ones() == k)
+                .collect();
             if of_size.is_empty() {
                 continue;
             }
@@ -122,7 +167,12 @@ pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
             count.push(of_size.len() as u32);
             nfc.push(of_size.iter().filter(|r| r.force_closure).count() as u32);
             for (i, b) in best.iter_mut().enumerate() {
-                b.push(of_size.iter().filter_map(|r| r.costs[i].and_then(|c| c.value)).reduce(f64::min));
+                b.push(
+                    of_size
+                        .iter()
+                        .filter_map(|r| r.costs[i].and_then(|c| c.value))
+                        .reduce(f64::min),
+                );
             }
             min_size.push(smallest);
             minimal.push(anti_names.clone());

@@ -24,16 +24,22 @@ impl Pca {
     /// Fraction of the total variance each synergy explains.
     pub fn explained(&self) -> Vec<f64> {
         let total: f64 = self.variance.iter().sum();
-        self.variance.iter().map(|v| if total > 0.0 { v / total } else { 0.0 }).collect()
+        self.variance
+            .iter()
+            .map(|v| if total > 0.0 { v / total } else { 0.0 })
+            .collect()
     }
 
     /// Running sum of [`Pca::explained`].
     pub fn cumulative(&self) -> Vec<f64> {
         let mut acc = 0.0;
-        self.explained().into_iter().map(|e| {
-            acc += e;
-            acc
-        }).collect()
+        self.explained()
+            .into_iter()
+            .map(|e| {
+                acc += e;
+                acc
+            })
+            .collect()
     }
 }
 
@@ -44,7 +50,10 @@ impl Pca {
 /// eigendecomposition of the n × n covariance. Eigenvalues that round below zero are reported as 0.
 /// Needs m ≥ n so that every direction's variance is estimated from data.
 pub fn pca(postures: &[f64], n: usize) -> Result<Pca> {
-    assert!(n > 0 && postures.len() % n == 0, "postures must be m × n row-major");
+    assert!(
+        n > 0 && postures.len() % n == 0,
+        "postures must be m × n row-major"
+    );
     let m = postures.len() / n;
     if m < n {
         return Err(Error::data(
@@ -62,7 +71,11 @@ pub fn pca(postures: &[f64], n: usize) -> Result<Pca> {
     let mut cov = vec![0.0; n * n];
     let mut centred = vec![0.0; n];
     for row in postures.chunks_exact(n) {
-        centred.iter_mut().zip(row).zip(&mean).for_each(|((c, x), mu)| *c = x - mu);
+        centred
+            .iter_mut()
+            .zip(row)
+            .zip(&mean)
+            .for_each(|((c, x), mu)| *c = x - mu);
         for i in 0..n {
             let ci = centred[i];
             let dst = &mut cov[i * n..(i + 1) * n];

@@ -12,7 +12,11 @@ pub fn root() -> PathBuf {
 /// The shared folder beside the repository (CI has it).
 pub fn shared() -> PathBuf {
     let p = root().join("../shared");
-    assert!(p.is_dir(), "tests need ../shared beside the repository ({})", p.display());
+    assert!(
+        p.is_dir(),
+        "tests need ../shared beside the repository ({})",
+        p.display()
+    );
     p
 }
 
@@ -75,7 +79,12 @@ pub fn svd_explained(data: &[f64], n: usize) -> Vec<f64> {
     let m = data.len() / n;
     let (mean, _) = two_pass(data, n);
     let x = nalgebra::DMatrix::from_fn(m, n, |i, j| data[i * n + j] - mean[j]);
-    let mut s: Vec<f64> = x.svd(false, false).singular_values.iter().map(|s| s * s).collect();
+    let mut s: Vec<f64> = x
+        .svd(false, false)
+        .singular_values
+        .iter()
+        .map(|s| s * s)
+        .collect();
     s.sort_by(|a, b| b.partial_cmp(a).unwrap());
     let total: f64 = s.iter().sum();
     s.iter().map(|v| v / total).collect()

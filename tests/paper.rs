@@ -1,0 +1,223 @@
+//! The Gabiccini–Bicchi study with Santello's published synergies (../shared/reference): the
+//! cherry (precision, 3 fingertip PCWF contacts) and the ashtray (power, 11 PCWF contacts) at
+//! the shared mean posture, nominal stiffness, μ = 1.5, f_min = 0.1 N, w_e = 0; and the CSV
+//! readers' validation.
+
+mod common;
+
+use handsyn::force::{ContactCone, Solver};
+use handsyn::grasp::{
+    self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, ContactKind, ContactRule, Cost,
+    GraspMatrices, Layout,
+};
+use handsyn::hand::{Hand, HandPose};
+use handsyn::linalg::RANK_RTOL;
+use handsyn::sweep::{forward_mask, sweep_grasp, SubsetResult, SweepSettings};
+use handsyn::synergy::{read_posture_csv, read_synergies_csv, ORTHONORMALITY_TOL};
+
+fn hand() -> Hand {
+    Hand::load(&common::root().join("datasets/hands/paradigmatic.toml")).unwrap()
+}
+
+fn joints(h: &Hand) -> Vec<String> {
+    h.joint_names().iter().map(|s| s.to_string()).collect()
+}
+
+fn reference() -> std::path::PathBuf {
+    common::shared().join("reference/santello-synergies")
+}
+
+/// (matrices, nested-forward results in order S1, S1–S2, …, S1–S15).
+fn study(contacts: ContactRule) -> (GraspMatrices, Vec<SubsetResult>) {
+    let h = hand();
+    let names = joints(&h);
+    let s = read_synergies_csv(
+        &reference().join("synergies.csv"),
+        &names,
+        ORTHONORMALITY_TOL,
+    )
+    .unwrap();
+    let q = read_posture_csv(&reference().join("mean_posture.csv"), &names).unwrap();
+    let layout = Layout {
+        center: CenterRule::Rule(CenterKind::ContactEnds),
+        contacts,
+        ..Layout::default()
+    };
+    let pose = HandPose::new(&h, &q);
+    let placed = grasp::place(&layout, &pose).unwrap();
+    let g = grasp_matrix(&placed.contacts, &placed.center);
+    let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
+    let m = GraspMatrices::new(g, j, grasp::NOMINAL_K_STRU, grasp::NOMINAL_K_SS, RANK_RTOL);
+    let cones: Vec<ContactCone> = placed.contacts.iter().map(ContactCone::from).collect();
+    let masks: Vec<u32> = (1..=15).map(forward_mask).collect();
+    let settings = SweepSettings {
+        costs: Cost::ALL.to_vec(),
+        f_min: 0.1,
+        shortcuts: true,
+        solver: Solver::Dense,
+    };
+    let r = sweep_grasp(&m, &cones, &s, &masks, &settings);
+    (m, r)
+}
+
+fn value(r: &SubsetResult, cost: usize) -> Option<f64> {
+    r.costs[cost].and_then(|c| c.value)
+}
+
+fn rel_eq(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-6 * a.abs().max(b.abs())
+}
+
+#[test]
+fn cherry_follows_the_papers_fig_6() {
+    let (m, r) = study(ContactRule::Limbs(vec![
+        "thumb.distal".into(),
+        "index.distal".into(),
+        "middle.distal".into(),
+    ]));
+    assert_eq!(
+        (m.rank_g, m.c(), m.h(), m.e, m.p()),
+        (6, 9, 3, 3, 0),
+        "rank G, c, h, e, p (G §V-B)"
+    );
+    // e_s grows by one per synergy until it reaches e (generic data), then stays
+    let k_e = r.iter().position(|x| x.e_s == m.e).expect("e_s reaches e") + 1;
+    assert_eq!(k_e, m.e);
+    for cost in [0, 1] {
+        // Ψ_f, Ψ_τ: the admissible set {E_s y} grows with the nested subsets, so the minimum can
+        // only fall; once e_s = e the range is range F's and the minimum is fixed
+        let vals: Vec<Option<f64>> = r.iter().map(|x| value(x, cost)).collect();
+        for k in 1..15 {
+            if let (Some(a), Some(b)) = (vals[k - 1], vals[k]) {
+                assert!(
+                    b <= a * (1.0 + 1e-6),
+                    "cost {cost}: s = {} → {}: {a} → {b}",
+                    k,
+                    k + 1
+                );
+            }
+        }
+        let at_e = vals[k_e - 1].expect("feasible at s = e");
+        for k in k_e..=15 {
+            assert!(
+                rel_eq(vals[k - 1].unwrap(), at_e),
+                "cost {cost} at s = {k}: {:?} vs {at_e}",
+                vals[k - 1]
+            );
+        }
+    }
+    // Ψ_η = ‖Sᵀ τ‖: past s = e the admissible forces are fixed while Sᵀ gains rows, so the
+    // minimum cannot fall; the paper's finding is that it is smallest at s = e
+    let eta: Vec<Option<f64>> = r.iter().map(|x| value(x, 2)).collect();
+    let at_e = eta[k_e - 1].unwrap();
+    for (k, v) in eta.iter().enumerate() {
+        if let Some(v) = v {
+            assert!(
+                *v >= at_e * (1.0 - 1e-6),
+                "Ψ_η at s = {} is {v} < {at_e} at s = e",
+                k + 1
+            );
+        }
+    }
+    for k in k_e..15 {
+        assert!(
+            eta[k].unwrap() >= eta[k - 1].unwrap() * (1.0 - 1e-6),
+            "Ψ_η falls past s = e at s = {}",
+            k + 1
+        );
+    }
+    assert!(
+        eta[14].unwrap() > at_e * (1.0 + 1e-3),
+        "Ψ_η grows past s = e"
+    );
+    // S square and orthonormal at s = n: ‖Sᵀτ‖ = ‖τ‖
+    assert!(rel_eq(eta[14].unwrap(), value(&r[14], 1).unwrap()));
+}
+
+#[test]
+fn ashtray_force_cost_never_increases() {
+    let (m, r) = study(ContactRule::Rule(ContactKind::All));
+    assert_eq!(
+        (m.rank_g, m.c(), m.h(), m.e, m.p()),
+        (6, 33, 27, 15, 12),
+        "rank G, c, h, e, p (G §V-B)"
+    );
+    let vals: Vec<Option<f64>> = r.iter().map(|x| value(x, 0)).collect();
+    // nested ranges: min over a growing admissible set; once feasible, stays feasible
+    let first = vals
+        .iter()
+        .position(Option::is_some)
+        .expect("force-closure with all synergies");
+    for k in first + 1..15 {
+        let (a, b) = (
+            vals[k - 1].unwrap(),
+            vals[k].expect("feasible sets only grow"),
+        );
+        assert!(
+            b <= a * (1.0 + 1e-6),
+            "Ψ_f at s = {} → {}: {a} → {b}",
+            k,
+            k + 1
+        );
+    }
+    assert!(
+        rel_eq(value(&r[14], 2).unwrap(), value(&r[14], 1).unwrap()),
+        "Ψ_η = Ψ_τ at s = n"
+    );
+}
+
+#[test]
+fn synergy_files_are_validated() {
+    let h = hand();
+    let names = joints(&h);
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(reference().join("synergies.csv")).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let err = |p: &std::path::Path| {
+        read_synergies_csv(p, &names, ORTHONORMALITY_TOL)
+            .unwrap_err()
+            .to_string()
+    };
+    // one entry (TA, S2) perturbed by 1e-3: not orthonormal, and the message says by how much
+    // (S2's inner products move by ~1e-3 × the other columns' TA entries) and where
+    let mut lines: Vec<String> = good.lines().map(str::to_owned).collect();
+    let mut fields: Vec<String> = lines[3].split(',').map(str::to_owned).collect();
+    fields[2] = format!("{}", fields[2].parse::<f64>().unwrap() + 1e-3);
+    lines[3] = fields.join(",");
+    let e = err(&write("off.csv", &lines.join("\n")));
+    assert!(
+        e.contains("not orthonormal: max |SᵀS − I| = ")
+            && e.contains("e-4 > tolerance 1e-9")
+            && e.contains("S2"),
+        "{e}"
+    );
+    // a joint twice, a joint missing, an unknown joint, a bad number
+    let mut dup = good.lines().map(str::to_owned).collect::<Vec<_>>();
+    dup[2] = dup[1].clone();
+    let e = err(&write("dup.csv", &dup.join("\n")));
+    assert!(e.contains(":3:") && e.contains("appears twice"), "{e}");
+    let missing: Vec<&str> = good.lines().filter(|l| !l.starts_with("LP,")).collect();
+    let e = err(&write("missing.csv", &missing.join("\n")));
+    assert!(e.contains("joints missing: LP"), "{e}");
+    let e = err(&write("unknown.csv", &good.replacen("TR,", "XX,", 1)));
+    assert!(
+        e.contains(":2:") && e.contains("`XX` is not a joint"),
+        "{e}"
+    );
+    let e = err(&write("nan.csv", &good.replacen("TR,-0.07", "TR,abc", 1)));
+    assert!(
+        e.contains(":2: column `S1`") && e.contains("not a finite number"),
+        "{e}"
+    );
+    // postures: header and values
+    let e = read_posture_csv(&write("p.csv", "joint,deg\nTR,1\n"), &names)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("joint,angle_rad"), "{e}");
+    let q = read_posture_csv(&reference().join("mean_posture.csv"), &names).unwrap();
+    assert!((q[0] + 0.98258656848236392).abs() < 1e-15);
+}
