@@ -34,6 +34,10 @@ struct Target {
     /// Write reports under this folder instead of the pipeline's (reports/).
     #[arg(long)]
     reports: Option<PathBuf>,
+    /// Folder with synergies.csv and mean_posture.csv, for a pipeline's `import` stage (a
+    /// published synergy matrix instead of a PCA).
+    #[arg(long, value_name = "DIR")]
+    synergies: Option<PathBuf>,
 }
 
 impl Target {
@@ -44,6 +48,7 @@ impl Target {
             RunOptions {
                 dataset: self.dataset,
                 reports: self.reports,
+                synergies: self.synergies,
                 ..RunOptions::default()
             },
         ))

@@ -221,3 +221,149 @@ fn synergy_files_are_validated() {
     let q = read_posture_csv(&reference().join("mean_posture.csv"), &names).unwrap();
     assert!((q[0] + 0.98258656848236392).abs() < 1e-15);
 }
+
+/// `pipelines/paper.toml` with every synergy subset, at the nominal stiffness only (the full
+/// file's nine stiffness points take ~90 s in release; the grid code is the same).
+fn paper_pipeline_at_nominal(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(common::root().join("pipelines/paper.toml")).unwrap();
+    let a = text.lines().find(|l| l.starts_with("k_ss = [")).unwrap();
+    let b = text.lines().find(|l| l.starts_with("k_stru = [")).unwrap();
+    let text = text
+        .replace(a, "k_ss = [100.0]")
+        .replace(b, "k_stru = [1.0]");
+    let text = text.replace(
+        "\"../datasets/paper\"",
+        &format!("{:?}", common::root().join("datasets/paper")),
+    );
+    let p = dir.join("paper.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn paper_pipeline_writes_every_subset_of_both_grasps() {
+    let tmp = tempfile::tempdir().unwrap();
+    let pipeline = paper_pipeline_at_nominal(tmp.path());
+    let reports = tmp.path().join("reports");
+    let shared = reference();
+    let args = [
+        "run",
+        pipeline.to_str().unwrap(),
+        "--synergies",
+        shared.to_str().unwrap(),
+        "--reports",
+        reports.to_str().unwrap(),
+        "--quiet",
+    ];
+    let out = common::handsyn(&common::root(), &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dir = reports.join("paper");
+    let df = handsyn::report::read_parquet(&dir.join("subsets.parquet")).unwrap();
+    assert_eq!(
+        df.height(),
+        2 * 32_767,
+        "every non-empty subset of 15 synergies, two objects"
+    );
+    let object = df.column("object").unwrap().str().unwrap().clone();
+    let fc = df.column("force_closure").unwrap().bool().unwrap().clone();
+    let mask = df.column("mask").unwrap().u32().unwrap().clone();
+    let nf = df.column("nested_forward").unwrap().bool().unwrap().clone();
+    let fwd: Vec<(String, u32, bool)> = (0..df.height())
+        .filter(|&i| nf.get(i) == Some(true))
+        .map(|i| {
+            (
+                object.get(i).unwrap().to_string(),
+                mask.get(i).unwrap(),
+                fc.get(i).unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(fwd.len(), 30, "15 nested-forward subsets per object");
+    // the cherry is force-closure with S1 alone (as in the paper); the synergies and posture
+    // came from the files: the postures report holds the file's posture for both objects
+    assert!(fwd.contains(&("cherry".into(), 1, true)));
+    let post = handsyn::report::read_parquet(&dir.join("postures.parquet")).unwrap();
+    assert_eq!(post.height(), 2);
+    let tr = post.column("TR_rad").unwrap().f64().unwrap().clone();
+    assert!((0..2).all(|i| (tr.get(i).unwrap() + 0.98258656848236392).abs() < 1e-15));
+    let syn = handsyn::report::read_parquet(&dir.join("synergies.parquet")).unwrap();
+    let s1 = syn.column("S1").unwrap().f64().unwrap().clone();
+    assert!((s1.get(0).unwrap() + 0.078923305969014632).abs() < 1e-15);
+    // a second run has nothing to do
+    let again = common::handsyn(&common::root(), &args[..args.len() - 1]);
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert!(
+        again.status.success() && text.contains("sweep: up to date"),
+        "{text}"
+    );
+}
+
+#[test]
+fn paper_pipeline_needs_a_synergy_folder() {
+    let out = common::handsyn(
+        &common::root(),
+        &["run", "pipelines/paper.toml", "--dry-run"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("--synergies DIR"),
+        "{err}"
+    );
+    // a synergy matrix that is not orthonormal stops the run before anything is written
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("syn");
+    std::fs::create_dir(&dir).unwrap();
+    let good = std::fs::read_to_string(reference().join("synergies.csv")).unwrap();
+    std::fs::write(
+        dir.join("synergies.csv"),
+        good.replacen("TR,-0.07", "TR,-0.08", 1),
+    )
+    .unwrap();
+    std::fs::copy(
+        reference().join("mean_posture.csv"),
+        dir.join("mean_posture.csv"),
+    )
+    .unwrap();
+    let reports = tmp.path().join("reports");
+    let out = common::handsyn(
+        &common::root(),
+        &[
+            "run",
+            "pipelines/paper.toml",
+            "--synergies",
+            dir.to_str().unwrap(),
+            "--reports",
+            reports.to_str().unwrap(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && err.contains("synergies.csv:1: synergy columns are not orthonormal"),
+        "{err}"
+    );
+    assert!(
+        common::files_below(&reports)
+            .iter()
+            .all(|p| !p.extension().is_some_and(|e| e == "parquet")),
+        "no report written"
+    );
+    // import and pca both write synergies: refused when the pipeline loads
+    let both = tmp.path().join("both.toml");
+    std::fs::write(&both, format!("name = \"both\"\ndataset = {:?}\n[[stage]]\nname = \"import\"\n[[stage]]\nname = \"pca\"\n", common::root().join("datasets/paper"))).unwrap();
+    let out = common::handsyn(
+        &common::root(),
+        &["run", both.to_str().unwrap(), "--dry-run"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && err.contains("stage[1].name")
+            && err.contains("both write `synergies`"),
+        "{err}"
+    );
+}

@@ -50,6 +50,7 @@ struct DatasetFile {
     hand: PathBuf,
     profile: PathBuf,
     units: Option<AngleUnit>,
+    #[serde(default)]
     recordings: Vec<PathBuf>,
     objects: Option<Vec<String>>,
     #[serde(default)]
@@ -119,13 +120,6 @@ impl Dataset {
                 &config_path,
                 "name",
                 format!("`{}` is not a valid dataset name (letters, digits, '-', '_', '.'; it names the reports folder)", file.name),
-            ));
-        }
-        if file.recordings.is_empty() {
-            return Err(Error::config(
-                &config_path,
-                "recordings",
-                "no recording files listed",
             ));
         }
         if let PostureRule::FinalWindow { window_s } = file.posture {

@@ -118,6 +118,14 @@ struct ResolvedJoint {
 /// Reads every recording of `dataset` and applies its posture rule.
 /// `progress` is called now and then with the bytes read so far over all files.
 pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingested> {
+    // a dataset may have none (an `import` pipeline needs only its hand and layouts)
+    if dataset.recordings.is_empty() {
+        return Err(Error::config(
+            &dataset.config_path,
+            "recordings",
+            "no recording files listed",
+        ));
+    }
     let profile = &dataset.profile;
     let joint_names: Vec<String> = dataset
         .hand

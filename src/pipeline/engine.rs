@@ -26,6 +26,9 @@ pub struct RunOptions {
     pub dry_run: bool,
     /// When another run holds the dataset, wait for it instead of stopping.
     pub wait: bool,
+    /// Folder with `synergies.csv` and `mean_posture.csv` for the `import` stage (overrides
+    /// the stage's `dir`).
+    pub synergies: Option<PathBuf>,
 }
 
 /// What happened to a stage.
@@ -61,6 +64,8 @@ const TOOL: &str = concat!("handsyn ", env!("CARGO_PKG_VERSION"));
 struct Context {
     ds: Dataset,
     dir: PathBuf,
+    /// The import stage's folder, if the pipeline has one.
+    synergies: Option<PathBuf>,
 }
 
 fn context(pipeline: &Pipeline, options: &RunOptions) -> Result<Context> {
@@ -70,13 +75,37 @@ fn context(pipeline: &Pipeline, options: &RunOptions) -> Result<Context> {
         .as_deref()
         .unwrap_or(&pipeline.reports)
         .join(&ds.name);
-    Ok(Context { ds, dir })
+    let mut synergies = None;
+    if let Some(import) = pipeline
+        .stage(StageKind::Import)
+        .and_then(|s| s.import.as_ref())
+    {
+        let Some(d) = options.synergies.clone().or_else(|| import.dir.clone()) else {
+            return Err(Error::config(&pipeline.path, "stage.import.dir", "stage `import` needs a folder: give `--synergies DIR` (with synergies.csv and mean_posture.csv) or `dir = …`"));
+        };
+        synergies = Some(d);
+    }
+    Ok(Context { ds, dir, synergies })
+}
+
+/// The two files of the import stage.
+fn import_files(cx: &Context) -> [(String, PathBuf); 2] {
+    let d = cx
+        .synergies
+        .as_deref()
+        .expect("import folder resolved by context()");
+    [
+        ("synergies.csv".into(), d.join("synergies.csv")),
+        ("mean_posture.csv".into(), d.join("mean_posture.csv")),
+    ]
 }
 
 /// The labelled input files of a stage.
-fn input_files(stage: StageKind, ds: &Dataset) -> Vec<(String, PathBuf)> {
+fn input_files(stage: StageKind, cx: &Context) -> Vec<(String, PathBuf)> {
+    let ds = &cx.ds;
     let f = &ds.files;
     match stage {
+        StageKind::Import => import_files(cx).to_vec(),
         StageKind::Ingest => {
             let mut v = vec![f.config.clone(), f.hand.clone(), f.profile.clone()];
             v.extend(f.recordings.iter().cloned());
@@ -100,17 +129,17 @@ fn input_files(stage: StageKind, ds: &Dataset) -> Vec<(String, PathBuf)> {
 /// it cannot be known (an upstream stage has not run).
 fn plan(
     stage: &Stage,
-    ds: &Dataset,
+    cx: &Context,
     lock: &LockFile,
 ) -> Result<std::result::Result<StageLock, String>> {
     let mut entry = StageLock {
         params: stage.params.clone(),
         ..StageLock::default()
     };
-    for (label, path) in input_files(stage.kind, ds) {
+    for (label, path) in input_files(stage.kind, cx) {
         entry.inputs.insert(label, hash_file(&path)?);
     }
-    for up in stage.kind.upstream() {
+    for up in &stage.upstream {
         match lock.stage.get(up.name()) {
             Some(u) => {
                 for (out, h) in &u.outputs {
@@ -190,6 +219,20 @@ fn out_path(pipeline: &Pipeline, dir: &Path, kind: StageKind, key: &str) -> Path
     dir.join(&pipeline.stage(kind).expect("stage configured").outputs[key])
 }
 
+/// Where `stage` reads the output `key` of the upstream stage that writes it.
+fn in_path(pipeline: &Pipeline, dir: &Path, stage: &Stage, key: &str) -> PathBuf {
+    let up = stage
+        .upstream
+        .iter()
+        .find(|u| {
+            pipeline
+                .stage(**u)
+                .is_some_and(|s| s.outputs.contains_key(key))
+        })
+        .expect("checked at load: an upstream stage writes every input");
+    out_path(pipeline, dir, *up, key)
+}
+
 /// Where an output can be read now: its staged temporary file if this run wrote it, else its
 /// place in the reports folder.
 fn readable(staged: &[(PathBuf, PathBuf)], dest: PathBuf) -> PathBuf {
@@ -224,6 +267,63 @@ fn compute(
     let path = |key: &str| out_path(pipeline, &cx.dir, stage.kind, key);
     let rel = |key: &str| stage.outputs[key].display().to_string();
     match stage.kind {
+        StageKind::Import => {
+            let [(_, s_path), (_, q_path)] = import_files(cx);
+            let tol = stage
+                .import
+                .as_ref()
+                .expect("import parameters checked at load")
+                .tolerance;
+            let s = synergy::read_synergies_csv(&s_path, &joints, tol)?;
+            let q = synergy::read_posture_csv(&q_path, &joints)?;
+            let columns: Vec<Vec<f64>> = (0..s.ncols())
+                .map(|k| (0..s.nrows()).map(|i| s[(i, k)]).collect())
+                .collect();
+            // every object of the dataset at the one posture
+            let Some(objects) = &ds.objects else {
+                return Err(Error::config(&ds.config_path, "objects", "stage `import` puts every declared object at the given posture: list them in `objects = [...]`"));
+            };
+            let rows: Vec<stages::ingest::PostureRow> = objects
+                .iter()
+                .map(|o| stages::ingest::PostureRow {
+                    level: "object",
+                    subject: None,
+                    object: o.clone(),
+                    trial: None,
+                    n_trials: 0,
+                    n_samples: 0,
+                    t_start: None,
+                    t_end: None,
+                    posture: q.clone(),
+                })
+                .collect();
+            let notes = vec![format!(
+                "{} synergies over {} joints; {} objects at the given posture",
+                s.ncols(),
+                joints.len(),
+                rows.len()
+            )];
+            Ok(Computed {
+                outputs: vec![
+                    (
+                        rel("synergies"),
+                        Output {
+                            path: path("synergies"),
+                            frame: stages::pca::synergies_table(&q, &columns, &joints),
+                        },
+                    ),
+                    (
+                        rel("postures"),
+                        Output {
+                            path: path("postures"),
+                            frame: stages::ingest::posture_frame(&rows, &joints),
+                        },
+                    ),
+                ],
+                notes,
+                warnings: vec![],
+            })
+        }
         StageKind::Ingest => {
             let total: u64 = ds
                 .recordings
@@ -261,23 +361,17 @@ fn compute(
             })
         }
         StageKind::Sweep => {
-            let postures = readable(
-                staged,
-                out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"),
-            );
+            let postures = readable(staged, in_path(pipeline, &cx.dir, stage, "postures"));
             let set = stages::ingest::read_postures(&postures, None, &joints)?;
             let s_full = stages::sweep::read_synergies(
-                &readable(
-                    staged,
-                    out_path(pipeline, &cx.dir, StageKind::Pca, "synergies"),
-                ),
+                &readable(staged, in_path(pipeline, &cx.dir, stage, "synergies")),
                 &joints,
             )?;
             let sp = stage
                 .sweep
                 .as_ref()
                 .expect("sweep parameters checked at load");
-            let masks = crate::sweep::subsets(joints.len(), &sp.subsets);
+            let masks = crate::sweep::subsets(s_full.ncols(), &sp.subsets);
             let settings = crate::sweep::SweepSettings {
                 costs: sp.costs.clone(),
                 f_min: sp.f_min,
@@ -285,11 +379,7 @@ fn compute(
                 solver: sp.solver,
             };
             let mut sweeps = Vec::new();
-            let points: Vec<(f64, f64)> = sp
-                .k_ss
-                .iter()
-                .flat_map(|&a| sp.k_stru.iter().map(move |&b| (a, b)))
-                .collect();
+            let points = sp.points();
             let total = (points.len() * set.object_means.len()) as u64;
             // checkpoints: one file per finished (stiffness point, object), keyed by this
             // stage's fingerprint, so an interrupted sweep resumes and stale parts never count
@@ -363,7 +453,7 @@ fn compute(
                     "resumed {resumed} of {total} grasps from checkpoints"
                 ));
             }
-            let n = joints.len();
+            let n = s_full.ncols();
             let outputs = vec![
                 (
                     rel("subsets"),
@@ -387,16 +477,9 @@ fn compute(
             })
         }
         StageKind::Pca | StageKind::Grasps => {
-            let postures = readable(
-                staged,
-                out_path(pipeline, &cx.dir, StageKind::Ingest, "postures"),
-            );
-            let samples = matches!(ds.posture, PostureRule::EverySample {}).then(|| {
-                readable(
-                    staged,
-                    out_path(pipeline, &cx.dir, StageKind::Ingest, "samples"),
-                )
-            });
+            let postures = readable(staged, in_path(pipeline, &cx.dir, stage, "postures"));
+            let samples = matches!(ds.posture, PostureRule::EverySample {})
+                .then(|| readable(staged, in_path(pipeline, &cx.dir, stage, "samples")));
             let set = stages::ingest::read_postures(&postures, samples.as_deref(), &joints)?;
             if stage.kind == StageKind::Pca {
                 let p = synergy::pca(&set.pca_postures, joints.len()).map_err(|e| {
@@ -422,7 +505,7 @@ fn compute(
                         rel("synergies"),
                         Output {
                             path: path("synergies"),
-                            frame: stages::pca::synergies_table(&p, &joints),
+                            frame: stages::pca::synergies_table(&p.mean, &p.synergies, &joints),
                         },
                     ),
                     (
@@ -547,14 +630,10 @@ pub fn run(
             .force
             .as_ref()
             .is_some_and(|f| f.is_empty() || f.contains(&stage.kind));
-        let planned = plan(stage, &cx.ds, &lock)?;
+        let planned = plan(stage, &cx, &lock)?;
         let reason = match (
             &planned,
-            stage
-                .kind
-                .upstream()
-                .iter()
-                .find(|u| stale_upstream.contains(u)),
+            stage.upstream.iter().find(|u| stale_upstream.contains(u)),
         ) {
             (_, Some(up)) if options.dry_run => {
                 Some(format!("upstream stage {} would run", up.name()))
@@ -668,7 +747,7 @@ pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
     )
     .unwrap();
     for stage in &pipeline.stages {
-        let ups: Vec<&str> = stage.kind.upstream().iter().map(|u| u.name()).collect();
+        let ups: Vec<&str> = stage.upstream.iter().map(|u| u.name()).collect();
         writeln!(
             s,
             "{}{}",
@@ -680,7 +759,7 @@ pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
             }
         )
         .unwrap();
-        for (label, _) in input_files(stage.kind, &cx.ds) {
+        for (label, _) in input_files(stage.kind, &cx) {
             writeln!(s, "    in:    {label}").unwrap();
         }
         for (k, v) in &stage.params {

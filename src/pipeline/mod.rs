@@ -26,6 +26,16 @@
 //! costs = ["psi_f", "psi_tau", "psi_eta"]
 //! subsets = ["all"]                            # or "nested-forward", "nested-backward", "singles"
 //! solver = "dense"                             # or "clarabel" (the reference; slower)
+//! stiffness = "grid"                           # every (k_ss, k_stru) pair; "cross": one varied at a time around nominal
+//! ```
+//!
+//! A published synergy matrix replaces ingest and PCA with
+//!
+//! ```toml
+//! [[stage]]
+//! name = "import"          # synergies.csv + mean_posture.csv → synergies.parquet, postures.parquet
+//! # dir = "…"              # or `handsyn run … --synergies DIR`
+//! # tolerance = 1e-9       # max |SᵀS − I|
 //! ```
 
 mod engine;
@@ -50,6 +60,9 @@ pub use engine::{dag, inspect, run, status, RunOptions, RunReport, StageAction, 
 pub enum StageKind {
     /// Recordings → `postures.parquet` (+ `samples.parquet` under the every-sample rule).
     Ingest,
+    /// A published synergy matrix and posture (CSV) → `synergies.parquet` and
+    /// `postures.parquet` (every object at that posture), in place of ingest and PCA.
+    Import,
     /// Postures → `synergies.parquet`, `variance.parquet`.
     Pca,
     /// Per-object mean postures and layouts → `grasps.parquet`.
@@ -62,17 +75,18 @@ impl StageKind {
     pub fn name(self) -> &'static str {
         match self {
             StageKind::Ingest => "ingest",
+            StageKind::Import => "import",
             StageKind::Pca => "pca",
             StageKind::Grasps => "grasps",
             StageKind::Sweep => "sweep",
         }
     }
-    /// Stages whose outputs this one reads.
-    pub fn upstream(self) -> &'static [StageKind] {
+    /// The outputs (by key) this stage reads, from whichever earlier stage writes them.
+    pub fn needs(self) -> &'static [&'static str] {
         match self {
-            StageKind::Ingest => &[],
-            StageKind::Pca | StageKind::Grasps => &[StageKind::Ingest],
-            StageKind::Sweep => &[StageKind::Ingest, StageKind::Pca],
+            StageKind::Ingest | StageKind::Import => &[],
+            StageKind::Pca | StageKind::Grasps => &["postures"],
+            StageKind::Sweep => &["postures", "synergies"],
         }
     }
     /// Output keys and their default file names.
@@ -81,6 +95,10 @@ impl StageKind {
             StageKind::Ingest => &[
                 ("postures", "postures.parquet"),
                 ("samples", "samples.parquet"),
+            ],
+            StageKind::Import => &[
+                ("postures", "postures.parquet"),
+                ("synergies", "synergies.parquet"),
             ],
             StageKind::Pca => &[
                 ("synergies", "synergies.parquet"),
@@ -107,6 +125,9 @@ struct StageEntry {
     costs: Option<Vec<String>>,
     subsets: Option<Vec<SubsetFamily>>,
     solver: Option<Solver>,
+    dir: Option<PathBuf>,
+    tolerance: Option<f64>,
+    stiffness: Option<StiffnessGrid>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -125,6 +146,29 @@ impl OneOrMany {
     }
 }
 
+/// Which stiffness points the sweep visits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StiffnessGrid {
+    /// Every (k_ss, k_stru) pair of the two lists.
+    #[default]
+    Grid,
+    /// One stiffness varied at a time around the nominal point (k_ss = 100 N·mm/rad,
+    /// k_stru = 1 N/mm), as in the paper's figures: each k_ss at nominal k_stru, each k_stru at
+    /// nominal k_ss (the nominal point once).
+    Cross,
+}
+
+/// Parameters of the `import` stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportParams {
+    /// Folder with `synergies.csv` and `mean_posture.csv` (resolved against the pipeline file;
+    /// `--synergies DIR` overrides it).
+    pub dir: Option<PathBuf>,
+    /// Orthonormality tolerance, max |SᵀS − I|.
+    pub tolerance: f64,
+}
+
 /// Parameters of the `sweep` stage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepParams {
@@ -137,6 +181,30 @@ pub struct SweepParams {
     pub costs: Vec<Cost>,
     pub subsets: Vec<SubsetFamily>,
     pub solver: Solver,
+    pub grid: StiffnessGrid,
+}
+
+impl SweepParams {
+    /// The stiffness points (k_ss N·mm/rad, k_stru N/mm), in run order.
+    pub fn points(&self) -> Vec<(f64, f64)> {
+        match self.grid {
+            StiffnessGrid::Grid => self
+                .k_ss
+                .iter()
+                .flat_map(|&a| self.k_stru.iter().map(move |&b| (a, b)))
+                .collect(),
+            StiffnessGrid::Cross => {
+                let mut v: Vec<(f64, f64)> =
+                    self.k_ss.iter().map(|&a| (a, NOMINAL_K_STRU)).collect();
+                for &b in &self.k_stru {
+                    if !v.contains(&(NOMINAL_K_SS, b)) {
+                        v.push((NOMINAL_K_SS, b));
+                    }
+                }
+                v
+            }
+        }
+    }
 }
 
 /// Nominal f_min, N (Gabiccini & Bicchi, Table III).
@@ -170,6 +238,10 @@ pub struct Stage {
     pub stiffness: (f64, f64),
     /// For `sweep`.
     pub sweep: Option<SweepParams>,
+    /// For `import`.
+    pub import: Option<ImportParams>,
+    /// The earlier stages whose outputs this one reads.
+    pub upstream: Vec<StageKind>,
 }
 
 /// A loaded, checked pipeline file; paths resolved against the file's folder.
@@ -210,15 +282,31 @@ impl Pipeline {
                     format!("stage `{}` is listed twice", e.name.name()),
                 ));
             }
-            for up in e.name.upstream() {
-                if !stages.iter().any(|s| s.kind == *up) {
+            let mut upstream = Vec::new();
+            for key in e.name.needs() {
+                let Some(up) = stages.iter().find(|s| s.outputs.contains_key(*key)) else {
+                    return Err(Error::config(
+                        path,
+                        field("name"),
+                        format!("stage `{}` needs a stage that writes `{key}` before it (ingest or import for postures, pca or import for synergies)", e.name.name()),
+                    ));
+                };
+                if !upstream.contains(&up.kind) {
+                    upstream.push(up.kind);
+                }
+            }
+            for (key, _) in e.name.default_outputs() {
+                if let Some(other) = stages
+                    .iter()
+                    .find(|s| s.kind.default_outputs().iter().any(|(k, _)| k == key))
+                {
                     return Err(Error::config(
                         path,
                         field("name"),
                         format!(
-                            "stage `{}` needs stage `{}` before it",
-                            e.name.name(),
-                            up.name()
+                            "stages `{}` and `{}` both write `{key}`: keep one",
+                            other.kind.name(),
+                            e.name.name()
                         ),
                     ));
                 }
@@ -257,6 +345,20 @@ impl Pipeline {
             takes("costs", e.costs.is_some(), is_sweep)?;
             takes("subsets", e.subsets.is_some(), is_sweep)?;
             takes("solver", e.solver.is_some(), is_sweep)?;
+            takes("stiffness", e.stiffness.is_some(), is_sweep)?;
+            let is_import = e.name == StageKind::Import;
+            takes("dir", e.dir.is_some(), is_import)?;
+            takes("tolerance", e.tolerance.is_some(), is_import)?;
+            let mut import = None;
+            if is_import {
+                let tolerance = e.tolerance.unwrap_or(crate::synergy::ORTHONORMALITY_TOL);
+                positive("tolerance", &[tolerance])?;
+                params.insert("tolerance".into(), format!("{tolerance:?}"));
+                import = Some(ImportParams {
+                    dir: e.dir.as_ref().map(|d| join_normalized(dir, d)),
+                    tolerance,
+                });
+            }
             if is_grasps {
                 let one = |k: &str, v: &Option<OneOrMany>, d: f64| -> Result<f64> {
                     match v {
@@ -335,6 +437,8 @@ impl Pipeline {
                 params.insert("subsets".into(), format!("{subsets:?}"));
                 let solver = e.solver.unwrap_or_default();
                 params.insert("solver".into(), solver.as_str().into());
+                let grid = e.stiffness.unwrap_or_default();
+                params.insert("stiffness".into(), format!("{grid:?}"));
                 sweep = Some(SweepParams {
                     k_ss,
                     k_stru,
@@ -342,6 +446,7 @@ impl Pipeline {
                     costs,
                     subsets,
                     solver,
+                    grid,
                 });
             }
             let mut outputs = BTreeMap::new();
@@ -386,6 +491,8 @@ impl Pipeline {
                 outputs,
                 stiffness,
                 sweep,
+                import,
+                upstream,
             });
         }
         if stages.is_empty() {

@@ -5,67 +5,105 @@ use polars::prelude::*;
 use super::joint_column;
 use crate::dataset::Ingested;
 
+/// One row of `postures.parquet`.
+pub struct PostureRow {
+    /// "trial" or "object".
+    pub level: &'static str,
+    pub subject: Option<String>,
+    pub object: String,
+    pub trial: Option<String>,
+    pub n_trials: u32,
+    pub n_samples: u64,
+    pub t_start: Option<f64>,
+    pub t_end: Option<f64>,
+    /// rad, hand joint order.
+    pub posture: Vec<f64>,
+}
+
 /// `postures.parquet`: rows with `level = "trial"` (one per trial, the posture its rule gives),
 /// then rows with `level = "object"` (per-object mean over its trials). Columns documented in
 /// `reports/README.md`.
 pub fn postures_table(ing: &Ingested) -> DataFrame {
-    let means = ing.object_means();
-    let rows = ing.trials.len() + means.len();
-    let mut level = Vec::with_capacity(rows);
-    let mut subject: Vec<Option<String>> = Vec::with_capacity(rows);
-    let mut object = Vec::with_capacity(rows);
-    let mut trial: Vec<Option<String>> = Vec::with_capacity(rows);
-    let mut n_trials: Vec<u32> = Vec::with_capacity(rows);
-    let mut n_samples: Vec<u64> = Vec::with_capacity(rows);
-    let mut t_start: Vec<Option<f64>> = Vec::with_capacity(rows);
-    let mut t_end: Vec<Option<f64>> = Vec::with_capacity(rows);
-    let n = ing.joint_names.len();
-    let mut angles: Vec<Vec<f64>> = vec![Vec::with_capacity(rows); n];
-    for t in &ing.trials {
-        level.push("trial");
-        subject.push(t.subject.clone());
-        object.push(t.object.clone());
-        trial.push(Some(t.trial.clone()));
-        n_trials.push(1);
-        n_samples.push(t.n_samples);
-        t_start.push(t.t_start);
-        t_end.push(t.t_end);
-        angles
-            .iter_mut()
-            .zip(&t.posture)
-            .for_each(|(a, q)| a.push(*q));
+    let mut rows: Vec<PostureRow> = ing
+        .trials
+        .iter()
+        .map(|t| PostureRow {
+            level: "trial",
+            subject: t.subject.clone(),
+            object: t.object.clone(),
+            trial: Some(t.trial.clone()),
+            n_trials: 1,
+            n_samples: t.n_samples,
+            t_start: t.t_start,
+            t_end: t.t_end,
+            posture: t.posture.clone(),
+        })
+        .collect();
+    for (o, k, mean) in ing.object_means() {
+        let n_samples = ing
+            .trials
+            .iter()
+            .filter(|t| t.object == o)
+            .map(|t| t.n_samples)
+            .sum();
+        rows.push(PostureRow {
+            level: "object",
+            subject: None,
+            object: o,
+            trial: None,
+            n_trials: k as u32,
+            n_samples,
+            t_start: None,
+            t_end: None,
+            posture: mean,
+        });
     }
-    for (o, k, mean) in &means {
-        level.push("object");
-        subject.push(None);
-        object.push(o.clone());
-        trial.push(None);
-        n_trials.push(*k as u32);
-        n_samples.push(
-            ing.trials
-                .iter()
-                .filter(|t| &t.object == o)
-                .map(|t| t.n_samples)
-                .sum(),
-        );
-        t_start.push(None);
-        t_end.push(None);
-        angles.iter_mut().zip(mean).for_each(|(a, q)| a.push(*q));
-    }
+    posture_frame(&rows, &ing.joint_names)
+}
+
+/// The `postures.parquet` table of these rows.
+pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> DataFrame {
     let mut cols = vec![
-        Column::new("level".into(), level),
-        Column::new("subject".into(), subject),
-        Column::new("object".into(), object),
-        Column::new("trial".into(), trial),
-        Column::new("n_trials".into(), n_trials),
-        Column::new("n_samples".into(), n_samples),
-        Column::new("t_start_s".into(), t_start),
-        Column::new("t_end_s".into(), t_end),
+        Column::new(
+            "level".into(),
+            rows.iter().map(|r| r.level).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "subject".into(),
+            rows.iter().map(|r| r.subject.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "object".into(),
+            rows.iter().map(|r| r.object.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "trial".into(),
+            rows.iter().map(|r| r.trial.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "n_trials".into(),
+            rows.iter().map(|r| r.n_trials).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "n_samples".into(),
+            rows.iter().map(|r| r.n_samples).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "t_start_s".into(),
+            rows.iter().map(|r| r.t_start).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "t_end_s".into(),
+            rows.iter().map(|r| r.t_end).collect::<Vec<_>>(),
+        ),
     ];
-    for (name, a) in ing.joint_names.iter().zip(angles) {
-        cols.push(Column::new(joint_column(name).into(), a));
+    for (j, name) in joint_names.iter().enumerate() {
+        cols.push(Column::new(
+            joint_column(name).into(),
+            rows.iter().map(|r| r.posture[j]).collect::<Vec<f64>>(),
+        ));
     }
-    DataFrame::new(rows, cols).expect("columns have equal length")
+    DataFrame::new(rows.len(), cols).expect("columns have equal length")
 }
 
 /// `samples.parquet` (every-sample rule only): one row per sample, `<joint>_rad` columns.

@@ -9,15 +9,16 @@ pub fn synergy_name(k: usize) -> String {
     format!("S{}", k + 1)
 }
 
-/// `synergies.parquet`: one row per joint (hand order): `joint`, `mean_rad`, then S1…Sn
-/// (the full synergy matrix S̃, dimensionless unit-vector components).
-pub fn synergies_table(pca: &Pca, joint_names: &[String]) -> DataFrame {
+/// `synergies.parquet`: one row per joint (hand order): `joint`, `mean_rad` (the mean
+/// posture), then S1…Sk (the columns of the synergy matrix S̃, dimensionless unit-vector
+/// components; `synergies[k]` is column k).
+pub fn synergies_table(mean: &[f64], synergies: &[Vec<f64>], joint_names: &[String]) -> DataFrame {
     let n = joint_names.len();
     let mut cols = vec![
         Column::new("joint".into(), joint_names.to_vec()),
-        Column::new("mean_rad".into(), pca.mean.clone()),
+        Column::new("mean_rad".into(), mean.to_vec()),
     ];
-    for (k, s) in pca.synergies.iter().enumerate() {
+    for (k, s) in synergies.iter().enumerate() {
         cols.push(Column::new(synergy_name(k).into(), s.clone()));
     }
     DataFrame::new(n, cols).expect("columns have equal length")

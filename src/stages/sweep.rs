@@ -16,8 +16,8 @@ pub struct GraspSweep {
     pub results: Vec<SubsetResult>,
 }
 
-/// The full synergy matrix S̃ read back from `synergies.parquet` (n × n, columns S1…Sn, rows
-/// in the hand's joint order).
+/// The synergy matrix S̃ read back from `synergies.parquet` (n × k, columns S1…Sk: all n from
+/// a PCA, possibly fewer from an import; rows in the hand's joint order).
 pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<Mat<f64>> {
     let df = crate::report::read_parquet(path)?;
     let bad = |m: String| crate::Error::Parquet {
@@ -37,8 +37,14 @@ pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::
         )));
     }
     let n = joint_names.len();
-    let mut s = Mat::<f64>::zeros(n, n);
-    for k in 0..n {
+    let k_cols = (1..=n)
+        .take_while(|k| df.column(&format!("S{k}")).is_ok())
+        .count();
+    if k_cols == 0 {
+        return Err(bad("no synergy columns S1…".into()));
+    }
+    let mut s = Mat::<f64>::zeros(n, k_cols);
+    for k in 0..k_cols {
         let col = df
             .column(&format!("S{}", k + 1))
             .and_then(|c| c.f64())
