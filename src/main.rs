@@ -1,6 +1,6 @@
 //! The `handsyn` command line. Reports the library's typed errors; exits non-zero on any.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -88,8 +88,26 @@ fn print_report(r: &pipeline::RunReport, dry: bool) {
                 for n in &s.notes {
                     println!("  {n}");
                 }
+                // files beside the reports one by one; a folder of many (the plots) as a count
+                let mut folders: Vec<(PathBuf, usize)> = Vec::new();
                 for p in &s.written {
-                    println!("  wrote {}", p.display());
+                    let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+                    if s.written
+                        .iter()
+                        .filter(|q| q.parent() == Some(&dir))
+                        .count()
+                        > 8
+                    {
+                        match folders.iter_mut().find(|f| f.0 == dir) {
+                            Some(f) => f.1 += 1,
+                            None => folders.push((dir, 1)),
+                        }
+                    } else {
+                        println!("  wrote {}", p.display());
+                    }
+                }
+                for (dir, n) in folders {
+                    println!("  wrote {n} files in {}", dir.display());
                 }
             }
             StageAction::Stale(why) => {

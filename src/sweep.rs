@@ -80,6 +80,9 @@ pub struct SubsetResult {
     pub fc_status: Status,
     /// Ψ_f, Ψ_τ, Ψ_η in [`Cost::ALL`] order (None where the cost was not asked for).
     pub costs: [Option<CostOutcome>; 3],
+    /// Interior-point iterations spent on this subset's own solves (0 for results taken
+    /// from the full set or from e_s = 0): the deterministic measure of its cost.
+    pub iterations: u32,
 }
 
 /// Sweep settings.
@@ -140,13 +143,16 @@ fn solve_subset(
             margin: Some(0.0),
             fc_status: Status::Optimal,
             costs: Cost::ALL.map(|c| if wanted(c) { infeasible } else { None }),
+            iterations: 0,
         };
     }
+    let mut iterations = 0;
     let same_range = settings.shortcuts && e_s == m.e;
     let (force_closure_v, margin, fc_status) = match (same_range, full) {
         (true, Some(f)) => (f.force_closure, f.margin, f.fc_status),
         _ => {
             let fc = force_closure(cones, &e_s_basis, m.rank_g, settings.solver);
+            iterations += fc.iterations;
             (fc.force_closure, fc.margin, fc.status)
         }
     };
@@ -168,6 +174,7 @@ fn solve_subset(
                     settings.f_min,
                     settings.solver,
                 );
+                iterations += o.iterations;
                 Some(CostOutcome {
                     value: o.objective,
                     status: o.status,
@@ -182,6 +189,7 @@ fn solve_subset(
         margin,
         fc_status,
         costs,
+        iterations,
     }
 }
 

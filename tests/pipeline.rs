@@ -109,7 +109,7 @@ fn second_run_does_nothing_and_says_so() {
     let before = p.snapshot();
     let second = p.run(&[]);
     assert!(
-        second.contains("santello-synthetic: nothing to do, all 4 stages up to date"),
+        second.contains("santello-synthetic: nothing to do, all 5 stages up to date"),
         "{second}"
     );
     assert_eq!(p.snapshot(), before);
@@ -254,11 +254,8 @@ fn force_reruns_a_stage_and_only_what_its_new_outputs_change() {
         before,
         "a forced rerun on the same inputs writes the same bytes"
     );
-    let (ok, _, err) = p.handsyn(&["run", "--force", "report"]);
-    assert!(
-        !ok && err.contains("--force report: no such stage"),
-        "{err}"
-    );
+    let (ok, _, err) = p.handsyn(&["run", "--force", "plots"]);
+    assert!(!ok && err.contains("--force plots: no such stage"), "{err}");
 }
 
 #[test]

@@ -176,7 +176,15 @@ fn second_run_writes_identical_bytes() {
         .into_iter()
         .filter(|p| !p.ends_with(".handsyn.run"))
         .collect();
-    assert_eq!(fa.len(), 7, "{fa:?}");
+    // 7 tables and the lock, the page, and its plots (SVG + PNG each)
+    let plots = fa
+        .iter()
+        .filter(|p| p.parent().is_some_and(|d| d.ends_with("plots")))
+        .count();
+    assert!(
+        plots > 100 && plots % 2 == 0 && fa.len() == 8 + plots,
+        "{fa:?}"
+    );
     for f in fa {
         let rel = f.strip_prefix(a.path()).unwrap();
         assert_eq!(

@@ -112,6 +112,8 @@ fn input_files(stage: StageKind, cx: &Context) -> Vec<(String, PathBuf)> {
             v
         }
         StageKind::Pca => vec![],
+        // the hand draws the stick figures; the dataset file names and describes the page
+        StageKind::Report => vec![f.config.clone(), f.hand.clone()],
         StageKind::Sweep => {
             let mut v = vec![f.hand.clone()];
             v.extend(f.layouts.clone());
@@ -267,6 +269,70 @@ fn compute(
     let path = |key: &str| out_path(pipeline, &cx.dir, stage.kind, key);
     let rel = |key: &str| stage.outputs[key].display().to_string();
     match stage.kind {
+        StageKind::Report => {
+            let read = |key: &str| {
+                crate::report::read_parquet(&readable(
+                    staged,
+                    in_path(pipeline, &cx.dir, stage, key),
+                ))
+            };
+            let variance = match stage.upstream.iter().any(|u| {
+                pipeline
+                    .stage(*u)
+                    .is_some_and(|s| s.outputs.contains_key("variance"))
+            }) {
+                true => Some(read("variance")?),
+                false => None,
+            };
+            let (postures, synergies, grasps, subsets, summary) = (
+                read("postures")?,
+                read("synergies")?,
+                read("grasps")?,
+                read("subsets")?,
+                read("summary")?,
+            );
+            let files = stages::report::report_files(&stages::report::ReportInputs {
+                dataset: &ds.name,
+                description: &ds.description,
+                hand: &ds.hand,
+                postures: &postures,
+                synergies: &synergies,
+                variance: variance.as_ref(),
+                grasps: &grasps,
+                subsets: &subsets,
+                summary: &summary,
+            })?;
+            let index_rel = stage.outputs["index"].clone();
+            let base = index_rel
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default();
+            let notes = vec![format!(
+                "{} plots (SVG + PNG) and {}",
+                (files.len() - 1) / 2,
+                index_rel.display()
+            )];
+            let outputs = files
+                .into_iter()
+                .map(|(rel, bytes)| {
+                    // the page goes where the pipeline says; plots beside it, as it links them
+                    let rel_path = if rel == "index.html" {
+                        index_rel.clone()
+                    } else {
+                        base.join(&rel)
+                    };
+                    (
+                        rel_path.display().to_string(),
+                        Output::file(cx.dir.join(&rel_path), bytes),
+                    )
+                })
+                .collect();
+            Ok(Computed {
+                outputs,
+                notes,
+                warnings: vec![],
+            })
+        }
         StageKind::Import => {
             let [(_, s_path), (_, q_path)] = import_files(cx);
             let tol = stage
@@ -307,17 +373,17 @@ fn compute(
                 outputs: vec![
                     (
                         rel("synergies"),
-                        Output {
-                            path: path("synergies"),
-                            frame: stages::pca::synergies_table(&q, &columns, &joints),
-                        },
+                        Output::table(
+                            path("synergies"),
+                            stages::pca::synergies_table(&q, &columns, &joints),
+                        ),
                     ),
                     (
                         rel("postures"),
-                        Output {
-                            path: path("postures"),
-                            frame: stages::ingest::posture_frame(&rows, &joints),
-                        },
+                        Output::table(
+                            path("postures"),
+                            stages::ingest::posture_frame(&rows, &joints),
+                        ),
                     ),
                 ],
                 notes,
@@ -334,18 +400,12 @@ fn compute(
             let ing = dataset::ingest(ds, &mut |done| progress(done, total))?;
             let mut outputs = vec![(
                 rel("postures"),
-                Output {
-                    path: path("postures"),
-                    frame: stages::ingest::postures_table(&ing),
-                },
+                Output::table(path("postures"), stages::ingest::postures_table(&ing)),
             )];
             if let Some(s) = &ing.samples {
                 outputs.push((
                     rel("samples"),
-                    Output {
-                        path: path("samples"),
-                        frame: stages::ingest::samples_table(s, &joints),
-                    },
+                    Output::table(path("samples"), stages::ingest::samples_table(s, &joints)),
                 ));
             }
             let notes = vec![format!(
@@ -457,17 +517,11 @@ fn compute(
             let outputs = vec![
                 (
                     rel("subsets"),
-                    Output {
-                        path: path("subsets"),
-                        frame: stages::sweep::subsets_table(&sweeps, n),
-                    },
+                    Output::table(path("subsets"), stages::sweep::subsets_table(&sweeps, n)),
                 ),
                 (
                     rel("summary"),
-                    Output {
-                        path: path("summary"),
-                        frame: stages::sweep::summary_table(&sweeps, n),
-                    },
+                    Output::table(path("summary"), stages::sweep::summary_table(&sweeps, n)),
                 ),
             ];
             Ok(Computed {
@@ -503,17 +557,14 @@ fn compute(
                 let outputs = vec![
                     (
                         rel("synergies"),
-                        Output {
-                            path: path("synergies"),
-                            frame: stages::pca::synergies_table(&p.mean, &p.synergies, &joints),
-                        },
+                        Output::table(
+                            path("synergies"),
+                            stages::pca::synergies_table(&p.mean, &p.synergies, &joints),
+                        ),
                     ),
                     (
                         rel("variance"),
-                        Output {
-                            path: path("variance"),
-                            frame: stages::pca::variance_table(&p),
-                        },
+                        Output::table(path("variance"), stages::pca::variance_table(&p)),
                     ),
                 ];
                 Ok(Computed {
@@ -536,10 +587,7 @@ fn compute(
                 )];
                 let outputs = vec![(
                     rel("grasps"),
-                    Output {
-                        path: path("grasps"),
-                        frame: stages::grasps::grasps_table(&g, &joints),
-                    },
+                    Output::table(path("grasps"), stages::grasps::grasps_table(&g, &joints)),
                 )];
                 Ok(Computed {
                     outputs,

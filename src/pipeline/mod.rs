@@ -69,6 +69,8 @@ pub enum StageKind {
     Grasps,
     /// Synergy subsets × stiffness grid → `subsets.parquet`, `summary.parquet`.
     Sweep,
+    /// Every report → plots (`plots/*.svg`, `*.png`) and one offline page, `index.html`.
+    Report,
 }
 
 impl StageKind {
@@ -79,6 +81,7 @@ impl StageKind {
             StageKind::Pca => "pca",
             StageKind::Grasps => "grasps",
             StageKind::Sweep => "sweep",
+            StageKind::Report => "report",
         }
     }
     /// The outputs (by key) this stage reads, from whichever earlier stage writes them.
@@ -87,6 +90,14 @@ impl StageKind {
             StageKind::Ingest | StageKind::Import => &[],
             StageKind::Pca | StageKind::Grasps => &["postures"],
             StageKind::Sweep => &["postures", "synergies"],
+            StageKind::Report => &["postures", "synergies", "grasps", "subsets", "summary"],
+        }
+    }
+    /// Outputs this stage reads when an earlier stage writes them (and does without otherwise).
+    pub fn wants(self) -> &'static [&'static str] {
+        match self {
+            StageKind::Report => &["variance"],
+            _ => &[],
         }
     }
     /// Output keys and their default file names.
@@ -109,6 +120,7 @@ impl StageKind {
                 ("subsets", "subsets.parquet"),
                 ("summary", "summary.parquet"),
             ],
+            StageKind::Report => &[("index", "index.html")],
         }
     }
 }
@@ -293,6 +305,13 @@ impl Pipeline {
                 };
                 if !upstream.contains(&up.kind) {
                     upstream.push(up.kind);
+                }
+            }
+            for key in e.name.wants() {
+                if let Some(up) = stages.iter().find(|s| s.outputs.contains_key(*key)) {
+                    if !upstream.contains(&up.kind) {
+                        upstream.push(up.kind);
+                    }
                 }
             }
             for (key, _) in e.name.default_outputs() {

@@ -6,11 +6,35 @@ use polars::prelude::*;
 
 use crate::error::{Error, Result};
 
-/// A table bound for a file.
+/// What a report file holds.
+#[derive(Debug, Clone)]
+pub enum Content {
+    /// A table, written as Parquet (zstd).
+    Table(DataFrame),
+    /// Bytes as they are (a plot, a page).
+    File(Vec<u8>),
+}
+
+/// A report bound for a file.
 #[derive(Debug, Clone)]
 pub struct Output {
     pub path: PathBuf,
-    pub frame: DataFrame,
+    pub content: Content,
+}
+
+impl Output {
+    pub fn table(path: PathBuf, frame: DataFrame) -> Output {
+        Output {
+            path,
+            content: Content::Table(frame),
+        }
+    }
+    pub fn file(path: PathBuf, bytes: Vec<u8>) -> Output {
+        Output {
+            path,
+            content: Content::File(bytes),
+        }
+    }
 }
 
 fn temp_path(path: &Path) -> PathBuf {
@@ -29,13 +53,20 @@ pub fn write_temp(out: &mut Output) -> Result<PathBuf> {
     let tmp = temp_path(&out.path);
     let result = (|| {
         let mut file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
-        ParquetWriter::new(&mut file)
-            .with_compression(ParquetCompression::Zstd(None))
-            .finish(&mut out.frame)
-            .map_err(|e| Error::Parquet {
-                path: out.path.clone(),
-                message: e.to_string(),
-            })?;
+        match &mut out.content {
+            Content::Table(frame) => {
+                ParquetWriter::new(&mut file)
+                    .with_compression(ParquetCompression::Zstd(None))
+                    .finish(frame)
+                    .map_err(|e| Error::Parquet {
+                        path: out.path.clone(),
+                        message: e.to_string(),
+                    })?;
+            }
+            Content::File(bytes) => file
+                .write_all(bytes)
+                .map_err(|e| Error::io(&tmp, "cannot write", e))?,
+        }
         file.flush()
             .map_err(|e| Error::io(&tmp, "cannot write", e))?;
         file.sync_all()

@@ -5,6 +5,7 @@
 pub mod grasps;
 pub mod ingest;
 pub mod pca;
+pub mod report;
 pub mod sweep;
 
 /// Column name of a joint angle in reports: `<joint>_rad`.

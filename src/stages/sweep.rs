@@ -86,6 +86,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
         Vec::with_capacity(rows),
         Vec::with_capacity(rows),
     );
+    let mut iterations: Vec<u32> = Vec::with_capacity(rows);
     for s in sweeps {
         for r in &s.results {
             object.push(s.object.clone());
@@ -110,6 +111,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
             fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
             bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
             single.push(k == 1);
+            iterations.push(r.iterations);
         }
     }
     let [v0, v1, v2] = val;
@@ -134,6 +136,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
         Column::new("nested_forward".into(), fwd),
         Column::new("nested_backward".into(), bwd),
         Column::new("single".into(), single),
+        Column::new("iterations".into(), iterations),
     ];
     DataFrame::new(rows, cols).expect("columns have equal length")
 }

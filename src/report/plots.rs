@@ -1,0 +1,478 @@
+//! Plots as data → SVG text and PNG bytes (plotters; text in DejaVu Sans, embedded, so a PNG is
+//! the same bytes on every machine). Each kind of plot draws once onto any plotters backend.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// The font every plot uses (DejaVu Sans, `assets/fonts/`, its licence beside it).
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+// registered under the generic name, so the SVGs ask browsers for their own sans-serif
+const FAMILY: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the embedded font parses"));
+    });
+}
+
+/// A colour per series (colour-blind-safe Okabe–Ito order).
+fn colour(k: usize) -> RGBColor {
+    const C: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(0, 0, 0),
+        RGBColor(240, 228, 66),
+    ];
+    C[k % C.len()]
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Something that draws itself onto a drawing area.
+pub trait Plot {
+    /// Width and height, px.
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
+}
+
+/// Renders `plot` as (SVG text, PNG bytes).
+pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), String> {
+    register_font();
+    let (w, h) = plot.size();
+    let mut svg = String::new();
+    {
+        let area = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        plot.draw(&area)
+            .map_err(|e| format!("drawing the SVG: {e}"))?;
+        area.present()
+            .map_err(|e| format!("drawing the SVG: {e}"))?;
+    }
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        plot.draw(&area)
+            .map_err(|e| format!("drawing the PNG: {e}"))?;
+        area.present()
+            .map_err(|e| format!("drawing the PNG: {e}"))?;
+    }
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Default);
+        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
+    }
+    Ok((svg, png_bytes))
+}
+
+/// Tick label: integers without a decimal point, others to 3 significant digits.
+fn tick(v: &f64) -> String {
+    if (v - v.round()).abs() < 1e-9 * v.abs().max(1.0) {
+        format!("{}", v.round() as i64)
+    } else {
+        let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+        let t = format!("{v:.digits$}");
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    }
+}
+
+fn font(size: f64) -> TextStyle<'static> {
+    (FAMILY, size).into_font().color(&BLACK)
+}
+
+/// One named series of (x, y) points; `None` leaves a gap (e.g. an infeasible subset).
+#[derive(Debug, Clone)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, Option<f64>)>,
+}
+
+/// y against x, one line (with markers) per series.
+#[derive(Debug, Clone)]
+pub struct LineChart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+impl Plot for LineChart {
+    fn size(&self) -> (u32, u32) {
+        (720, 440)
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        area.fill(&WHITE)?;
+        let pts = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().filter_map(|&(x, y)| y.map(|y| (x, y))));
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for (x, y) in pts {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        // x spans every point, defined or not (a gap at the start shows as such)
+        for &(x, _) in self.series.iter().flat_map(|s| s.points.iter()) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+        }
+        if !x0.is_finite() {
+            (x0, x1) = (0.0, 1.0);
+        }
+        if !y0.is_finite() {
+            (y0, y1) = (0.0, 1.0);
+        }
+        // the axis includes 0 (costs and shares are ≥ 0), so a flat curve shows at its level
+        let y0 = y0.min(0.0);
+        let pad = ((y1 - y0) * 0.08)
+            .max(1e-9)
+            .max(if y1 == y0 { 1.0 } else { 0.0 });
+        let y1 = y1 + pad;
+        let y0 = if y0 < 0.0 { y0 - pad } else { y0 };
+        let x_pad = ((x1 - x0) * 0.03).max(0.5);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&self.title, font(20.0))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0 - x_pad..x1 + x_pad, y0..y1)?;
+        chart
+            .configure_mesh()
+            .light_line_style(WHITE)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style(font(13.0))
+            .axis_desc_style(font(15.0))
+            .draw()?;
+        for (k, s) in self.series.iter().enumerate() {
+            let c = colour(k);
+            // contiguous runs of defined points
+            let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for &(x, y) in &s.points {
+                match y {
+                    Some(y) => runs.last_mut().expect("one run").push((x, y)),
+                    None if !runs.last().expect("one run").is_empty() => runs.push(Vec::new()),
+                    None => {}
+                }
+            }
+            let mut first = true;
+            for run in runs.into_iter().filter(|r| !r.is_empty()) {
+                let line = chart.draw_series(LineSeries::new(run.clone(), c.stroke_width(2)))?;
+                if first {
+                    line.label(s.name.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                    });
+                    first = false;
+                }
+                chart.draw_series(run.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+            }
+        }
+        if self.series.len() > 1 {
+            chart
+                .configure_series_labels()
+                .label_font(font(12.0))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
+        }
+        Ok(())
+    }
+}
+
+/// Bars per category, with an optional line over them (e.g. the cumulative share).
+#[derive(Debug, Clone)]
+pub struct BarChart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub categories: Vec<String>,
+    pub values: Vec<f64>,
+    /// A second quantity over the same categories, drawn as a line.
+    pub line: Option<(String, Vec<f64>)>,
+    pub bar_name: String,
+}
+
+impl Plot for BarChart {
+    fn size(&self) -> (u32, u32) {
+        (720, 420)
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        area.fill(&WHITE)?;
+        let n = self.categories.len().max(1);
+        let all = self
+            .values
+            .iter()
+            .chain(self.line.iter().flat_map(|l| l.1.iter()));
+        let lo = all.clone().fold(0.0f64, |a, &v| a.min(v));
+        let hi = all.fold(0.0f64, |a, &v| a.max(v));
+        let pad = ((hi - lo) * 0.08).max(1e-9);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&self.title, font(20.0))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(
+                -0.5f64..n as f64 - 0.5,
+                (lo - if lo < 0.0 { pad } else { 0.0 })..hi + pad,
+            )?;
+        let cats = self.categories.clone();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .light_line_style(WHITE)
+            .y_label_formatter(&tick)
+            .x_labels(n)
+            .x_label_formatter(&move |x| {
+                let k = x.round();
+                if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < cats.len() {
+                    cats[k as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style(font(12.0))
+            .axis_desc_style(font(15.0))
+            .draw()?;
+        let c = colour(0);
+        chart
+            .draw_series(self.values.iter().enumerate().map(|(k, &v)| {
+                Rectangle::new(
+                    [(k as f64 - 0.35, 0.0), (k as f64 + 0.35, v)],
+                    c.mix(0.8).filled(),
+                )
+            }))?
+            .label(self.bar_name.clone())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+        if let Some((name, line)) = &self.line {
+            let c2 = colour(1);
+            let pts: Vec<(f64, f64)> = line
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| (k as f64, v))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c2.stroke_width(2)))?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c2.stroke_width(2))
+                });
+            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c2.filled())))?;
+            chart
+                .configure_series_labels()
+                .label_font(font(12.0))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .position(SeriesLabelPosition::MiddleRight)
+                .draw()?;
+        }
+        Ok(())
+    }
+}
+
+/// A grid of yes / no / unknown cells (rows × columns), e.g. force closure per object and
+/// single synergy.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub rows: Vec<String>,
+    pub cols: Vec<String>,
+    pub cells: Vec<Vec<Option<bool>>>,
+    /// Legend words for true and false.
+    pub yes: String,
+    pub no: String,
+}
+
+impl Plot for Grid {
+    fn size(&self) -> (u32, u32) {
+        (760, (120 + 14 * self.rows.len()).max(300) as u32)
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        area.fill(&WHITE)?;
+        let (nr, nc) = (self.rows.len().max(1), self.cols.len().max(1));
+        let mut chart = ChartBuilder::on(area)
+            .caption(&self.title, font(20.0))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(130)
+            .build_cartesian_2d(-0.5f64..nc as f64 - 0.5, -0.5f64..nr as f64 - 0.5)?;
+        let (cols, rows) = (self.cols.clone(), self.rows.clone());
+        let label = |names: Vec<String>| {
+            move |v: &f64| {
+                let k = v.round();
+                if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
+                    names[k as usize].clone()
+                } else {
+                    String::new()
+                }
+            }
+        };
+        // rows top to bottom: row i at y = nr − 1 − i
+        let rows_rev: Vec<String> = rows.iter().rev().cloned().collect();
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(nc)
+            .y_labels(nr)
+            .x_label_formatter(&label(cols))
+            .y_label_formatter(&label(rows_rev))
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style(font(11.0))
+            .axis_desc_style(font(14.0))
+            .draw()?;
+        let (yes, no, unknown) = (colour(2), RGBColor(220, 220, 220), RGBColor(255, 255, 255));
+        for (i, row) in self.cells.iter().enumerate() {
+            let y = (nr - 1 - i) as f64;
+            chart.draw_series(row.iter().enumerate().map(|(j, v)| {
+                let c = match v {
+                    Some(true) => yes,
+                    Some(false) => no,
+                    None => unknown,
+                };
+                Rectangle::new(
+                    [(j as f64 - 0.45, y - 0.42), (j as f64 + 0.45, y + 0.42)],
+                    c.filled(),
+                )
+            }))?;
+        }
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, 0.0), (0.0, 0.0)],
+                yes.filled(),
+            )))?
+            .label(self.yes.clone())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], yes.filled()));
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, 0.0), (0.0, 0.0)],
+                no.filled(),
+            )))?
+            .label(self.no.clone())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], no.filled()));
+        chart
+            .configure_series_labels()
+            .label_font(font(12.0))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.3))
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()?;
+        Ok(())
+    }
+}
+
+/// One panel of stick figures: line segments (mm, two coordinates of a projection), each with
+/// the index of the figure (posture) it belongs to.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub segments: Vec<([f64; 2], [f64; 2], usize)>,
+}
+
+/// Panels side by side, with one legend entry per figure.
+#[derive(Debug, Clone)]
+pub struct Sticks {
+    pub title: String,
+    pub figures: Vec<String>,
+    pub panels: Vec<Panel>,
+}
+
+impl Plot for Sticks {
+    fn size(&self) -> (u32, u32) {
+        (380 * self.panels.len().max(1) as u32, 440)
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        area.fill(&WHITE)?;
+        let area = area.titled(&self.title, font(20.0))?;
+        let parts = area.split_evenly((1, self.panels.len().max(1)));
+        for (p, part) in self.panels.iter().zip(parts.iter()) {
+            // equal scales on both axes
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for (a, b, _) in &p.segments {
+                for q in [a, b] {
+                    for d in 0..2 {
+                        lo[d] = lo[d].min(q[d]);
+                        hi[d] = hi[d].max(q[d]);
+                    }
+                }
+            }
+            if !lo[0].is_finite() {
+                (lo, hi) = ([0.0; 2], [1.0; 2]);
+            }
+            let span = (hi[0] - lo[0]).max(hi[1] - lo[1]) * 0.55 + 5.0;
+            let mid = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+            let mut chart = ChartBuilder::on(part)
+                .caption(&p.title, font(15.0))
+                .margin(8)
+                .x_label_area_size(40)
+                .y_label_area_size(52)
+                .build_cartesian_2d(mid[0] - span..mid[0] + span, mid[1] - span..mid[1] + span)?;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .x_label_formatter(&tick)
+                .y_label_formatter(&tick)
+                .x_desc(&p.x_label)
+                .y_desc(&p.y_label)
+                .label_style(font(11.0))
+                .axis_desc_style(font(13.0))
+                .draw()?;
+            for (k, name) in self.figures.iter().enumerate() {
+                let c = colour(k);
+                let segs: Vec<_> = p.segments.iter().filter(|s| s.2 == k).collect();
+                if segs.is_empty() {
+                    continue;
+                }
+                chart.draw_series(segs.iter().flat_map(|(a, b, _)| {
+                    [
+                        Circle::new((a[0], a[1]), 2, c.filled()),
+                        Circle::new((b[0], b[1]), 2, c.filled()),
+                    ]
+                }))?;
+                chart
+                    .draw_series(segs.iter().map(|(a, b, _)| {
+                        PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], c.stroke_width(2))
+                    }))?
+                    .label(name.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .label_font(font(11.0))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .position(SeriesLabelPosition::LowerRight)
+                .draw()?;
+        }
+        Ok(())
+    }
+}

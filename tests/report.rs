@@ -1,0 +1,166 @@
+//! The report stage: plots and the offline page of the default run, every image there, every
+//! number on the page traceable to the Parquet reports (recomputed here independently).
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use handsyn::report::read_parquet;
+
+fn default_run() -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = common::handsyn(
+        &common::root(),
+        &["run", "--quiet", "--reports", tmp.path().to_str().unwrap()],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    tmp
+}
+
+/// The values of every `attr="…"` in `html`.
+fn attrs(html: &str, attr: &str) -> Vec<String> {
+    let key = format!("{attr}=\"");
+    html.match_indices(&key)
+        .map(|(i, _)| html[i + key.len()..].split('"').next().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn page_shows_every_plot_and_every_plot_is_a_real_image() {
+    let tmp = default_run();
+    let dir = tmp.path().join("santello-synthetic");
+    let page = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    // self-contained: no address outside the folder
+    for needle in ["http://", "https://", "//cdn", "src=\"/"] {
+        assert!(!page.contains(needle), "the page refers to {needle}");
+    }
+    let srcs = attrs(&page, "src");
+    assert!(srcs.len() > 100, "{} images", srcs.len());
+    for s in [
+        "plots/scree.svg",
+        "plots/synergy-S1.svg",
+        "plots/hand-S1.svg",
+        "plots/fc-map.svg",
+        "plots/min-fc-size.svg",
+        "plots/psi_f-cherry.svg",
+        "plots/psi_eta-ashtray.svg",
+    ] {
+        assert!(srcs.iter().any(|x| x == s), "{s} not on the page");
+    }
+    for s in &srcs {
+        let svg = std::fs::read_to_string(dir.join(s)).unwrap_or_else(|e| panic!("{s}: {e}"));
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{s}"
+        );
+        // its PNG twin decodes, at the SVG's size
+        let png = dir.join(s.replace(".svg", ".png"));
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert!(
+            svg.contains(&format!("width=\"{}\"", info.width))
+                && svg.contains(&format!("height=\"{}\"", info.height)),
+            "{s}: {}×{}",
+            info.width,
+            info.height
+        );
+        // not a blank canvas: some pixels are not white
+        assert!(
+            buf.chunks(3).filter(|p| p != &[255, 255, 255]).count() > 1000,
+            "{s}: blank PNG"
+        );
+    }
+    // axes carry units
+    let psi = std::fs::read_to_string(dir.join("plots/psi_f-cherry.svg")).unwrap();
+    assert!(
+        psi.contains("optimal Ψ_f (N)") && psi.contains("number of synergies"),
+        "axis labels"
+    );
+    let hand = std::fs::read_to_string(dir.join("plots/hand-S1.svg")).unwrap();
+    assert!(
+        hand.contains("x (mm)") && hand.contains("z (mm)"),
+        "axis labels"
+    );
+}
+
+#[test]
+fn page_numbers_come_from_the_reports() {
+    let tmp = default_run();
+    let dir = tmp.path().join("santello-synthetic");
+    let page = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    // trials: the trial rows of postures.parquet
+    let post = read_parquet(&dir.join("postures.parquet")).unwrap();
+    let level = post.column("level").unwrap().str().unwrap().clone();
+    let trials = (0..post.height())
+        .filter(|&i| level.get(i) == Some("trial"))
+        .count();
+    assert!(page.contains(&format!("<th class=\"l\">trials</th><td>{trials}</td>")));
+    // variance: S1's explained and cumulative shares, to one decimal
+    let var = read_parquet(&dir.join("variance.parquet")).unwrap();
+    let ex = var
+        .column("explained_fraction")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(1)
+        .unwrap();
+    let cu = var
+        .column("cumulative_fraction")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(1)
+        .unwrap();
+    assert!(page.contains(&format!(
+        "<tr><td class=\"l\">S2</td><td>{:.1}</td><td>{:.1}</td></tr>",
+        100.0 * ex,
+        100.0 * cu
+    )));
+    // force-closure table: for each s, objects whose smallest force-closure subset has ≤ s
+    // synergies, recomputed from summary.parquet's rows
+    let sum = read_parquet(&dir.join("summary.parquet")).unwrap();
+    let obj = sum.column("object").unwrap().str().unwrap().clone();
+    let min = sum
+        .column("min_force_closure_size")
+        .unwrap()
+        .u32()
+        .unwrap()
+        .clone();
+    let mut by_object: BTreeMap<String, Option<u32>> = BTreeMap::new();
+    for i in 0..sum.height() {
+        by_object
+            .entry(obj.get(i).unwrap().to_string())
+            .or_insert(min.get(i));
+    }
+    assert_eq!(by_object.len(), 57);
+    let mut row = String::from("<tr><td class=\"l\">k_ss = 100 N·mm/rad, k_stru = 1 N/mm</td>");
+    for s in 1..=15u32 {
+        row += &format!(
+            "<td>{}</td>",
+            by_object
+                .values()
+                .filter(|m| m.is_some_and(|k| k <= s))
+                .count()
+        );
+    }
+    row += &format!(
+        "<td>{}</td></tr>",
+        by_object.values().filter(|m| m.is_none()).count()
+    );
+    assert!(
+        page.contains(&row),
+        "force-closure row {row} not on the page"
+    );
+    // the slowest subsets: the largest iteration counts of subsets.parquet
+    let sub = read_parquet(&dir.join("subsets.parquet")).unwrap();
+    let it = sub.column("iterations").unwrap().u32().unwrap().clone();
+    let most = (0..sub.height()).map(|i| it.get(i).unwrap()).max().unwrap();
+    assert!(most > 0 && page.contains(&format!("<td>{most}</td></tr>")));
+}
