@@ -5,12 +5,14 @@
 //! Structure used, exactly (a test compares with solving every subset independently):
 //! when e_s = e, range F_𝒮 = range F, so the admissible forces, and with them force closure,
 //! its margin, Ψ_f and Ψ_τ, are the full set's; when e_s = 0 the only internal force is 0, so
-//! the grasp is not force-closure (margin 0) and every cost is infeasible (f_n ≥ f_min > 0).
+//! the grasp is not force-closure (margin 0) and every cost is infeasible (f_n ≥ f_min > 0);
+//! when the force-closure solve's dual is a Farkas certificate that no admissible force has
+//! every normal component positive, every cost is infeasible without its solve.
 
 use faer::Mat;
 use rayon::prelude::*;
 
-use crate::force::{force_closure, ContactCone, Solver, Status};
+use crate::force::{force_closure, ContactCone, Solver, Status, CERTIFIED_F_MIN};
 use crate::grasp::{optimal_cost, Cost, GraspMatrices};
 
 /// Which subsets of n synergies to visit.
@@ -148,11 +150,17 @@ fn solve_subset(
     }
     let mut iterations = 0;
     let same_range = settings.shortcuts && e_s == m.e;
+    let mut certified_infeasible = false;
     let (force_closure_v, margin, fc_status) = match (same_range, full) {
         (true, Some(f)) => (f.force_closure, f.margin, f.fc_status),
         _ => {
             let fc = force_closure(cones, &e_s_basis, m.rank_g, settings.solver);
             iterations += fc.iterations;
+            // the force-closure dual proves every cost program infeasible (f_n ≥ f_min > 0
+            // cannot hold): the status a solve would end with, without the solve
+            certified_infeasible = settings.shortcuts
+                && fc.normal_forces_infeasible
+                && settings.f_min >= CERTIFIED_F_MIN;
             (fc.force_closure, fc.margin, fc.status)
         }
     };
@@ -164,6 +172,10 @@ fn solve_subset(
         let reuse = same_range && *c != Cost::SynergyTorque;
         costs[i] = match (reuse, full) {
             (true, Some(f)) => f.costs[i],
+            _ if certified_infeasible => Some(CostOutcome {
+                value: None,
+                status: Status::Infeasible,
+            }),
             _ => {
                 let o = optimal_cost(
                     m,

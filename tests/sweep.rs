@@ -52,12 +52,14 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
         shortcuts: false,
         ..fast.clone()
     };
+    let mut total_certified = 0;
     for name in ["cherry", "ashtray", "scissors", "hammer", "golf_ball"] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
         let cones = stages::sweep::cones_of(g);
         let a = sweep::sweep_grasp(&g.matrices, &cones, &s, &masks, &fast);
         let b = sweep::sweep_grasp(&g.matrices, &cones, &s, &masks, &plain);
         let mut shortcut_rows = 0;
+        let mut certified = 0;
         for (x, y) in a.iter().zip(&b) {
             let what = format!("{name} {}", sweep::subset_name(x.mask));
             assert_eq!(
@@ -74,11 +76,9 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
             for i in 0..3 {
                 let (cx, cy) = (x.costs[i].unwrap(), y.costs[i].unwrap());
                 assert_eq!(
-                    cx.status.solved(),
-                    cy.status.solved(),
+                    cx.status, cy.status,
                     "{what} cost {i}: {:?} vs {:?}",
-                    cx.status,
-                    cy.status
+                    cx.status, cy.status
                 );
                 assert!(
                     close(cx.value, cy.value),
@@ -90,9 +90,20 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
             if x.e_s == g.matrices.e || x.e_s == 0 {
                 shortcut_rows += 1;
             }
+            // not force-closure, costs proven infeasible by the force-closure dual: fewer
+            // solves than the independent run, the same statuses (checked above)
+            if !x.force_closure && x.e_s > 0 && x.e_s < g.matrices.e && x.iterations < y.iterations
+            {
+                certified += 1;
+            }
         }
         assert!(shortcut_rows > 0, "{name}: no row took a shortcut");
+        total_certified += certified;
     }
+    assert!(
+        total_certified > 20,
+        "only {total_certified} rows took the certificate"
+    );
 }
 
 #[test]

@@ -10,6 +10,6 @@ mod program;
 pub use cones::{cone_margin, log_det, ContactCone};
 pub use problem::{
     force_closure, ForceClosure, ForceProblem, ForceSolution, JointLimits, Objective,
-    FORCE_CLOSURE_TOL,
+    CERTIFIED_F_MIN, FORCE_CLOSURE_TOL,
 };
 pub use program::{Affine, ConeProgram, ConeSolution, Solver, Status};

@@ -344,7 +344,17 @@ pub struct ForceClosure {
     pub f: Option<Vec<f64>>,
     pub status: Status,
     pub iterations: u32,
+    /// The solution's dual certifies that no admissible force has every normal component
+    /// positive, so every program asking f_n ≥ f_min > 0 of these forces is infeasible: cone
+    /// and normal-row multipliers z with Σ zᵢ aᵢ = 0 over the basis coefficients and weight
+    /// w = Σ z_normal > 0 on the normal rows (Farkas), to the solvers' infeasibility tolerance
+    /// ‖Σ zᵢ aᵢ‖ ≤ 1e-8 · f_min · w, checked for f_min = [`CERTIFIED_F_MIN`] and hence for any
+    /// larger f_min.
+    pub normal_forces_infeasible: bool,
 }
+
+/// The smallest f_min for which [`ForceClosure::normal_forces_infeasible`] is certified (N).
+pub const CERTIFIED_F_MIN: f64 = 0.1;
 
 /// Force closure (SPEC §5) of a grasp with rank G = `rank_g` and admissible internal forces
 /// spanned by the columns of `basis` (c × m, e.g. E_s).
@@ -364,6 +374,7 @@ pub fn force_closure(
             f: Some(vec![0.0; c]),
             status: Status::Optimal,
             iterations: 0,
+            normal_forces_infeasible: true,
         };
     }
     let problem = ForceProblem {
@@ -398,16 +409,27 @@ pub fn force_closure(
             f: None,
             status: sol.status,
             iterations: sol.iterations,
+            normal_forces_infeasible: false,
         };
     }
-    let z = &sol.x[..m];
-    let fv = problem.f_of(z);
+    let y = &sol.x[..m];
+    let fv = problem.f_of(y);
     let t_star = sol.x[m];
+    // rows: every cone's margin rows, then the k normal rows f_n − t ≥ 0, then Σ f_n ≤ 1; the
+    // first two groups with their multipliers are a Farkas certificate for "f_n ≥ f_min" when
+    // their combination vanishes on the basis coefficients
+    let rows = sol.z.len();
+    let k = cones.len();
+    let w: f64 = sol.z[rows - 1 - k..rows - 1].iter().sum();
+    let combination = prog.dual_combination(&sol.z, 0..rows - 1);
+    let residual = combination[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+    let normal_forces_infeasible = w > 0.0 && residual <= 1e-8 * CERTIFIED_F_MIN * w;
     ForceClosure {
         force_closure: rank_g == 6 && t_star > FORCE_CLOSURE_TOL,
         margin: Some(t_star),
         f: Some(fv),
         status: sol.status,
         iterations: sol.iterations,
+        normal_forces_infeasible,
     }
 }

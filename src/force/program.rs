@@ -213,6 +213,18 @@ impl ConeProgram {
         self.push(Kind::Exp, vec![a, b, c]);
     }
 
+    /// Σ_r z_r a_r over the rows r in `rows` (a_r the coefficients of row r): with a solve's dual
+    /// z, the combination a Farkas certificate must make vanish.
+    pub fn dual_combination(&self, z: &[f64], rows: std::ops::Range<usize>) -> Vec<f64> {
+        let mut v = vec![0.0; self.n];
+        for r in rows {
+            for (vj, a) in v.iter_mut().zip(&self.rows[r].coeffs) {
+                *vj += z[r] * a;
+            }
+        }
+        v
+    }
+
     /// Solves with clarabel (silent, default tolerances). Never panics on the problem's account.
     pub fn solve(&self) -> ConeSolution {
         self.solve_with(Solver::Clarabel)
