@@ -13,16 +13,7 @@ use handsyn::grasp::{self, contact_frame, grasp_matrix, Contact, ContactModel};
 use handsyn::linalg::{null_space, pinv, rank, RANK_RTOL};
 use nalgebra::{DMatrix, Vector3};
 
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-    }
-}
+use common::Lcg;
 
 /// Han's LMI matrix P_i, written out here (SPEC §2; H-4…H-17).
 fn han_matrix(model: ContactModel, mu: f64, mt: f64, f: &[f64]) -> DMatrix<f64> {
@@ -69,10 +60,10 @@ fn cone_margins_are_the_smallest_eigenvalues_of_hans_lmi_matrices() {
     for model in MODELS {
         for _ in 0..500 {
             let (mu, mt) = (
-                0.2 + 2.0 * (rng.next() + 0.5),
-                0.5 + 5.0 * (rng.next() + 0.5),
+                0.2 + 2.0 * (rng.centered() + 0.5),
+                0.5 + 5.0 * (rng.centered() + 0.5),
             );
-            let f: Vec<f64> = (0..model.dims()).map(|_| 4.0 * rng.next()).collect();
+            let f: Vec<f64> = (0..model.dims()).map(|_| 4.0 * rng.centered()).collect();
             let cone = ContactCone {
                 model,
                 mu,
@@ -266,7 +257,7 @@ fn no_better_nearby(
     let mut tried = 0;
     for k in 0..4000 {
         let eps = 10f64.powi(-(k % 4) - 1);
-        let zz: Vec<f64> = z.iter().map(|v| v + eps * rng.next()).collect();
+        let zz: Vec<f64> = z.iter().map(|v| v + eps * rng.centered()).collect();
         let f: Vec<f64> = (0..p.f0.len())
             .map(|i| p.f0[i] + (0..zz.len()).map(|j| p.basis[(i, j)] * zz[j]).sum::<f64>())
             .collect();
@@ -300,7 +291,7 @@ fn optima_are_not_beaten_by_nearby_feasible_forces() {
     );
     // Ψ_τ-like: a weighted norm ‖M f‖ with a random M
     let mut rng = Lcg(5);
-    let m = Mat::from_fn(7, 12, |_, _| rng.next());
+    let m = Mat::from_fn(7, 12, |_, _| rng.centered());
     let mm = m.clone();
     let mnorm = move |f: &[f64]| {
         let v = &mm * Mat::from_fn(12, 1, |i, _| f[i]);
@@ -340,7 +331,7 @@ fn optima_are_not_beaten_by_nearby_feasible_forces() {
     let sol_z = sol.z.unwrap();
     let mut rng = Lcg(23);
     for _ in 0..2000 {
-        let zz: Vec<f64> = sol_z.iter().map(|v| v + 1e-2 * rng.next()).collect();
+        let zz: Vec<f64> = sol_z.iter().map(|v| v + 1e-2 * rng.centered()).collect();
         let f: Vec<f64> = (0..12)
             .map(|i| p.f0[i] + (0..zz.len()).map(|j| p.basis[(i, j)] * zz[j]).sum::<f64>())
             .collect();

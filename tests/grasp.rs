@@ -2,6 +2,7 @@
 
 mod common;
 
+use common::Lcg;
 use faer::Mat;
 use handsyn::grasp::{
     self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, Contact, ContactModel, ContactRule,
@@ -78,20 +79,9 @@ fn cherry_and_ashtray_counts_match_the_paper() {
     );
 }
 
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
-    }
-}
-
 fn random_posture(hand: &Hand, rng: &mut Lcg) -> Vec<f64> {
     hand.joints()
-        .map(|j| j.limits[0] + rng.next() * (j.limits[1] - j.limits[0]))
+        .map(|j| j.limits[0] + rng.uniform() * (j.limits[1] - j.limits[0]))
         .collect()
 }
 
@@ -105,7 +95,7 @@ fn check_jacobians(hand: &Hand, seed: u64) {
         let q = random_posture(hand, &mut rng);
         let pose = HandPose::new(hand, &q);
         for (li, limb) in pose.limbs.iter().enumerate() {
-            let s = 0.3 + 0.4 * rng.next();
+            let s = 0.3 + 0.4 * rng.uniform();
             let at = |p: &HandPose| p.limbs[li].start + (p.limbs[li].end - p.limbs[li].start) * s;
             let p = at(&pose);
             let jac = pose.point_jacobian(li, &p);
@@ -213,7 +203,7 @@ fn columns(basis: &Mat<f64>, mask: u32) -> Mat<f64> {
 }
 
 fn random_orthonormal(n: usize, rng: &mut Lcg) -> Mat<f64> {
-    let a = nalgebra::DMatrix::from_fn(n, n, |_, _| rng.next() - 0.5);
+    let a = nalgebra::DMatrix::from_fn(n, n, |_, _| rng.uniform() - 0.5);
     let q = a.qr().q();
     Mat::from_fn(n, n, |i, j| q[(i, j)])
 }
@@ -257,7 +247,7 @@ fn stiffness_and_internal_force_subspaces() {
         // E_s by both routes, for random subsets of a random orthonormal synergy basis
         let basis = random_orthonormal(15, &mut rng);
         for _ in 0..20 {
-            let mask = 1 + (rng.next() * ((1u32 << 15) - 1) as f64) as u32;
+            let mask = 1 + (rng.uniform() * ((1u32 << 15) - 1) as f64) as u32;
             let s = columns(&basis, mask);
             let sub = m.synergy_subspace(&s);
             assert_eq!(
@@ -270,7 +260,7 @@ fn stiffness_and_internal_force_subspaces() {
             assert_eq!(sub.e_s(), rank(&(&m.f * &s), RANK_RTOL));
             // derived motions: F S δσ = δf, δτ = Jᵀ δf, δη = Sᵀ δτ
             if sub.e_s() > 0 {
-                let y: Vec<f64> = (0..sub.e_s()).map(|_| rng.next() - 0.5).collect();
+                let y: Vec<f64> = (0..sub.e_s()).map(|_| rng.uniform() - 0.5).collect();
                 let d = m.derived_motions(&sub, &y);
                 let sig = Mat::from_fn(d.d_sigma.len(), 1, |i, _| d.d_sigma[i]);
                 let fs = &m.f * &s * &sig;

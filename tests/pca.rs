@@ -4,21 +4,11 @@ mod common;
 
 use handsyn::synergy::pca;
 
-/// A deterministic pseudo-random stream for test data (not the library's).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-    }
-}
+use common::Lcg;
 
 /// A random orthonormal n × n basis (columns), from nalgebra's QR.
 fn random_basis(n: usize, rng: &mut Lcg) -> nalgebra::DMatrix<f64> {
-    let a = nalgebra::DMatrix::from_fn(n, n, |_, _| rng.next());
+    let a = nalgebra::DMatrix::from_fn(n, n, |_, _| rng.centered());
     a.qr().q()
 }
 
@@ -65,10 +55,10 @@ fn recovers_known_axes_and_variances() {
 fn random_postures(m: usize, n: usize, seed: u64) -> Vec<f64> {
     // correlated data: x = L z with a fixed random L, plus an offset
     let mut rng = Lcg(seed);
-    let l: Vec<f64> = (0..n * n).map(|_| rng.next()).collect();
+    let l: Vec<f64> = (0..n * n).map(|_| rng.centered()).collect();
     let mut data = Vec::with_capacity(m * n);
     for _ in 0..m {
-        let z: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+        let z: Vec<f64> = (0..n).map(|_| rng.centered()).collect();
         for i in 0..n {
             data.push(1.0 + dot(&l[i * n..(i + 1) * n], &z) * (1.0 + i as f64 / 4.0));
         }

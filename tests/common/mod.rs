@@ -89,3 +89,21 @@ pub fn svd_explained(data: &[f64], n: usize) -> Vec<f64> {
     let total: f64 = s.iter().sum();
     s.iter().map(|v| v / total).collect()
 }
+
+/// A deterministic pseudo-random stream for test data (a 64-bit LCG; not the library's).
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    /// Uniform on [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+    /// Uniform on [−0.5, 0.5).
+    pub fn centered(&mut self) -> f64 {
+        self.uniform() - 0.5
+    }
+}
