@@ -10,8 +10,9 @@
 //! (s, z, τ, κ) ⪰ 0), so infeasible and unbounded problems end with a certificate instead of
 //! diverging; Nesterov–Todd scaling recomputed from (s, z) every iteration; Mehrotra
 //! predictor–corrector steps; each Newton system reduced to the normal equations
-//! Gᵀ W⁻² G (n × n, dense Cholesky). Workspace buffers are owned by the caller and reused, so a
-//! sweep thread allocates nothing per problem once warmed up. Checked against clarabel on every
+//! Gᵀ W⁻² G (n × n), factored as Rᵀ R from a Householder QR of W⁻¹G. The workspace's buffers
+//! are owned by the caller and reused from problem to problem (a few small vectors per
+//! iteration are still allocated). Checked against clarabel on every
 //! problem type in `tests/dense_solver.rs`.
 
 use super::program::Status;
