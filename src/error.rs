@@ -85,7 +85,7 @@ impl Error {
         }
     }
 
-    pub(crate) fn data(context: impl Into<String>, message: impl Into<String>) -> Self {
+    pub fn data(context: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Data {
             context: context.into(),
             message: message.into(),

@@ -13,6 +13,7 @@
 //! Units everywhere: mm, N, N·mm, rad (SPEC §1).
 
 pub mod analyze;
+pub mod cluster;
 pub mod dataset;
 pub mod error;
 pub mod force;

@@ -191,6 +191,36 @@ enum Command {
         #[arg(long, default_value_t = handsyn::grasp::NOMINAL_K_SS)]
         k_ss: f64,
     },
+    /// The sweep stage on a cluster: run the stages before it once (--prepare), one shard of
+    /// it (--shard K/N), or merge the shards' parts into the reports (--merge).
+    ///
+    /// Shard K of N computes a deterministic share of the work units (objects × stiffness
+    /// points × pieces of at most 2048 subsets), dealt by estimated cost, and writes
+    /// reports/<dataset>/shards/part-K-of-N.parquet with a manifest. The merge checks every part
+    /// against the sweep's current fingerprint (refusing missing, duplicated or inconsistent
+    /// parts, naming them), writes subsets.parquet and summary.parquet byte-identical to a
+    /// single-machine run, then runs the stages after the sweep.
+    Sweep {
+        #[command(flatten)]
+        target: Target,
+        /// Compute shard K of N (1 ≤ K ≤ N).
+        #[arg(long, value_name = "K/N", value_parser = parse_shard_arg, conflicts_with_all = ["prepare", "merge"])]
+        shard: Option<(usize, usize)>,
+        /// Run the stages before the sweep (once, before the shards).
+        #[arg(long, conflicts_with = "merge")]
+        prepare: bool,
+        /// Merge the parts in reports/<dataset>/shards/ and run the stages after the sweep.
+        #[arg(long)]
+        merge: bool,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Submit the sweep to a cluster scheduler.
+    Submit {
+        #[command(subcommand)]
+        scheduler: Scheduler,
+    },
     /// Write the synthetic santello-synthetic dataset (recordings.csv, catalogue.csv, objects.toml).
     ///
     /// Deterministic: the same seed gives the same bytes. The committed dataset was made with
@@ -206,6 +236,66 @@ enum Command {
         #[arg(long, default_value_t = synth::DEFAULT_SEED)]
         seed: u64,
     },
+}
+
+#[derive(Subcommand)]
+enum Scheduler {
+    /// Slurm: a prepare job, the shards as a job array after it, a merge job after every shard
+    /// (`--dependency=afterok`). Scripts, logs and the job ids go to reports/<dataset>/slurm/.
+    ///
+    /// Needs a filesystem shared by this host and the nodes (dataset, reports, this binary at
+    /// the same paths). A shard that failed or was cancelled: `--resubmit K` runs it again and
+    /// replaces the merge job with one that waits for it.
+    Slurm {
+        #[command(flatten)]
+        target: Target,
+        /// Number of shards (array tasks).
+        #[arg(long, default_value_t = 4)]
+        shards: usize,
+        /// Partition (sbatch --partition).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per job (sbatch --time, e.g. 30:00).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per job (sbatch --cpus-per-task; the shard's threads).
+        #[arg(long, default_value_t = 1)]
+        cpus: usize,
+        /// Print the scripts and the sbatch commands; write and submit nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Resubmit shard K of the last submission (and a new merge job waiting for it).
+        #[arg(long, value_name = "K", conflicts_with = "dry_run")]
+        resubmit: Option<usize>,
+    },
+}
+
+fn parse_shard_arg(s: &str) -> Result<(usize, usize), String> {
+    pipeline::parse_shard(s)
+}
+
+fn progress_bar(quiet: bool) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {percent:>3}% {per_sec} elapsed {elapsed} eta {eta}",
+        )
+        .expect("valid template"),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    bar
+}
+
+fn absolute(p: &Path) -> handsyn::Result<PathBuf> {
+    std::path::absolute(p).map_err(|e| handsyn::Error::Io {
+        path: p.to_path_buf(),
+        action: "cannot make absolute",
+        source: e,
+    })
 }
 
 fn main() -> ExitCode {
@@ -236,24 +326,139 @@ fn execute(command: Command) -> handsyn::Result<()> {
                 Some("") => Some(vec![]),
                 Some(name) => Some(vec![parse_stage(&p, name)?]),
             };
-            let bar = if quiet || dry_run {
-                ProgressBar::hidden()
-            } else {
-                ProgressBar::new(0)
-            };
-            bar.set_style(
-                ProgressStyle::with_template(
-                    "{bar:30} {percent:>3}% {per_sec} elapsed {elapsed} eta {eta}",
-                )
-                .expect("valid template"),
-            );
-            bar.enable_steady_tick(Duration::from_millis(200));
+            let bar = progress_bar(quiet || dry_run);
             let report = pipeline::run(&p, &options, &mut |done, total| {
                 bar.set_length(total);
                 bar.set_position(done);
             });
             bar.finish_and_clear();
             print_report(&report?, dry_run);
+            Ok(())
+        }
+        Command::Sweep {
+            target,
+            shard,
+            prepare,
+            merge,
+            quiet,
+        } => {
+            let (p, mut options) = target.load()?;
+            let bar = progress_bar(quiet);
+            let mut progress = |done, total| {
+                bar.set_length(total);
+                bar.set_position(done);
+            };
+            if let Some((k, n)) = shard {
+                let r = pipeline::run_shard(&p, &options, k, n, &mut progress);
+                bar.finish_and_clear();
+                let r = r?;
+                println!(
+                    "sweep shard {}/{} of {}: {} work units, {} rows",
+                    r.shard, r.shards, r.dataset, r.units, r.rows
+                );
+                for w in &r.written {
+                    println!("  wrote {}", w.display());
+                }
+                return Ok(());
+            }
+            if !prepare && !merge {
+                return Err(handsyn::Error::data(
+                    "handsyn sweep",
+                    "say what to do: --prepare, --shard K/N or --merge (or `handsyn run` for the whole pipeline here)",
+                ));
+            }
+            options.sweep = if prepare {
+                pipeline::SweepMode::Prepare
+            } else {
+                pipeline::SweepMode::Merge
+            };
+            let report = pipeline::run(&p, &options, &mut progress);
+            bar.finish_and_clear();
+            print_report(&report?, false);
+            Ok(())
+        }
+        Command::Submit {
+            scheduler:
+                Scheduler::Slurm {
+                    target,
+                    shards,
+                    partition,
+                    time,
+                    cpus,
+                    dry_run,
+                    resubmit,
+                },
+        } => {
+            if shards == 0 {
+                return Err(handsyn::Error::data("--shards", "need at least one shard"));
+            }
+            let mut args = vec![absolute(&target.pipeline)?.display().to_string()];
+            for (flag, v) in [
+                ("--dataset", &target.dataset),
+                ("--reports", &target.reports),
+                ("--synergies", &target.synergies),
+            ] {
+                if let Some(v) = v {
+                    args.push(flag.into());
+                    args.push(absolute(v)?.display().to_string());
+                }
+            }
+            let (p, options) = target.load()?;
+            let dataset =
+                handsyn::dataset::Dataset::load(options.dataset.as_deref().unwrap_or(&p.dataset))?;
+            let reports_dir = absolute(&options.reports.clone().unwrap_or(p.reports.clone()))?
+                .join(&dataset.name);
+            let handsyn_bin = std::env::current_exe().map_err(|e| handsyn::Error::Io {
+                path: "handsyn".into(),
+                action: "cannot find its own binary",
+                source: e,
+            })?;
+            let spec = handsyn::cluster::SlurmSpec {
+                handsyn: handsyn_bin,
+                workdir: absolute(Path::new("."))?,
+                target_args: args,
+                dataset: dataset.name.clone(),
+                reports_dir,
+                shards,
+                partition,
+                time,
+                cpus: cpus.max(1),
+            };
+            if dry_run {
+                let s = spec.scripts();
+                for (name, text) in [
+                    ("prepare.sbatch", &s.prepare),
+                    ("shards.sbatch", &s.shards),
+                    ("merge.sbatch", &s.merge),
+                ] {
+                    println!("# {}", spec.reports_dir.join("slurm").join(name).display());
+                    println!("{text}");
+                }
+                println!("# submitted as:");
+                println!("P=$(sbatch --parsable prepare.sbatch)");
+                println!("A=$(sbatch --parsable --dependency=afterok:$P shards.sbatch)");
+                println!("sbatch --parsable --dependency=afterok:$A merge.sbatch");
+                return Ok(());
+            }
+            let sub = match resubmit {
+                Some(k) => spec.resubmit(k)?,
+                None => spec.submit()?,
+            };
+            match resubmit {
+                Some(k) => println!(
+                    "resubmitted shard {k} as job {}; merge is now job {}",
+                    sub.resubmitted.last().map(|x| x.1.as_str()).unwrap_or("?"),
+                    sub.merge
+                ),
+                None => println!(
+                    "submitted: prepare job {}, shards array job {} (1-{}), merge job {} (afterok)",
+                    sub.prepare, sub.array, sub.shards, sub.merge
+                ),
+            }
+            println!(
+                "  scripts, logs and job ids in {}",
+                spec.reports_dir.join("slurm").display()
+            );
             Ok(())
         }
         Command::Status { target } => {

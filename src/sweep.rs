@@ -218,3 +218,137 @@ pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<u32> {
         .filter(|&a| !fc.iter().any(|&b| b != a && b & a == b))
         .collect()
 }
+
+/// Subsets per work unit at most: a grasp with more is split, so shards balance even when a
+/// dataset has fewer grasps than a cluster has shards.
+pub const UNIT_SUBSETS: usize = 2048;
+
+/// One piece of a sweep's work: the subsets `masks[start..end]` of the grasp of object
+/// `object` (its index in the sweep's object order) at stiffness point `point`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct WorkUnit {
+    pub point: usize,
+    pub object: usize,
+    pub start: usize,
+    pub end: usize,
+}
+
+/// The work units of a sweep, in report order (point, object, subsets): `grasps[p][o]` is
+/// (contacts, e) of object o at point p, which the cost estimate needs.
+pub fn work_units(grasps: &[Vec<(usize, usize)>], n_masks: usize) -> Vec<WorkUnit> {
+    let mut v = Vec::new();
+    for (point, objects) in grasps.iter().enumerate() {
+        for object in 0..objects.len() {
+            let mut start = 0;
+            while start < n_masks {
+                let end = (start + UNIT_SUBSETS).min(n_masks);
+                v.push(WorkUnit {
+                    point,
+                    object,
+                    start,
+                    end,
+                });
+                start = end;
+            }
+        }
+    }
+    v
+}
+
+/// Estimated work of one subset of `size` synergies on a grasp with `contacts` contacts and
+/// e = `e`: each program's interior-point iteration costs about (cone rows) × (variables)², the
+/// rows growing with the contacts and the variables with e_s ≤ min(size, e).
+pub fn subset_cost(contacts: usize, e: usize, size: u32) -> u64 {
+    let vars = (size as usize).min(e) as u64 + 1;
+    (contacts as u64).max(1) * vars * vars
+}
+
+/// Estimated work of each unit.
+pub fn unit_costs(units: &[WorkUnit], grasps: &[Vec<(usize, usize)>], masks: &[u32]) -> Vec<u64> {
+    units
+        .iter()
+        .map(|u| {
+            let (c, e) = grasps[u.point][u.object];
+            masks[u.start..u.end]
+                .iter()
+                .map(|m| subset_cost(c, e, m.count_ones()))
+                .sum()
+        })
+        .collect()
+}
+
+/// Deals units to `shards` shards balanced by estimated cost: longest first, each to the
+/// least-loaded shard (ties: lowest index), so the largest shard is within one unit of the
+/// mean. Returns each unit's shard (0-based). Deterministic: depends only on the costs.
+pub fn assign_shards(costs: &[u64], shards: usize) -> Vec<usize> {
+    assert!(shards >= 1, "at least one shard");
+    let mut order: Vec<usize> = (0..costs.len()).collect();
+    order.sort_by(|&a, &b| costs[b].cmp(&costs[a]).then(a.cmp(&b)));
+    let mut load = vec![0u64; shards];
+    let mut of = vec![0; costs.len()];
+    for u in order {
+        let s = (0..shards)
+            .min_by_key(|&s| (load[s], s))
+            .expect("shards ≥ 1");
+        load[s] += costs[u];
+        of[u] = s;
+    }
+    of
+}
+
+#[cfg(test)]
+mod shard_tests {
+    use super::*;
+
+    #[test]
+    fn shards_balance_by_cost_and_cover_every_unit_once() {
+        // 3 points × 5 objects of varied size, all 2^15 − 1 subsets: units of ≤ 2048 subsets
+        let grasps: Vec<Vec<(usize, usize)>> = (0..3)
+            .map(|p| (0..5).map(|o| (3 + 2 * o, 3 + 3 * o + p)).collect())
+            .collect();
+        let masks = subsets(15, &[SubsetFamily::All]);
+        let units = work_units(&grasps, masks.len());
+        assert_eq!(units.len(), 3 * 5 * 32767usize.div_ceil(UNIT_SUBSETS));
+        // units tile each grasp's subsets in order
+        for w in units.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            assert!(b.start == a.end || (b.start == 0 && a.end == masks.len()));
+        }
+        let costs = unit_costs(&units, &grasps, &masks);
+        let direct: u64 = grasps
+            .iter()
+            .flatten()
+            .map(|&(c, e)| {
+                masks
+                    .iter()
+                    .map(|m| subset_cost(c, e, m.count_ones()))
+                    .sum::<u64>()
+            })
+            .sum();
+        assert_eq!(costs.iter().sum::<u64>(), direct);
+        for n in [1, 2, 4, 7, 64] {
+            let of = assign_shards(&costs, n);
+            assert_eq!(of, assign_shards(&costs, n), "deterministic");
+            let mut load = vec![0u64; n];
+            for (u, &s) in of.iter().enumerate() {
+                assert!(s < n);
+                load[s] += costs[u];
+            }
+            // longest-first greedy: no shard exceeds the mean by more than one unit
+            let mean = direct as f64 / n as f64;
+            let biggest = *costs.iter().max().unwrap() as f64;
+            let max = *load.iter().max().unwrap() as f64;
+            assert!(max <= mean + biggest, "n = {n}: {load:?}");
+            if n <= units.len() {
+                assert!(load.iter().all(|&l| l > 0), "n = {n}: an idle shard");
+            }
+        }
+    }
+
+    #[test]
+    fn a_bigger_subset_costs_more_up_to_e() {
+        assert!(subset_cost(11, 15, 5) > subset_cost(11, 15, 4));
+        assert_eq!(subset_cost(3, 3, 9), subset_cost(3, 3, 3));
+        assert!(subset_cost(11, 9, 9) > subset_cost(3, 9, 9));
+    }
+}

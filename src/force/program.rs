@@ -93,6 +93,24 @@ impl Status {
             Status::SetupError => "setup-error",
         }
     }
+    /// Every status, in declaration order.
+    pub const ALL: [Status; 11] = [
+        Status::Optimal,
+        Status::AlmostOptimal,
+        Status::Infeasible,
+        Status::AlmostInfeasible,
+        Status::Unbounded,
+        Status::AlmostUnbounded,
+        Status::MaxIterations,
+        Status::MaxTime,
+        Status::NumericalError,
+        Status::InsufficientProgress,
+        Status::SetupError,
+    ];
+    /// The status spelled `s` (as [`Status::as_str`] writes it).
+    pub fn parse(s: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|x| x.as_str() == s)
+    }
     /// Whether the solution vector is a usable optimum.
     pub fn solved(self) -> bool {
         matches!(self, Status::Optimal | Status::AlmostOptimal)

@@ -29,6 +29,22 @@ pub struct RunOptions {
     /// Folder with `synergies.csv` and `mean_posture.csv` for the `import` stage (overrides
     /// the stage's `dir`).
     pub synergies: Option<PathBuf>,
+    /// How the sweep stage is run: computed here, not at all (prepare a cluster run), or
+    /// merged from the parts of a sharded sweep.
+    pub sweep: SweepMode,
+}
+
+/// How a run treats the sweep stage (a cluster run splits it into shards, [`run_shard`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SweepMode {
+    /// Compute the sweep in this process.
+    #[default]
+    Compute,
+    /// Run only the stages before the sweep (before its shards are submitted).
+    Prepare,
+    /// Take the sweep's results from the parts in `shards/`, refusing missing, duplicated or
+    /// inconsistent ones.
+    Merge,
 }
 
 /// What happened to a stage.
@@ -251,21 +267,112 @@ fn checkpoint_dir(dir: &Path, fingerprint: &str) -> PathBuf {
         .join(&fingerprint[..16.min(fingerprint.len())])
 }
 
+/// Everything a sweep's subsets are solved from: the synergy matrix, the subsets, the
+/// stiffness points and each point's grasps (objects in dataset order). Immutable, shared by
+/// every worker and every shard.
+pub(super) struct SweepWork {
+    pub s_full: faer::Mat<f64>,
+    pub masks: Vec<u32>,
+    pub settings: crate::sweep::SweepSettings,
+    pub points: Vec<(f64, f64)>,
+    pub objects: Vec<String>,
+    /// `grasps[point][object]`.
+    pub grasps: Vec<Vec<ObjectGrasp>>,
+}
+
+impl SweepWork {
+    /// Results of `masks` on the grasp of object `oi` at point `pi`.
+    pub fn solve(&self, pi: usize, oi: usize, masks: &[u32]) -> Vec<crate::sweep::SubsetResult> {
+        let g = &self.grasps[pi][oi];
+        let cones = stages::sweep::cones_of(g);
+        crate::sweep::sweep_grasp(&g.matrices, &cones, &self.s_full, masks, &self.settings)
+    }
+
+    /// The sweep's work units with each one's shard (0-based) among `shards`, balanced by
+    /// estimated cost.
+    pub fn shard_plan(&self, shards: usize) -> (Vec<crate::sweep::WorkUnit>, Vec<usize>) {
+        let sizes: Vec<Vec<(usize, usize)>> = self
+            .grasps
+            .iter()
+            .map(|gs| {
+                gs.iter()
+                    .map(|g| (g.placed.contacts.len(), g.matrices.e))
+                    .collect()
+            })
+            .collect();
+        let units = crate::sweep::work_units(&sizes, self.masks.len());
+        let costs = crate::sweep::unit_costs(&units, &sizes, &self.masks);
+        let of = crate::sweep::assign_shards(&costs, shards);
+        (units, of)
+    }
+}
+
+/// The hand's joint names, owned (report columns, synergy rows).
+fn joint_names(ds: &Dataset) -> Vec<String> {
+    ds.hand
+        .joint_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
+fn sweep_work(
+    stage: &Stage,
+    pipeline: &Pipeline,
+    cx: &Context,
+    staged: &[(PathBuf, PathBuf)],
+) -> Result<SweepWork> {
+    let ds = &cx.ds;
+    let joints = joint_names(ds);
+    let postures = readable(staged, in_path(pipeline, &cx.dir, stage, "postures"));
+    let set = stages::ingest::read_postures(&postures, None, &joints)?;
+    let s_full = stages::sweep::read_synergies(
+        &readable(staged, in_path(pipeline, &cx.dir, stage, "synergies")),
+        &joints,
+    )?;
+    let sp = stage
+        .sweep
+        .as_ref()
+        .expect("sweep parameters checked at load");
+    let masks = crate::sweep::subsets(s_full.ncols(), &sp.subsets);
+    let settings = crate::sweep::SweepSettings {
+        costs: sp.costs.clone(),
+        f_min: sp.f_min,
+        shortcuts: true,
+        solver: sp.solver,
+    };
+    let points = sp.points();
+    let grasps = points
+        .iter()
+        .map(|&(k_ss, k_stru)| {
+            stages::grasps::analyse(&ds.hand, &ds.layouts, &set.object_means, k_stru, k_ss)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let objects = grasps
+        .first()
+        .map(|g| g.iter().map(|x| x.object.clone()).collect())
+        .unwrap_or_default();
+    Ok(SweepWork {
+        s_full,
+        masks,
+        settings,
+        points,
+        objects,
+        grasps,
+    })
+}
+
 fn compute(
     stage: &Stage,
     pipeline: &Pipeline,
     cx: &Context,
     staged: &[(PathBuf, PathBuf)],
     fingerprint: &str,
+    mode: SweepMode,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Computed> {
     let ds = &cx.ds;
-    let joints: Vec<String> = ds
-        .hand
-        .joint_names()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let joints = joint_names(ds);
     let path = |key: &str| out_path(pipeline, &cx.dir, stage.kind, key);
     let rel = |key: &str| stage.outputs[key].display().to_string();
     match stage.kind {
@@ -421,98 +528,83 @@ fn compute(
             })
         }
         StageKind::Sweep => {
-            let postures = readable(staged, in_path(pipeline, &cx.dir, stage, "postures"));
-            let set = stages::ingest::read_postures(&postures, None, &joints)?;
-            let s_full = stages::sweep::read_synergies(
-                &readable(staged, in_path(pipeline, &cx.dir, stage, "synergies")),
-                &joints,
-            )?;
-            let sp = stage
-                .sweep
-                .as_ref()
-                .expect("sweep parameters checked at load");
-            let masks = crate::sweep::subsets(s_full.ncols(), &sp.subsets);
-            let settings = crate::sweep::SweepSettings {
-                costs: sp.costs.clone(),
-                f_min: sp.f_min,
-                shortcuts: true,
-                solver: sp.solver,
-            };
+            let work = sweep_work(stage, pipeline, cx, staged)?;
+            let masks = &work.masks;
             let mut sweeps = Vec::new();
-            let points = sp.points();
-            let total = (points.len() * set.object_means.len()) as u64;
-            // checkpoints: one file per finished (stiffness point, object), keyed by this
-            // stage's fingerprint, so an interrupted sweep resumes and stale parts never count
-            let parts = checkpoint_dir(&cx.dir, fingerprint);
-            let mut done = 0u64;
-            let mut resumed = 0usize;
-            for (pi, &(k_ss, k_stru)) in points.iter().enumerate() {
-                let grasps = stages::grasps::analyse(
-                    &ds.hand,
-                    &ds.layouts,
-                    &set.object_means,
-                    k_stru,
-                    k_ss,
-                )?;
-                for (oi, g) in grasps.iter().enumerate() {
-                    let part = parts.join(format!("{pi}-{oi}.json"));
-                    let cached: Option<Vec<crate::sweep::SubsetResult>> =
-                        std::fs::read_to_string(&part)
-                            .ok()
-                            .and_then(|t| serde_json::from_str(&t).ok())
-                            .filter(|r: &Vec<crate::sweep::SubsetResult>| {
-                                r.len() == masks.len()
-                                    && r.iter().zip(&masks).all(|(x, m)| x.mask == *m)
-                            });
-                    let results = match cached {
-                        Some(r) => {
-                            resumed += 1;
-                            r
-                        }
-                        None => {
-                            let cones = stages::sweep::cones_of(g);
-                            let r = crate::sweep::sweep_grasp(
-                                &g.matrices,
-                                &cones,
-                                &s_full,
-                                &masks,
-                                &settings,
-                            );
-                            std::fs::create_dir_all(&parts)
-                                .map_err(|e| Error::io(&parts, "cannot create folder", e))?;
-                            let text = serde_json::to_string(&r).map_err(|e| {
-                                Error::data(part.display().to_string(), e.to_string())
-                            })?;
-                            crate::report::write_text_atomic(&part, &text)?;
-                            r
-                        }
-                    };
-                    sweeps.push(stages::sweep::GraspSweep {
-                        object: g.object.clone(),
-                        k_ss,
-                        k_stru,
-                        results,
-                    });
-                    done += 1;
-                    progress(done, total);
+            let total = (work.points.len() * work.objects.len()) as u64;
+            let mut notes = Vec::new();
+            if mode == SweepMode::Merge {
+                let (parts, n) = super::shards::gather(&cx.dir, fingerprint, &work)?;
+                notes.push(format!(
+                    "merged {n} parts from {}",
+                    super::shards::SHARDS_DIR
+                ));
+                sweeps = parts;
+                progress(total, total);
+            } else {
+                // checkpoints: one file per finished (stiffness point, object), keyed by this
+                // stage's fingerprint, so an interrupted sweep resumes and stale parts never
+                // count
+                let parts = checkpoint_dir(&cx.dir, fingerprint);
+                let mut done = 0u64;
+                let mut resumed = 0usize;
+                for (pi, &(k_ss, k_stru)) in work.points.iter().enumerate() {
+                    for (oi, g) in work.grasps[pi].iter().enumerate() {
+                        let part = parts.join(format!("{pi}-{oi}.json"));
+                        let cached: Option<Vec<crate::sweep::SubsetResult>> =
+                            std::fs::read_to_string(&part)
+                                .ok()
+                                .and_then(|t| serde_json::from_str(&t).ok())
+                                .filter(|r: &Vec<crate::sweep::SubsetResult>| {
+                                    r.len() == masks.len()
+                                        && r.iter().zip(masks).all(|(x, m)| x.mask == *m)
+                                });
+                        let results = match cached {
+                            Some(r) => {
+                                resumed += 1;
+                                r
+                            }
+                            None => {
+                                let r = work.solve(pi, oi, masks);
+                                std::fs::create_dir_all(&parts)
+                                    .map_err(|e| Error::io(&parts, "cannot create folder", e))?;
+                                let text = serde_json::to_string(&r).map_err(|e| {
+                                    Error::data(part.display().to_string(), e.to_string())
+                                })?;
+                                crate::report::write_text_atomic(&part, &text)?;
+                                r
+                            }
+                        };
+                        sweeps.push(stages::sweep::GraspSweep {
+                            object: g.object.clone(),
+                            k_ss,
+                            k_stru,
+                            results,
+                        });
+                        done += 1;
+                        progress(done, total);
+                    }
+                }
+                if resumed > 0 {
+                    notes.push(format!(
+                        "resumed {resumed} of {total} grasps from checkpoints"
+                    ));
                 }
             }
+            let s_full = &work.s_full;
+            let points = &work.points;
+            let set_objects = work.objects.len();
             let n_fc = sweeps
                 .iter()
                 .filter(|s| s.results.iter().any(|r| r.force_closure))
                 .count();
-            let mut notes = vec![format!(
+            notes.insert(0, format!(
                 "{} subsets × {} objects × {} stiffness points; force closure with some subset in {n_fc} of {} grasps",
                 masks.len(),
-                set.object_means.len(),
+                set_objects,
                 points.len(),
                 sweeps.len()
-            )];
-            if resumed > 0 {
-                notes.push(format!(
-                    "resumed {resumed} of {total} grasps from checkpoints"
-                ));
-            }
+            ));
             let n = s_full.ncols();
             let outputs = vec![
                 (
@@ -604,7 +696,8 @@ struct RunLock {
     _file: File,
 }
 
-fn acquire(dir: &Path, wait: bool) -> Result<RunLock> {
+/// The dataset's run-lock file (created if missing), not yet locked.
+fn open_run_lock(dir: &Path) -> Result<(File, PathBuf)> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
     let path = dir.join(".handsyn.run");
     let file = std::fs::OpenOptions::new()
@@ -613,6 +706,11 @@ fn acquire(dir: &Path, wait: bool) -> Result<RunLock> {
         .write(true)
         .open(&path)
         .map_err(|e| Error::io(&path, "cannot open run lock", e))?;
+    Ok((file, path))
+}
+
+fn acquire(dir: &Path, wait: bool) -> Result<RunLock> {
+    let (file, path) = open_run_lock(dir)?;
     match file.try_lock() {
         Ok(()) => Ok(RunLock { _file: file }),
         Err(std::fs::TryLockError::WouldBlock) if wait => {
@@ -674,6 +772,9 @@ pub fn run(
     let mut staged: Vec<(PathBuf, PathBuf)> = Vec::new();
     let mut first_new = 0;
     for stage in &pipeline.stages {
+        if options.sweep == SweepMode::Prepare && stage.kind == StageKind::Sweep {
+            break;
+        }
         let forced = options
             .force
             .as_ref()
@@ -716,7 +817,15 @@ pub fn run(
             .as_ref()
             .map(|p| p.fingerprint.clone())
             .unwrap_or_default();
-        let computed = match compute(stage, pipeline, &cx, &staged, &fingerprint, progress) {
+        let computed = match compute(
+            stage,
+            pipeline,
+            &cx,
+            &staged,
+            &fingerprint,
+            options.sweep,
+            progress,
+        ) {
             Ok(c) => c,
             Err(e) => {
                 discard(&staged);
@@ -757,8 +866,11 @@ pub fn run(
             return Err(e);
         }
         lock.write(&lock_path)?;
-        // committed: checkpoints are no longer needed
+        // committed: checkpoints and merged parts are no longer needed
         let _ = std::fs::remove_dir_all(cx.dir.join(".checkpoints"));
+        if options.sweep == SweepMode::Merge {
+            let _ = std::fs::remove_dir_all(cx.dir.join(super::shards::SHARDS_DIR));
+        }
     }
     Ok(RunReport {
         dataset: cx.ds.name.clone(),
@@ -843,4 +955,111 @@ pub fn inspect(
         g.retain(|x| x.object == o);
     }
     Ok((ing.joint_names, g))
+}
+
+/// What one shard did.
+#[derive(Debug, Clone)]
+pub struct ShardReport {
+    pub dataset: String,
+    pub shard: usize,
+    pub shards: usize,
+    /// Work units (pieces of a grasp's subsets) and result rows in this part.
+    pub units: usize,
+    pub rows: usize,
+    /// The part and its manifest.
+    pub written: Vec<PathBuf>,
+}
+
+/// Computes shard `k` of `n` (1-based) of the pipeline's sweep and writes it as a part under
+/// `reports/<dataset>/shards/`, for a later run with [`SweepMode::Merge`]. The stages before the
+/// sweep must be up to date (run them once with [`SweepMode::Prepare`]); shards do not change
+/// the reports or the lock, so any number run at once (each holds the run lock shared).
+/// `progress(done, total)` counts subsets.
+pub fn run_shard(
+    pipeline: &Pipeline,
+    options: &RunOptions,
+    k: usize,
+    n: usize,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<ShardReport> {
+    let cx = context(pipeline, options)?;
+    let Some(sweep) = pipeline.stage(StageKind::Sweep) else {
+        return Err(Error::config(
+            &pipeline.path,
+            "stage",
+            "this pipeline has no sweep stage to shard",
+        ));
+    };
+    if k == 0 || k > n {
+        return Err(Error::data(format!("shard {k}/{n}"), "need 1 ≤ K ≤ N"));
+    }
+    let _guard = acquire_shared(&cx.dir)?;
+    let lock = lock_of(LockFile::read(&cx.dir.join(LOCK_NAME)));
+    for stage in pipeline
+        .stages
+        .iter()
+        .take_while(|s| s.kind != StageKind::Sweep)
+    {
+        let why = match plan(stage, &cx, &lock)? {
+            Err(why) => Some(why),
+            Ok(p) => staleness(&p, lock.stage.get(stage.kind.name()), &cx.dir)?,
+        };
+        if let Some(why) = why {
+            return Err(Error::data(
+                cx.dir.display().to_string(),
+                format!(
+                    "stage {} is not up to date ({why}): run the stages before the sweep once, with `handsyn sweep --prepare`, before the shards",
+                    stage.kind.name()
+                ),
+            ));
+        }
+    }
+    let fingerprint = match plan(sweep, &cx, &lock)? {
+        Ok(p) => p.fingerprint,
+        Err(why) => return Err(Error::data(cx.dir.display().to_string(), why)),
+    };
+    let work = sweep_work(sweep, pipeline, &cx, &[])?;
+    let (units, parts) = super::shards::compute_part(&work, k, n, progress);
+    let n_syn = work.s_full.ncols();
+    let rows: usize = parts.iter().map(|p| p.results.len()).sum();
+    let dir = cx.dir.join(super::shards::SHARDS_DIR);
+    let stem = super::shards::part_stem(k, n);
+    let part_path = dir.join(format!("{stem}.parquet"));
+    let mut out = Output::table(
+        part_path.clone(),
+        stages::sweep::subsets_table(&parts, n_syn),
+    );
+    let tmp = write_temp(&mut out)?;
+    let sha256 = hash_file(&tmp)?;
+    commit(&[(tmp, part_path.clone())])?;
+    let manifest = super::shards::PartManifest {
+        tool: TOOL.into(),
+        fingerprint,
+        shard: k,
+        shards: n,
+        units: units.clone(),
+        rows,
+        part: format!("{stem}.parquet"),
+        sha256,
+    };
+    let manifest_path = dir.join(format!("{stem}.json"));
+    let text = serde_json::to_string_pretty(&manifest)
+        .map_err(|e| Error::data(manifest_path.display().to_string(), e.to_string()))?;
+    crate::report::write_text_atomic(&manifest_path, &text)?;
+    Ok(ShardReport {
+        dataset: cx.ds.name.clone(),
+        shard: k,
+        shards: n,
+        units: units.len(),
+        rows,
+        written: vec![part_path, manifest_path],
+    })
+}
+
+/// The run lock held shared: shards run side by side, never beside a full run.
+fn acquire_shared(dir: &Path) -> Result<RunLock> {
+    let (file, path) = open_run_lock(dir)?;
+    file.lock_shared()
+        .map_err(|e| Error::io(&path, "cannot lock", e))?;
+    Ok(RunLock { _file: file })
 }

@@ -40,6 +40,7 @@
 
 mod engine;
 mod lock;
+mod shards;
 
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
@@ -52,7 +53,11 @@ use crate::grasp::{Cost, NOMINAL_K_SS, NOMINAL_K_STRU};
 use crate::paths::join_normalized;
 use crate::sweep::SubsetFamily;
 
-pub use engine::{dag, inspect, run, status, RunOptions, RunReport, StageAction, StageReport};
+pub use engine::{
+    dag, inspect, run, run_shard, status, RunOptions, RunReport, ShardReport, StageAction,
+    StageReport, SweepMode,
+};
+pub use shards::{parse_shard, part_stem, PartManifest, SHARDS_DIR};
 
 /// A kind of stage, in dependency order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]

@@ -204,3 +204,84 @@ pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
     ];
     DataFrame::new(rows, cols).expect("columns have equal length")
 }
+
+/// One row of a `subsets.parquet`-shaped table read back: which grasp, and its result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResultRow {
+    pub object: String,
+    pub k_ss: f64,
+    pub k_stru: f64,
+    pub result: SubsetResult,
+}
+
+/// Reads a table written by [`subsets_table`] back into results (exactly: every value is
+/// stored as it was computed), for merging the parts of a sharded sweep.
+pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
+    use crate::force::Status;
+    use crate::sweep::CostOutcome;
+    let df = crate::report::read_parquet(path)?;
+    let bad = |m: String| crate::Error::Parquet {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let col = |name: &str| df.column(name).map_err(|e| bad(e.to_string()));
+    let object = col("object")?.str().map_err(|e| bad(e.to_string()))?;
+    let kss = col("k_ss_Nmm_per_rad")?
+        .f64()
+        .map_err(|e| bad(e.to_string()))?;
+    let kst = col("k_stru_N_per_mm")?
+        .f64()
+        .map_err(|e| bad(e.to_string()))?;
+    let mask = col("mask")?.u32().map_err(|e| bad(e.to_string()))?;
+    let e_s = col("e_s")?.u32().map_err(|e| bad(e.to_string()))?;
+    let fc = col("force_closure")?
+        .bool()
+        .map_err(|e| bad(e.to_string()))?;
+    let margin = col("fc_margin_N")?.f64().map_err(|e| bad(e.to_string()))?;
+    let fc_status = col("fc_status")?.str().map_err(|e| bad(e.to_string()))?;
+    let iterations = col("iterations")?.u32().map_err(|e| bad(e.to_string()))?;
+    let names = [
+        ("psi_f_N", "psi_f_status"),
+        ("psi_tau_Nmm", "psi_tau_status"),
+        ("psi_eta_Nmm", "psi_eta_status"),
+    ];
+    let mut values = Vec::new();
+    let mut statuses = Vec::new();
+    for (v, s) in names {
+        values.push(col(v)?.f64().map_err(|e| bad(e.to_string()))?);
+        statuses.push(col(s)?.str().map_err(|e| bad(e.to_string()))?);
+    }
+    let status = |s: Option<&str>, row: usize, field: &str| -> crate::Result<Status> {
+        let s = s.unwrap_or("");
+        Status::parse(s).ok_or_else(|| bad(format!("row {row}: {field}: unknown status `{s}`")))
+    };
+    let mut rows = Vec::with_capacity(df.height());
+    for i in 0..df.height() {
+        let missing = |field: &str| bad(format!("row {i}: {field} is null"));
+        let mut costs = [None; 3];
+        for k in 0..3 {
+            let st = statuses[k].get(i);
+            if st != Some("not-computed") {
+                costs[k] = Some(CostOutcome {
+                    value: values[k].get(i),
+                    status: status(st, i, names[k].1)?,
+                });
+            }
+        }
+        rows.push(ResultRow {
+            object: object.get(i).ok_or_else(|| missing("object"))?.to_string(),
+            k_ss: kss.get(i).ok_or_else(|| missing("k_ss_Nmm_per_rad"))?,
+            k_stru: kst.get(i).ok_or_else(|| missing("k_stru_N_per_mm"))?,
+            result: SubsetResult {
+                mask: mask.get(i).ok_or_else(|| missing("mask"))?,
+                e_s: e_s.get(i).ok_or_else(|| missing("e_s"))? as usize,
+                force_closure: fc.get(i).ok_or_else(|| missing("force_closure"))?,
+                margin: margin.get(i),
+                fc_status: status(fc_status.get(i), i, "fc_status")?,
+                costs,
+                iterations: iterations.get(i).ok_or_else(|| missing("iterations"))?,
+            },
+        });
+    }
+    Ok(rows)
+}

@@ -1,0 +1,318 @@
+//! Running a sweep on a Slurm cluster: three batch scripts (the stages before the sweep once, the
+//! shards as a job array, the merge), chained by `--dependency=afterok`, submitted with `sbatch`.
+//!
+//! Assumes a filesystem shared by the submitting host and every node (the dataset, the reports
+//! folder and the handsyn binary at the same paths). The scripts call the binary that wrote
+//! them, by absolute path.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Folder of the scripts, logs and submission record, under the dataset's reports folder.
+pub const SLURM_DIR: &str = "slurm";
+
+/// What to submit.
+#[derive(Debug, Clone)]
+pub struct SlurmSpec {
+    /// The handsyn binary the jobs run (absolute).
+    pub handsyn: PathBuf,
+    /// Working folder of the jobs (absolute).
+    pub workdir: PathBuf,
+    /// Arguments naming the pipeline and its overrides (pipeline, --dataset, --reports,
+    /// --synergies), absolute paths.
+    pub target_args: Vec<String>,
+    /// Dataset name (job names) and its reports folder (absolute).
+    pub dataset: String,
+    pub reports_dir: PathBuf,
+    pub shards: usize,
+    pub partition: Option<String>,
+    /// Time limit per job, in Slurm's syntax (e.g. `30:00`).
+    pub time: Option<String>,
+    /// CPUs per shard (rayon threads).
+    pub cpus: usize,
+}
+
+/// The three batch scripts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlurmScripts {
+    pub prepare: String,
+    pub shards: String,
+    pub merge: String,
+}
+
+/// Job ids of one submission (updated by a resubmission), kept in `slurm/submission.json`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Submission {
+    pub shards: usize,
+    pub prepare: String,
+    pub array: String,
+    pub merge: String,
+    /// Jobs that re-ran single shards: (shard, job id).
+    #[serde(default)]
+    pub resubmitted: Vec<(usize, String)>,
+}
+
+fn quote(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+impl SlurmSpec {
+    fn dir(&self) -> PathBuf {
+        self.reports_dir.join(SLURM_DIR)
+    }
+
+    fn header(&self, name: &str, log: &str, cpus: usize) -> String {
+        let mut h = String::from("#!/bin/bash\n");
+        h += &format!("#SBATCH --job-name=handsyn-{}-{name}\n", self.dataset);
+        h += &format!("#SBATCH --cpus-per-task={cpus}\n");
+        h += "#SBATCH --ntasks=1\n";
+        if let Some(p) = &self.partition {
+            h += &format!("#SBATCH --partition={p}\n");
+        }
+        if let Some(t) = &self.time {
+            h += &format!("#SBATCH --time={t}\n");
+        }
+        h += &format!(
+            "#SBATCH --output={}\n",
+            self.dir().join("logs").join(log).display()
+        );
+        h
+    }
+
+    fn command(&self, extra: &str) -> String {
+        let args: Vec<String> = self.target_args.iter().map(|a| quote(a)).collect();
+        format!(
+            "set -euo pipefail\ncd {}\nexport RAYON_NUM_THREADS=\"${{SLURM_CPUS_PER_TASK:-1}}\"\nexec {} sweep {} {extra} --quiet\n",
+            quote(&self.workdir.display().to_string()),
+            quote(&self.handsyn.display().to_string()),
+            args.join(" ")
+        )
+    }
+
+    /// The scripts: `prepare` runs the stages before the sweep, `shards` is an array job
+    /// 1..=N each running `handsyn sweep --shard $SLURM_ARRAY_TASK_ID/N`, `merge` merges the
+    /// parts and runs the stages after the sweep.
+    pub fn scripts(&self) -> SlurmScripts {
+        let n = self.shards;
+        SlurmScripts {
+            prepare: self.header("prepare", "prepare-%j.out", self.cpus)
+                + &self.command("--prepare"),
+            shards: self.header("shard", "shard-%a-%A.out", self.cpus)
+                + &format!("#SBATCH --array=1-{n}\n")
+                + &self.command(&format!("--shard \"$SLURM_ARRAY_TASK_ID/{n}\"")),
+            merge: self.header("merge", "merge-%j.out", self.cpus) + &self.command("--merge"),
+        }
+    }
+
+    /// Writes the scripts under `reports/<dataset>/slurm/` and returns their paths
+    /// (prepare, shards, merge).
+    pub fn write_scripts(&self) -> Result<[PathBuf; 3]> {
+        let dir = self.dir();
+        let logs = dir.join("logs");
+        std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, "cannot create folder", e))?;
+        let s = self.scripts();
+        let paths = [
+            dir.join("prepare.sbatch"),
+            dir.join("shards.sbatch"),
+            dir.join("merge.sbatch"),
+        ];
+        for (p, text) in paths.iter().zip([&s.prepare, &s.shards, &s.merge]) {
+            crate::report::write_text_atomic(p, text)?;
+        }
+        Ok(paths)
+    }
+
+    /// Submits prepare, then the shards after it, then the merge after every shard
+    /// (`afterok`), recording the job ids in `slurm/submission.json`.
+    pub fn submit(&self) -> Result<Submission> {
+        let [prepare, shards, merge] = self.write_scripts()?;
+        let p = sbatch(&[], &prepare)?;
+        let a = sbatch(&[format!("--dependency=afterok:{p}")], &shards)?;
+        let m = sbatch(&[format!("--dependency=afterok:{a}")], &merge)?;
+        let sub = Submission {
+            shards: self.shards,
+            prepare: p,
+            array: a,
+            merge: m,
+            resubmitted: vec![],
+        };
+        self.record(&sub)?;
+        Ok(sub)
+    }
+
+    fn record(&self, sub: &Submission) -> Result<()> {
+        let path = self.dir().join("submission.json");
+        let text = serde_json::to_string_pretty(sub)
+            .map_err(|e| Error::data(path.display().to_string(), e.to_string()))?;
+        crate::report::write_text_atomic(&path, &text)
+    }
+
+    /// Reads the last submission's record.
+    pub fn submission(&self) -> Result<Submission> {
+        let path = self.dir().join("submission.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            Error::io(
+                &path,
+                "cannot read (was the sweep submitted with `handsyn submit slurm`?)",
+                e,
+            )
+        })?;
+        serde_json::from_str(&text).map_err(|e| {
+            Error::data(
+                path.display().to_string(),
+                format!("not a submission record: {e}"),
+            )
+        })
+    }
+
+    /// Runs shard `k` again (after it failed or was cancelled): cancels what is left of its
+    /// old job, submits it as a new one-task array, and replaces the merge job with one that
+    /// waits (`afterok`) for the new job and for every shard still pending or running.
+    pub fn resubmit(&self, k: usize) -> Result<Submission> {
+        let mut sub = self.submission()?;
+        if k == 0 || k > sub.shards {
+            return Err(Error::data(
+                "handsyn submit slurm --resubmit",
+                format!("shard {k} is not in 1..={}", sub.shards),
+            ));
+        }
+        let shards = self.dir().join("shards.sbatch");
+        // the old attempts at shard k, if still queued or running, would race the new one
+        let mut old = vec![format!("{}_{k}", sub.array)];
+        old.extend(
+            sub.resubmitted
+                .iter()
+                .filter(|(s, _)| *s == k)
+                .map(|(_, j)| format!("{j}_{k}")),
+        );
+        run_slurm("scancel", &old)?;
+        let new = sbatch(&[format!("--array={k}")], &shards)?;
+        let mut jobs = vec![sub.array.clone()];
+        jobs.extend(sub.resubmitted.iter().map(|(_, j)| j.clone()));
+        let active: Vec<String> = run_slurm(
+            "squeue",
+            &[
+                "-h".into(),
+                "-r".into(),
+                "-o".into(),
+                "%i".into(),
+                "-j".into(),
+                jobs.join(","),
+            ],
+        )?
+        .lines()
+        .map(str::trim)
+        .filter(|j| !j.is_empty() && !old.iter().any(|o| o == j))
+        .map(String::from)
+        .collect();
+        run_slurm("scancel", std::slice::from_ref(&sub.merge))?;
+        let mut after = vec![new.clone()];
+        after.extend(active);
+        let merge = sbatch(
+            &[format!("--dependency=afterok:{}", after.join(":"))],
+            &self.dir().join("merge.sbatch"),
+        )?;
+        sub.resubmitted.push((k, new));
+        sub.merge = merge;
+        self.record(&sub)?;
+        Ok(sub)
+    }
+}
+
+fn run_slurm(program: &str, args: &[String]) -> Result<String> {
+    let out = Command::new(program).args(args).output().map_err(|e| {
+        Error::io(
+            Path::new(program),
+            "cannot run (is Slurm's client installed and on PATH?)",
+            e,
+        )
+    })?;
+    // scancel of a job that is already gone is fine; anything else non-zero is an error
+    if !out.status.success() && program != "scancel" {
+        return Err(Error::data(
+            format!("{program} {}", args.join(" ")),
+            format!(
+                "exit status {}: {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim()
+            ),
+        ));
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// `sbatch --parsable ARGS SCRIPT` → the job id.
+fn sbatch(args: &[String], script: &Path) -> Result<String> {
+    let mut a = vec!["--parsable".to_string()];
+    a.extend(args.iter().cloned());
+    a.push(script.display().to_string());
+    let out = run_slurm("sbatch", &a)?;
+    // --parsable prints "jobid" or "jobid;cluster"
+    let id = out.trim().split(';').next().unwrap_or("").to_string();
+    if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
+        return Err(Error::data(
+            format!("sbatch {}", script.display()),
+            format!("unexpected output `{}` (expected a job id)", out.trim()),
+        ));
+    }
+    Ok(id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> SlurmSpec {
+        SlurmSpec {
+            handsyn: "/opt/handsyn/bin/handsyn".into(),
+            workdir: "/home/lab/handsyn".into(),
+            target_args: vec![
+                "/home/lab/handsyn/pipelines/default.toml".into(),
+                "--reports".into(),
+                "/scratch/my reports".into(),
+            ],
+            dataset: "santello-synthetic".into(),
+            reports_dir: "/scratch/my reports/santello-synthetic".into(),
+            shards: 8,
+            partition: Some("short".into()),
+            time: Some("30:00".into()),
+            cpus: 2,
+        }
+    }
+
+    #[test]
+    fn scripts_chain_prepare_array_merge() {
+        let s = spec().scripts();
+        assert!(s.shards.contains("#SBATCH --array=1-8\n"));
+        assert!(s.shards.contains("--shard \"$SLURM_ARRAY_TASK_ID/8\""));
+        assert!(s.prepare.contains(" sweep ") && s.prepare.contains("--prepare"));
+        assert!(s.merge.contains("--merge"));
+        for text in [&s.prepare, &s.shards, &s.merge] {
+            assert!(text.starts_with("#!/bin/bash\n"));
+            assert!(text.contains("#SBATCH --partition=short\n"));
+            assert!(text.contains("#SBATCH --time=30:00\n"));
+            assert!(text.contains("#SBATCH --cpus-per-task=2\n"));
+            // a path with a space is quoted for the shell
+            assert!(text.contains("'/scratch/my reports'"));
+            assert!(text.contains("exec /opt/handsyn/bin/handsyn sweep "));
+        }
+    }
+
+    #[test]
+    fn quoting_is_shell_safe() {
+        assert_eq!(quote("/a/b-c.toml"), "/a/b-c.toml");
+        assert_eq!(quote("it's"), r"'it'\''s'");
+        assert_eq!(quote(""), "''");
+    }
+}

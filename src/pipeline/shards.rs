@@ -1,0 +1,298 @@
+//! Sharded sweeps: shard K of N computes its share of the sweep's work units and writes it as a
+//! part (`shards/part-K-of-N.parquet` with a manifest beside it); the merge checks every part
+//! against the sweep's current fingerprint and the shard plan, and puts the results back in
+//! report order, so the merged reports are the single-machine ones, byte for byte.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::engine::SweepWork;
+use super::lock::hash_file;
+use crate::error::{Error, Result};
+use crate::stages::sweep::{read_results, GraspSweep};
+use crate::sweep::WorkUnit;
+
+/// Folder of the parts, under the dataset's reports folder.
+pub const SHARDS_DIR: &str = "shards";
+
+/// What a part holds and what it was computed from; written after its Parquet file.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PartManifest {
+    /// handsyn version that wrote it.
+    pub tool: String,
+    /// The sweep stage's fingerprint (inputs, parameters, upstream outputs, tool version).
+    pub fingerprint: String,
+    /// 1-based shard index, of `shards`.
+    pub shard: usize,
+    pub shards: usize,
+    /// The work units, in the order their rows follow each other in the part.
+    pub units: Vec<WorkUnit>,
+    pub rows: usize,
+    /// File name of the Parquet part beside this manifest, and its SHA-256.
+    pub part: String,
+    pub sha256: String,
+}
+
+/// File stem of shard `k` of `n`: `part-0003-of-0004`.
+pub fn part_stem(k: usize, n: usize) -> String {
+    format!("part-{k:04}-of-{n:04}")
+}
+
+/// "K/N" → (K, N), 1 ≤ K ≤ N.
+pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: expected K/N, e.g. 3/8"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: K is not a whole number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: N is not a whole number"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("`{s}`: need 1 ≤ K ≤ N"));
+    }
+    Ok((k, n))
+}
+
+/// The results of shard `k` of `n` (1-based): its units in plan order, each with its rows.
+pub(super) fn compute_part(
+    work: &SweepWork,
+    k: usize,
+    n: usize,
+    progress: &mut dyn FnMut(u64, u64),
+) -> (Vec<WorkUnit>, Vec<GraspSweep>) {
+    let (units, of) = work.shard_plan(n);
+    let mine: Vec<WorkUnit> = units
+        .iter()
+        .zip(&of)
+        .filter(|(_, s)| **s == k - 1)
+        .map(|(u, _)| *u)
+        .collect();
+    let total: u64 = mine.iter().map(|u| (u.end - u.start) as u64).sum();
+    let mut done = 0;
+    let parts = mine
+        .iter()
+        .map(|u| {
+            let (k_ss, k_stru) = work.points[u.point];
+            let results = work.solve(u.point, u.object, &work.masks[u.start..u.end]);
+            done += (u.end - u.start) as u64;
+            progress(done, total);
+            GraspSweep {
+                object: work.objects[u.object].clone(),
+                k_ss,
+                k_stru,
+                results,
+            }
+        })
+        .collect();
+    (mine, parts)
+}
+
+fn manifests(dir: &Path) -> Result<Vec<(PathBuf, PartManifest)>> {
+    let shards = dir.join(SHARDS_DIR);
+    let rd = match std::fs::read_dir(&shards) {
+        Ok(rd) => rd,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
+        Err(e) => return Err(Error::io(&shards, "cannot list", e)),
+    };
+    let mut paths: Vec<PathBuf> = rd
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "json")
+                && !p
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, "cannot read", e))?;
+            let m: PartManifest = serde_json::from_str(&text).map_err(|e| {
+                Error::data(p.display().to_string(), format!("not a part manifest: {e}"))
+            })?;
+            Ok((p, m))
+        })
+        .collect()
+}
+
+/// The sweep's results from the parts in `dir/shards/`, in report order, and how many parts
+/// there were. Refuses (naming the part and what to do) parts computed from different inputs or
+/// parameters than `fingerprint`, parts of different shard counts, missing and duplicated
+/// shards, parts whose units or rows are not what the plan gives them, and altered files.
+pub(super) fn gather(
+    dir: &Path,
+    fingerprint: &str,
+    work: &SweepWork,
+) -> Result<(Vec<GraspSweep>, usize)> {
+    let shards_dir = dir.join(SHARDS_DIR);
+    let found = manifests(dir)?;
+    let context = shards_dir.display().to_string();
+    let Some((_, first)) = found.first() else {
+        return Err(Error::data(
+            context,
+            "no parts to merge: run the shards first (`handsyn sweep --shard K/N`, or `handsyn submit slurm`)",
+        ));
+    };
+    let n = first.shards;
+    for (p, m) in &found {
+        if m.fingerprint != fingerprint {
+            return Err(Error::data(
+                p.display().to_string(),
+                format!(
+                    "shard {} of {} was computed from different inputs or parameters than this run's sweep (fingerprint {}…, now {}…): rerun it with `handsyn sweep --shard {}/{}`",
+                    m.shard,
+                    m.shards,
+                    &m.fingerprint[..12.min(m.fingerprint.len())],
+                    &fingerprint[..12.min(fingerprint.len())],
+                    m.shard,
+                    m.shards
+                ),
+            ));
+        }
+        if m.shards != n {
+            return Err(Error::data(
+                context,
+                format!(
+                    "parts of different shard counts ({} of {n}, {} of {}): remove the parts of the run you do not want",
+                    found[0].0.display(),
+                    p.display(),
+                    m.shards
+                ),
+            ));
+        }
+    }
+    let mut by_shard: Vec<Option<&(PathBuf, PartManifest)>> = vec![None; n];
+    for f in &found {
+        let k = f.1.shard;
+        if k == 0 || k > n {
+            return Err(Error::data(
+                f.0.display().to_string(),
+                format!("shard index {k} is not in 1..={n}"),
+            ));
+        }
+        if let Some(other) = by_shard[k - 1] {
+            return Err(Error::data(
+                context,
+                format!(
+                    "shard {k} of {n} is duplicated: {} and {}; keep one",
+                    other.0.display(),
+                    f.0.display()
+                ),
+            ));
+        }
+        by_shard[k - 1] = Some(f);
+    }
+    let missing: Vec<String> = (1..=n)
+        .filter(|k| by_shard[k - 1].is_none())
+        .map(|k| k.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::data(
+            context,
+            format!(
+                "missing parts: shard {} of {n}; run `handsyn sweep --shard K/{n}` for each (or resubmit them)",
+                missing.join(", ")
+            ),
+        ));
+    }
+    let (units, of) = work.shard_plan(n);
+    // results of every unit, in plan order
+    let mut unit_results: Vec<Option<Vec<crate::sweep::SubsetResult>>> = vec![None; units.len()];
+    for (k, f) in by_shard.iter().enumerate() {
+        let (mpath, m) = f.expect("none missing");
+        let expected: Vec<WorkUnit> = units
+            .iter()
+            .zip(&of)
+            .filter(|(_, s)| **s == k)
+            .map(|(u, _)| *u)
+            .collect();
+        let bad = |msg: String| Error::data(mpath.display().to_string(), msg);
+        if m.units != expected {
+            return Err(bad(format!(
+                "shard {} of {n} holds other work units than the plan gives it: rerun it",
+                k + 1
+            )));
+        }
+        let part = shards_dir.join(&m.part);
+        if !part.exists() {
+            return Err(bad(format!(
+                "its part {} is missing: rerun shard {}",
+                m.part,
+                k + 1
+            )));
+        }
+        if hash_file(&part)? != m.sha256 {
+            return Err(bad(format!(
+                "its part {} does not match the manifest (changed or half-written): rerun shard {}",
+                m.part,
+                k + 1
+            )));
+        }
+        let rows = read_results(&part)?;
+        if rows.len() != m.rows {
+            return Err(bad(format!(
+                "{} rows, the manifest says {}",
+                rows.len(),
+                m.rows
+            )));
+        }
+        let mut at = 0;
+        for u in &m.units {
+            let idx = units
+                .iter()
+                .position(|x| x == u)
+                .expect("units checked against the plan");
+            let take = u.end - u.start;
+            let (k_ss, k_stru) = work.points[u.point];
+            let slice = rows
+                .get(at..at + take)
+                .ok_or_else(|| bad(format!("{} rows, fewer than its units need", rows.len())))?;
+            for (r, &mask) in slice.iter().zip(&work.masks[u.start..u.end]) {
+                if r.object != work.objects[u.object]
+                    || r.k_ss != k_ss
+                    || r.k_stru != k_stru
+                    || r.result.mask != mask
+                {
+                    return Err(bad(format!(
+                        "row for {} at (k_ss {}, k_stru {}) mask {} is out of place: rerun shard {}",
+                        r.object,
+                        r.k_ss,
+                        r.k_stru,
+                        r.result.mask,
+                        k + 1
+                    )));
+                }
+            }
+            unit_results[idx] = Some(slice.iter().map(|r| r.result.clone()).collect());
+            at += take;
+        }
+    }
+    // units of one grasp follow each other in the plan: concatenate them
+    let mut sweeps: Vec<GraspSweep> = Vec::new();
+    for (u, r) in units.iter().zip(unit_results) {
+        let r = r.expect("every unit belongs to a checked shard");
+        if u.start == 0 {
+            let (k_ss, k_stru) = work.points[u.point];
+            sweeps.push(GraspSweep {
+                object: work.objects[u.object].clone(),
+                k_ss,
+                k_stru,
+                results: r,
+            });
+        } else {
+            sweeps
+                .last_mut()
+                .expect("a grasp's first unit comes first")
+                .results
+                .extend(r);
+        }
+    }
+    Ok((sweeps, n))
+}
