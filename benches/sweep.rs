@@ -1,10 +1,11 @@
-//! Sweep benchmark: the default dataset's grasps at nominal stiffness, a sample of the 32,767
-//! synergy subsets per object, force closure + Ψ_f + Ψ_τ + Ψ_η for each, solved one by one
-//! (no shortcuts) to measure the time per problem, and with shortcuts to measure the sweep as
-//! it runs. Extrapolates the full all-subsets sweep and writes the sampled problems with their
-//! optimal values to `target/sweep-sample.json` for `benches/cvxpy_compare.py`.
+//! Sweep benchmark: the default dataset's grasps at nominal stiffness. First a sample of the
+//! 32,767 synergy subsets per object, force closure + Ψ_f + Ψ_τ + Ψ_η for each, solved one by
+//! one (no shortcuts) with each solver to measure the time per problem; the sampled problems
+//! with their optimal values go to `target/sweep-sample.json` for `benches/cvxpy_compare.py`.
+//! Then the full default sweep as the sweep stage runs it: every subset of every object.
 //!
-//! Run: `cargo bench --bench sweep` (then `python3 benches/cvxpy_compare.py`).
+//! Run: `cargo bench --bench sweep` (then `python3 benches/cvxpy_compare.py`);
+//! `-- --sweep-only` for the full sweep alone, `-- --per-object` for a line per object.
 
 use std::time::Instant;
 
@@ -111,30 +112,48 @@ fn main() {
         57.0 * 32_767.0 * 4.0 * solve_time[1] / n
     );
 
-    // as the sweep runs: shortcuts, rayon over subsets
+    // as the sweep runs: every subset of every grasp (the shortcuts pass certificates from
+    // superset to subset, so a sample would not show them), rayon over the subsets of each level
     let settings = SweepSettings {
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
         shortcuts: true,
         solver: handsyn::force::Solver::Dense,
     };
+    let per_object = std::env::args().any(|a| a == "--per-object");
     let t = Instant::now();
+    let mut iterations = 0u64;
     for g in &grasps {
-        let _ = sweep::sweep_grasp(
+        let t_g = Instant::now();
+        let r = sweep::sweep_grasp(
             &g.matrices,
             &stages::sweep::cones_of(g),
             &s,
-            &sample,
+            &all,
             &settings,
         );
+        let its: u64 = r.iter().map(|x| x.iterations as u64).sum();
+        iterations += its;
+        if per_object {
+            println!(
+                "  {:<24} contacts {:>2} e {:>2}: {:.2} s, {:.1} iterations per subset",
+                g.object,
+                g.placed.contacts.len(),
+                g.matrices.e,
+                t_g.elapsed().as_secs_f64(),
+                its as f64 / all.len() as f64
+            );
+        }
     }
     let dt = t.elapsed().as_secs_f64();
-    let subsets_done = (grasps.len() * sample.len()) as f64;
     println!(
-        "sweep with shortcuts on {} threads: {:.3} ms per subset (FC + 3 costs); full default sweep extrapolated ≈ {:.0} s (target: 60 s)",
+        "full default sweep ({} objects × {} subsets, FC + Ψ_f + Ψ_τ + Ψ_η, nominal stiffness) on {} threads: {:.1} s ({:.1} µs per subset, {} interior-point iterations; target: 60 s)",
+        grasps.len(),
+        all.len(),
         rayon::current_num_threads(),
-        1e3 * dt / subsets_done,
-        57.0 * 32_767.0 * dt / subsets_done
+        dt,
+        1e6 * dt / (grasps.len() * all.len()) as f64,
+        iterations
     );
     if sweep_only {
         return;

@@ -194,8 +194,8 @@ enum Command {
     /// The sweep stage on a cluster: run the stages before it once (--prepare), one shard of
     /// it (--shard K/N), or merge the shards' parts into the reports (--merge).
     ///
-    /// Shard K of N computes a deterministic share of the work units (objects × stiffness
-    /// points × pieces of at most 2048 subsets), dealt by estimated cost, and writes
+    /// Shard K of N computes a deterministic share of the work units (the grasps: objects ×
+    /// stiffness points, each with all its subsets), dealt by estimated cost, and writes
     /// reports/<dataset>/shards/part-K-of-N.parquet with a manifest. The merge checks every part
     /// against the sweep's current fingerprint (refusing missing, duplicated or inconsistent
     /// parts, naming them), writes subsets.parquet and summary.parquet byte-identical to a

@@ -100,7 +100,13 @@ pub struct SweepSettings {
 }
 
 /// Runs the chosen `masks` for one grasp (its matrices at one stiffness point), with the full
-/// synergy matrix `s_full` (n × n). Subsets run in parallel; results come back in `masks` order.
+/// synergy matrix `s_full` (n × n). Results come back in `masks` order.
+///
+/// With shortcuts the subsets go level by level, largest first, each level in parallel: a
+/// subset whose superset one synergy larger (among `masks`) is certified not force-closure
+/// inherits the certificate (see [`solve_subset`]), so a result can depend on which other
+/// subsets are visited, but only in `iterations` and in a margin that is exactly 0 instead
+/// of the solver's value within its tolerance of 0.
 pub fn sweep_grasp(
     m: &GraspMatrices,
     cones: &[ContactCone],
@@ -109,15 +115,49 @@ pub fn sweep_grasp(
     settings: &SweepSettings,
 ) -> Vec<SubsetResult> {
     let n = s_full.ncols();
-    let full = settings
-        .shortcuts
-        .then(|| solve_subset(m, cones, s_full, forward_mask(n), settings, None));
-    masks
-        .par_iter()
-        .map(|&mask| solve_subset(m, cones, s_full, mask, settings, full.as_ref()))
+    if !settings.shortcuts {
+        return masks
+            .par_iter()
+            .map(|&mask| solve_subset(m, cones, s_full, mask, settings, None, false).0)
+            .collect();
+    }
+    let full = solve_subset(m, cones, s_full, forward_mask(n), settings, None, false);
+    let full_certified = full.1;
+    let mut out: Vec<Option<SubsetResult>> = vec![None; masks.len()];
+    let mut certified: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    for size in (1..=n as u32).rev() {
+        let level: Vec<usize> = (0..masks.len())
+            .filter(|&i| masks[i].count_ones() == size)
+            .collect();
+        let results: Vec<(SubsetResult, bool)> = level
+            .par_iter()
+            .map(|&i| {
+                let mask = masks[i];
+                let inherited = full_certified
+                    || (0..n).any(|k| mask & (1 << k) == 0 && certified.contains(&(mask | 1 << k)));
+                solve_subset(m, cones, s_full, mask, settings, Some(&full.0), inherited)
+            })
+            .collect();
+        for (&i, (r, cert)) in level.iter().zip(results) {
+            if cert {
+                certified.insert(r.mask);
+            }
+            out[i] = Some(r);
+        }
+    }
+    out.into_iter()
+        .map(|r| r.expect("every mask has a size in 1..=n"))
         .collect()
 }
 
+/// One subset's result, and whether it is certified not force-closure: no admissible force
+/// has every normal component positive (the force-closure dual is a Farkas certificate; see
+/// [`crate::force::ForceClosure::normal_forces_infeasible`]).
+///
+/// `inherited`: a superset is so certified. The certificate's cone multipliers annihilate the
+/// superset's admissible forces, range F_𝒯 ⊇ range F_𝒮, so they annihilate these too: the
+/// subset is not force-closure, its margin t* is exactly 0 (t ≤ every f_n, not all positive,
+/// and f = 0 attains it) and every cost is infeasible — without a solve.
 fn solve_subset(
     m: &GraspMatrices,
     cones: &[ContactCone],
@@ -125,7 +165,8 @@ fn solve_subset(
     mask: u32,
     settings: &SweepSettings,
     full: Option<&SubsetResult>,
-) -> SubsetResult {
+    inherited: bool,
+) -> (SubsetResult, bool) {
     let cols: Vec<usize> = (0..s_full.ncols())
         .filter(|k| mask & (1 << k) != 0)
         .collect();
@@ -133,20 +174,23 @@ fn solve_subset(
     let e_s_basis = m.active_internal_forces(&s);
     let e_s = e_s_basis.ncols();
     let wanted = |c: Cost| settings.costs.contains(&c);
-    if settings.shortcuts && e_s == 0 {
-        let infeasible = Some(CostOutcome {
-            value: None,
-            status: Status::Infeasible,
-        });
-        return SubsetResult {
-            mask,
-            e_s,
-            force_closure: false,
-            margin: Some(0.0),
-            fc_status: Status::Optimal,
-            costs: Cost::ALL.map(|c| if wanted(c) { infeasible } else { None }),
-            iterations: 0,
-        };
+    let infeasible = Some(CostOutcome {
+        value: None,
+        status: Status::Infeasible,
+    });
+    if settings.shortcuts && (e_s == 0 || inherited) {
+        return (
+            SubsetResult {
+                mask,
+                e_s,
+                force_closure: false,
+                margin: Some(0.0),
+                fc_status: Status::Optimal,
+                costs: Cost::ALL.map(|c| if wanted(c) { infeasible } else { None }),
+                iterations: 0,
+            },
+            true,
+        );
     }
     let mut iterations = 0;
     let same_range = settings.shortcuts && e_s == m.e;
@@ -172,10 +216,7 @@ fn solve_subset(
         let reuse = same_range && *c != Cost::SynergyTorque;
         costs[i] = match (reuse, full) {
             (true, Some(f)) => f.costs[i],
-            _ if certified_infeasible => Some(CostOutcome {
-                value: None,
-                status: Status::Infeasible,
-            }),
+            _ if certified_infeasible => infeasible,
             _ => {
                 let o = optimal_cost(
                     m,
@@ -194,15 +235,18 @@ fn solve_subset(
             }
         };
     }
-    SubsetResult {
-        mask,
-        e_s,
-        force_closure: force_closure_v,
-        margin,
-        fc_status,
-        costs,
-        iterations,
-    }
+    (
+        SubsetResult {
+            mask,
+            e_s,
+            force_closure: force_closure_v,
+            margin,
+            fc_status,
+            costs,
+            iterations,
+        },
+        certified_infeasible,
+    )
 }
 
 /// The minimal force-closure subsets (the antichain: force-closure, with no force-closure
@@ -219,40 +263,26 @@ pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<u32> {
         .collect()
 }
 
-/// Subsets per work unit at most: a grasp with more is split, so shards balance even when a
-/// dataset has fewer grasps than a cluster has shards.
-pub const UNIT_SUBSETS: usize = 2048;
-
-/// One piece of a sweep's work: the subsets `masks[start..end]` of the grasp of object
-/// `object` (its index in the sweep's object order) at stiffness point `point`.
+/// One piece of a sweep's work: every visited subset of the grasp of object `object` (its
+/// index in the sweep's object order) at stiffness point `point`. A grasp is not split
+/// further: its subsets share the full set's solve and pass certificates from superset to
+/// subset (see [`sweep_grasp`]), so a grasp's results depend on all of its subsets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct WorkUnit {
     pub point: usize,
     pub object: usize,
-    pub start: usize,
-    pub end: usize,
 }
 
-/// The work units of a sweep, in report order (point, object, subsets): `grasps[p][o]` is
+/// The work units of a sweep, in report order (point, then object): `grasps[p][o]` is
 /// (contacts, e) of object o at point p, which the cost estimate needs.
-pub fn work_units(grasps: &[Vec<(usize, usize)>], n_masks: usize) -> Vec<WorkUnit> {
-    let mut v = Vec::new();
-    for (point, objects) in grasps.iter().enumerate() {
-        for object in 0..objects.len() {
-            let mut start = 0;
-            while start < n_masks {
-                let end = (start + UNIT_SUBSETS).min(n_masks);
-                v.push(WorkUnit {
-                    point,
-                    object,
-                    start,
-                    end,
-                });
-                start = end;
-            }
-        }
-    }
-    v
+pub fn work_units(grasps: &[Vec<(usize, usize)>]) -> Vec<WorkUnit> {
+    grasps
+        .iter()
+        .enumerate()
+        .flat_map(|(point, objects)| {
+            (0..objects.len()).map(move |object| WorkUnit { point, object })
+        })
+        .collect()
 }
 
 /// Estimated work of one subset of `size` synergies on a grasp with `contacts` contacts and
@@ -269,7 +299,7 @@ pub fn unit_costs(units: &[WorkUnit], grasps: &[Vec<(usize, usize)>], masks: &[u
         .iter()
         .map(|u| {
             let (c, e) = grasps[u.point][u.object];
-            masks[u.start..u.end]
+            masks
                 .iter()
                 .map(|m| subset_cost(c, e, m.count_ones()))
                 .sum()
@@ -302,18 +332,16 @@ mod shard_tests {
 
     #[test]
     fn shards_balance_by_cost_and_cover_every_unit_once() {
-        // 3 points × 5 objects of varied size, all 2^15 − 1 subsets: units of ≤ 2048 subsets
+        // 3 points × 19 objects of varied size, all 2^15 − 1 subsets
         let grasps: Vec<Vec<(usize, usize)>> = (0..3)
-            .map(|p| (0..5).map(|o| (3 + 2 * o, 3 + 3 * o + p)).collect())
+            .map(|p| (0..19).map(|o| (3 + o % 9, (3 + o + p).min(15))).collect())
             .collect();
         let masks = subsets(15, &[SubsetFamily::All]);
-        let units = work_units(&grasps, masks.len());
-        assert_eq!(units.len(), 3 * 5 * 32767usize.div_ceil(UNIT_SUBSETS));
-        // units tile each grasp's subsets in order
-        for w in units.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            assert!(b.start == a.end || (b.start == 0 && a.end == masks.len()));
-        }
+        let units = work_units(&grasps);
+        assert_eq!(units.len(), 3 * 19);
+        assert!(units
+            .windows(2)
+            .all(|w| (w[0].point, w[0].object) < (w[1].point, w[1].object)));
         let costs = unit_costs(&units, &grasps, &masks);
         let direct: u64 = grasps
             .iter()

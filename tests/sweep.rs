@@ -52,7 +52,7 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
         shortcuts: false,
         ..fast.clone()
     };
-    let mut total_certified = 0;
+    let (mut total_certified, mut total_inherited) = (0, 0);
     for name in ["cherry", "ashtray", "scissors", "hammer", "golf_ball"] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
         let cones = stages::sweep::cones_of(g);
@@ -96,6 +96,11 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
             {
                 certified += 1;
             }
+            // a superset one synergy larger was certified: no solve at all, margin exactly 0
+            if !x.force_closure && x.e_s > 0 && x.e_s < g.matrices.e && x.iterations == 0 {
+                assert_eq!(x.margin, Some(0.0), "{what}");
+                total_inherited += 1;
+            }
         }
         assert!(shortcut_rows > 0, "{name}: no row took a shortcut");
         total_certified += certified;
@@ -103,6 +108,10 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
     assert!(
         total_certified > 20,
         "only {total_certified} rows took the certificate"
+    );
+    assert!(
+        total_inherited > 20,
+        "only {total_inherited} rows inherited a superset's certificate"
     );
 }
 

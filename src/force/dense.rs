@@ -10,9 +10,10 @@
 //! (s, z, τ, κ) ⪰ 0), so infeasible and unbounded problems end with a certificate instead of
 //! diverging; Nesterov–Todd scaling recomputed from (s, z) every iteration; Mehrotra
 //! predictor–corrector steps; each Newton system reduced to the normal equations
-//! Gᵀ W⁻² G (n × n), factored as Rᵀ R from a Householder QR of W⁻¹G. The workspace's buffers
-//! are owned by the caller and reused from problem to problem (a few small vectors per
-//! iteration are still allocated). Checked against clarabel on every
+//! Gᵀ W⁻² G (n × n), factored as Rᵀ R from a Householder QR of W⁻¹G, with one step of
+//! iterative refinement for the directions taken (none for the predictor, which only sets the
+//! centring). The workspace's buffers are owned by the caller and reused from problem to
+//! problem: a solve allocates nothing once they have grown. Checked against clarabel on every
 //! problem type in `tests/dense_solver.rs`.
 
 use super::program::Status;
@@ -135,8 +136,10 @@ pub struct DenseWorkspace {
     eta: Vec<f64>,
     /// W⁻¹ G, row-major m × n.
     gs: Vec<f64>,
-    /// Lower factor L (= Rᵀ) of Gᵀ W⁻² G = L Lᵀ, row-major n × n.
+    /// Upper factor R of Gᵀ W⁻² G = Rᵀ R, row-major n × n.
     chol: Vec<f64>,
+    /// 1 / R_kk: the solves multiply instead of divide.
+    r_inv: Vec<f64>,
     /// Householder QR of W⁻¹G, column-major.
     qr: Vec<f64>,
     x1: Vec<f64>,
@@ -154,6 +157,17 @@ pub struct DenseWorkspace {
     tmp_m2: Vec<f64>,
     tmp_n: Vec<f64>,
     d_s: Vec<f64>,
+    // right-hand sides and products of one iteration, kept so a solve allocates nothing
+    r1: Vec<f64>,
+    r2: Vec<f64>,
+    wr4: Vec<f64>,
+    a1: Vec<f64>,
+    a2: Vec<f64>,
+    corr: Vec<f64>,
+    neg_c: Vec<f64>,
+    zeros_n: Vec<f64>,
+    zeros_m: Vec<f64>,
+    xd: Vec<f64>,
 }
 
 /// aᵀb with four independent partial sums (a fixed order, so results do not depend on
@@ -316,6 +330,10 @@ impl DenseWorkspace {
             &mut self.dx_a,
             &mut self.rx,
             &mut self.tmp_n,
+            &mut self.r1,
+            &mut self.neg_c,
+            &mut self.zeros_n,
+            &mut self.xd,
         ] {
             v.clear();
             v.resize(n, 0.0);
@@ -335,6 +353,12 @@ impl DenseWorkspace {
             &mut self.tmp_m,
             &mut self.tmp_m2,
             &mut self.d_s,
+            &mut self.r2,
+            &mut self.wr4,
+            &mut self.a1,
+            &mut self.a2,
+            &mut self.corr,
+            &mut self.zeros_m,
         ] {
             v.clear();
             v.resize(m, 0.0);
@@ -343,6 +367,8 @@ impl DenseWorkspace {
         self.gs.resize(m * n, 0.0);
         self.chol.clear();
         self.chol.resize(n * n, 0.0);
+        self.r_inv.clear();
+        self.r_inv.resize(n, 0.0);
         self.eta.clear();
     }
 
@@ -488,40 +514,38 @@ impl DenseWorkspace {
                 col[k] -= alpha;
                 let vv = dot(&col[k..], &col[k..]);
                 if vv > 0.0 {
+                    let v = &col[k..m];
                     for jj in 0..n - k - 1 {
-                        let other = &mut tail[jj * m..(jj + 1) * m];
-                        let f = 2.0 * dot(&col[k..], &other[k..]) / vv;
-                        for i in k..m {
-                            other[i] -= f * col[i];
-                        }
+                        let other = &mut tail[jj * m + k..(jj + 1) * m];
+                        let f = 2.0 * dot(v, other) / vv;
+                        axpy(-f, v, other);
                     }
                 }
             }
+            // R row-major: the solves then run along contiguous rows
             l[k * n + k] = r_kk;
+            self.r_inv[k] = 1.0 / r_kk;
             for jj in 0..n - k - 1 {
-                // R_{k, k+1+jj} → L_{k+1+jj, k}
-                l[(k + 1 + jj) * n + k] = tail[jj * m + k];
+                l[k * n + k + 1 + jj] = tail[jj * m + k];
             }
         }
         true
     }
 
-    /// x ← H⁻¹ x with H = L Lᵀ.
+    /// x ← H⁻¹ x with H = Rᵀ R (R upper triangular, row-major).
     fn solve_normal(&self, n: usize, x: &mut [f64]) {
-        let l = &self.chol;
-        for i in 0..n {
-            let mut v = x[i];
-            for k in 0..i {
-                v -= l[i * n + k] * x[k];
-            }
-            x[i] = v / l[i * n + i];
+        let (r, inv) = (&self.chol, &self.r_inv);
+        // Rᵀ y = x, by columns of Rᵀ = rows of R
+        for k in 0..n {
+            let row = &r[k * n..(k + 1) * n];
+            let y = x[k] * inv[k];
+            x[k] = y;
+            axpy(-y, &row[k + 1..], &mut x[k + 1..]);
         }
+        // R x = y, by rows
         for i in (0..n).rev() {
-            let mut v = x[i];
-            for k in i + 1..n {
-                v -= l[k * n + i] * x[k];
-            }
-            x[i] = v / l[i * n + i];
+            let row = &r[i * n..(i + 1) * n];
+            x[i] = (x[i] - dot(&row[i + 1..], &x[i + 1..])) * inv[i];
         }
     }
 
@@ -529,6 +553,19 @@ impl DenseWorkspace {
     /// form Ĝᵀζ = a, Ĝx − ζ = W⁻¹b (Ĝ = W⁻¹G, ζ = Wz), then one step of iterative refinement (corrected semi-normal equations)
     /// on the first equation (the second holds by construction of ζ).
     fn solve_kkt(&mut self, p: &DenseProgram, a: &[f64], b: &[f64], x: &mut [f64], z: &mut [f64]) {
+        self.solve_kkt_passes(p, a, b, x, z, 2);
+    }
+
+    /// [`Self::solve_kkt`] with `passes` − 1 refinement steps.
+    fn solve_kkt_passes(
+        &mut self,
+        p: &DenseProgram,
+        a: &[f64],
+        b: &[f64],
+        x: &mut [f64],
+        z: &mut [f64],
+        passes: usize,
+    ) {
         let (n, m) = (p.n, p.m());
         let mut t = std::mem::take(&mut self.tmp_m);
         let mut zeta = std::mem::take(&mut self.tmp_m2);
@@ -540,7 +577,7 @@ impl DenseWorkspace {
         for i in 0..m {
             zeta[i] = -t[i];
         }
-        for _ in 0..2 {
+        for _ in 0..passes {
             // r = a − Ĝᵀζ; x += H⁻¹ r; ζ = Ĝx − t
             r.copy_from_slice(a);
             for i in 0..m {
@@ -612,8 +649,10 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
     if !ws.factor(p) {
         return Status::NumericalError;
     }
-    let zeros_n = vec![0.0; n];
-    let zeros_m = vec![0.0; m];
+    let zeros_n = std::mem::take(&mut ws.zeros_n);
+    let zeros_m = std::mem::take(&mut ws.zeros_m);
+    let mut neg_c = std::mem::take(&mut ws.neg_c);
+    let mut xd = std::mem::take(&mut ws.xd);
     let mut x = std::mem::take(&mut ws.x);
     let mut z = std::mem::take(&mut ws.z);
     ws.solve_kkt(p, &zeros_n, &p.h, &mut x, &mut z);
@@ -622,9 +661,14 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
     for i in 0..m {
         s[i] = -z[i];
     }
-    let neg_c: Vec<f64> = p.c.iter().map(|v| -v).collect();
-    let mut xd = vec![0.0; n];
+    for (a, v) in neg_c.iter_mut().zip(&p.c) {
+        *a = -v;
+    }
     ws.solve_kkt(p, &neg_c, &zeros_m, &mut xd, &mut z);
+    ws.zeros_n = zeros_n;
+    ws.zeros_m = zeros_m;
+    ws.xd = xd;
+    ws.neg_c = neg_c;
     for (u, scale) in [(&mut s, norm(&p.h)), (&mut z, norm(&p.c))] {
         let lo = min_eig(blocks, u);
         if lo <= 1e-8 * scale.max(1.0) {
@@ -662,11 +706,14 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         }
         // [x1; z1] solves K [x1; z1] = [−c; h]
         let (mut x1, mut z1) = (std::mem::take(&mut ws.x1), std::mem::take(&mut ws.z1));
+        let neg_c = std::mem::take(&mut ws.neg_c);
         ws.solve_kkt(p, &neg_c, &p.h, &mut x1, &mut z1);
+        ws.neg_c = neg_c;
         let denom = kappa - tau * (dot(&p.c, &x1) + dot(&p.h, &z1));
 
         // one Newton direction for a given centring: η (residual reduction), d_s, r5
         let direction = |ws: &mut DenseWorkspace,
+                         passes: usize,
                          eta: f64,
                          d_s: &[f64],
                          r5: f64,
@@ -676,15 +723,18 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
          -> (f64, f64) {
             let mut r4 = std::mem::take(&mut ws.r4);
             jordan_divide(blocks, &lambda, d_s, &mut r4);
-            let r1: Vec<f64> = ws.rx.iter().map(|v| -eta * v).collect();
-            let mut r2 = vec![0.0; m];
-            let mut wr4 = vec![0.0; m];
+            let mut r1 = std::mem::take(&mut ws.r1);
+            let mut r2 = std::mem::take(&mut ws.r2);
+            let mut wr4 = std::mem::take(&mut ws.wr4);
+            for (a, v) in r1.iter_mut().zip(&ws.rx) {
+                *a = -eta * v;
+            }
             ws.apply_w(blocks, &r4, &mut wr4, false);
             for i in 0..m {
                 r2[i] = -eta * ws.rz[i] - wr4[i];
             }
             let r3 = -eta * rt;
-            ws.solve_kkt(p, &r1, &r2, dx, dz);
+            ws.solve_kkt_passes(p, &r1, &r2, dx, dz, passes);
             let dtau = (r5 - tau * r3 + tau * (dot(&p.c, dx) + dot(&p.h, dz))) / denom;
             for j in 0..n {
                 dx[j] += dtau * x1[j];
@@ -699,6 +749,9 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
             }
             let dkappa = r3 - dot(&p.c, dx) - dot(&p.h, dz);
             ws.r4 = r4;
+            ws.r1 = r1;
+            ws.r2 = r2;
+            ws.wr4 = wr4;
             (dtau, dkappa)
         };
 
@@ -712,7 +765,8 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
             std::mem::take(&mut ws.ds_a),
         );
         let (dtau_a, dkappa_a) =
-            direction(ws, 1.0, &d_s, -tau * kappa, &mut dx_a, &mut dz_a, &mut ds_a);
+            // the predictor only sets the centring and the second-order term: no refinement
+            direction(ws, 1, 1.0, &d_s, -tau * kappa, &mut dx_a, &mut dz_a, &mut ds_a);
         let mut alpha_a =
             max_step(blocks, &ws.s, &ds_a, 1.0).min(max_step(blocks, &ws.z, &dz_a, 1.0));
         if dtau_a < 0.0 {
@@ -724,23 +778,25 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         let sigma = (1.0 - alpha_a).clamp(0.0, 1.0).powi(3);
 
         // corrector: d_s = −λ∘λ + σμe − (W⁻¹Δs_a)∘(WΔz_a)
-        let mut a1 = vec![0.0; m];
-        let mut a2 = vec![0.0; m];
+        let mut a1 = std::mem::take(&mut ws.a1);
+        let mut a2 = std::mem::take(&mut ws.a2);
+        let mut corr = std::mem::take(&mut ws.corr);
         ws.apply_w(blocks, &ds_a, &mut a1, true);
         ws.apply_w(blocks, &dz_a, &mut a2, false);
-        let mut corr = vec![0.0; m];
         jordan_product(blocks, &a1, &a2, &mut corr);
         add_identity(blocks, &mut d_s, sigma * mu);
         for i in 0..m {
             d_s[i] -= corr[i];
         }
+        ws.a1 = a1;
+        ws.a2 = a2;
         let r5 = -tau * kappa + sigma * mu - dtau_a * dkappa_a;
         let (mut dx, mut dz, mut ds) = (
             std::mem::take(&mut ws.dx),
             std::mem::take(&mut ws.dz),
             std::mem::take(&mut ws.ds),
         );
-        let (dtau, dkappa) = direction(ws, 1.0 - sigma, &d_s, r5, &mut dx, &mut dz, &mut ds);
+        let (dtau, dkappa) = direction(ws, 2, 1.0 - sigma, &d_s, r5, &mut dx, &mut dz, &mut ds);
         let mut alpha = max_step(blocks, &ws.s, &ds, f64::INFINITY).min(max_step(
             blocks,
             &ws.z,
@@ -763,6 +819,7 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         }
         tau += alpha * dtau;
         kappa += alpha * dkappa;
+        ws.corr = corr;
         ws.lambda = lambda;
         ws.x1 = x1;
         ws.z1 = z1;
@@ -774,7 +831,14 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         ws.dz = dz;
         ws.ds = ds;
         if !(tau.is_finite() && kappa.is_finite()) || alpha < 1e-12 {
-            return give_up(ws, Status::InsufficientProgress);
+            // judge the iterate just reached, with its own residuals and τ
+            if tau.is_finite() && kappa.is_finite() {
+                residuals(p, ws, tau, kappa, degree);
+                if let Some(status) = assess(p, ws, tau, st, 100.0) {
+                    return finish(p, ws, tau, status);
+                }
+            }
+            return Status::InsufficientProgress;
         }
     }
     match assess(p, ws, tau, st, 100.0) {
@@ -840,14 +904,10 @@ fn assess(
         });
     }
     // certificates: Gᵀz = 0, hᵀz < 0 (primal infeasible); Gx + s = 0, cᵀx < 0 (unbounded)
+    // Gᵀz = r_x − cτ and Gx + s = r_z + hτ, from the residuals already formed
     if hz < 0.0 {
         let gz: f64 = (0..n)
-            .map(|j| {
-                (0..m)
-                    .map(|i| p.g[i * n + j] * ws.z[i])
-                    .sum::<f64>()
-                    .powi(2)
-            })
+            .map(|j| (ws.rx[j] - p.c[j] * tau).powi(2))
             .sum::<f64>()
             .sqrt();
         if gz / -hz <= relax * st.tol_infeas * norm(&p.c).max(1.0) {
@@ -860,7 +920,7 @@ fn assess(
     }
     if cx < 0.0 {
         let gxs: f64 = (0..m)
-            .map(|i| (dot(&p.g[i * n..(i + 1) * n], &ws.x) + ws.s[i]).powi(2))
+            .map(|i| (ws.rz[i] + p.h[i] * tau).powi(2))
             .sum::<f64>()
             .sqrt();
         if gxs / -cx <= relax * st.tol_infeas * norm(&p.h).max(1.0) {

@@ -300,7 +300,7 @@ impl SweepWork {
                     .collect()
             })
             .collect();
-        let units = crate::sweep::work_units(&sizes, self.masks.len());
+        let units = crate::sweep::work_units(&sizes);
         let costs = crate::sweep::unit_costs(&units, &sizes, &self.masks);
         let of = crate::sweep::assign_shards(&costs, shards);
         (units, of)
@@ -974,7 +974,7 @@ pub struct ShardReport {
 /// `reports/<dataset>/shards/`, for a later run with [`SweepMode::Merge`]. The stages before the
 /// sweep must be up to date (run them once with [`SweepMode::Prepare`]); shards do not change
 /// the reports or the lock, so any number run at once (each holds the run lock shared).
-/// `progress(done, total)` counts subsets.
+/// `progress(done, total)` counts grasps.
 pub fn run_shard(
     pipeline: &Pipeline,
     options: &RunOptions,

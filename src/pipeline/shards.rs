@@ -72,14 +72,14 @@ pub(super) fn compute_part(
         .filter(|(_, s)| **s == k - 1)
         .map(|(u, _)| *u)
         .collect();
-    let total: u64 = mine.iter().map(|u| (u.end - u.start) as u64).sum();
+    let total = mine.len() as u64;
     let mut done = 0;
     let parts = mine
         .iter()
         .map(|u| {
             let (k_ss, k_stru) = work.points[u.point];
-            let results = work.solve(u.point, u.object, &work.masks[u.start..u.end]);
-            done += (u.end - u.start) as u64;
+            let results = work.solve(u.point, u.object, &work.masks);
+            done += 1;
             progress(done, total);
             GraspSweep {
                 object: work.objects[u.object].clone(),
@@ -249,12 +249,12 @@ pub(super) fn gather(
                 .iter()
                 .position(|x| x == u)
                 .expect("units checked against the plan");
-            let take = u.end - u.start;
+            let take = work.masks.len();
             let (k_ss, k_stru) = work.points[u.point];
             let slice = rows
                 .get(at..at + take)
                 .ok_or_else(|| bad(format!("{} rows, fewer than its units need", rows.len())))?;
-            for (r, &mask) in slice.iter().zip(&work.masks[u.start..u.end]) {
+            for (r, &mask) in slice.iter().zip(&work.masks) {
                 if r.object != work.objects[u.object]
                     || r.k_ss != k_ss
                     || r.k_stru != k_stru
@@ -274,25 +274,18 @@ pub(super) fn gather(
             at += take;
         }
     }
-    // units of one grasp follow each other in the plan: concatenate them
-    let mut sweeps: Vec<GraspSweep> = Vec::new();
-    for (u, r) in units.iter().zip(unit_results) {
-        let r = r.expect("every unit belongs to a checked shard");
-        if u.start == 0 {
+    let sweeps = units
+        .iter()
+        .zip(unit_results)
+        .map(|(u, r)| {
             let (k_ss, k_stru) = work.points[u.point];
-            sweeps.push(GraspSweep {
+            GraspSweep {
                 object: work.objects[u.object].clone(),
                 k_ss,
                 k_stru,
-                results: r,
-            });
-        } else {
-            sweeps
-                .last_mut()
-                .expect("a grasp's first unit comes first")
-                .results
-                .extend(r);
-        }
-    }
+                results: r.expect("every unit belongs to a checked shard"),
+            }
+        })
+        .collect();
     Ok((sweeps, n))
 }
