@@ -7,7 +7,8 @@
 //! its margin, Ψ_f and Ψ_τ, are the full set's; when e_s = 0 the only internal force is 0, so
 //! the grasp is not force-closure (margin 0) and every cost is infeasible (f_n ≥ f_min > 0);
 //! when the force-closure solve's dual is a Farkas certificate that no admissible force has
-//! every normal component positive, every cost is infeasible without its solve.
+//! every normal component positive, every cost is infeasible without its solve, and every
+//! subset of that subset inherits the certificate (no solve at all).
 
 use faer::Mat;
 use rayon::prelude::*;
@@ -83,7 +84,8 @@ pub struct SubsetResult {
     /// Ψ_f, Ψ_τ, Ψ_η in [`Cost::ALL`] order (None where the cost was not asked for).
     pub costs: [Option<CostOutcome>; 3],
     /// Interior-point iterations spent on this subset's own solves (0 for results taken
-    /// from the full set or from e_s = 0): the deterministic measure of its cost.
+    /// from the full set, from e_s = 0 or from a certified superset): the deterministic
+    /// measure of its cost.
     pub iterations: u32,
 }
 

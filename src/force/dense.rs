@@ -491,10 +491,19 @@ impl DenseWorkspace {
         // without forming H, whose condition number is the square of W⁻¹G's
         let qr = &mut self.qr;
         qr.clear();
-        for j in 0..n {
-            qr.extend((0..m).map(|i| self.gs[i * n + j]));
+        qr.resize(m * n, 0.0);
+        let mut scale = 0.0f64;
+        for (i, row) in self.gs.chunks_exact(n).enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                qr[j * m + i] = v;
+                // not f64::max: its NaN rules cost more than the comparison; a NaN or an
+                // infinity shows in R's diagonal, checked below
+                let a = v.abs();
+                if a > scale {
+                    scale = a;
+                }
+            }
         }
-        let scale = qr.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if !(scale.is_finite()) || scale == 0.0 {
             return false;
         }
@@ -523,6 +532,9 @@ impl DenseWorkspace {
                 }
             }
             // R row-major: the solves then run along contiguous rows
+            if !r_kk.is_finite() {
+                return false;
+            }
             l[k * n + k] = r_kk;
             self.r_inv[k] = 1.0 / r_kk;
             for jj in 0..n - k - 1 {
@@ -707,7 +719,7 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         // [x1; z1] solves K [x1; z1] = [−c; h]
         let (mut x1, mut z1) = (std::mem::take(&mut ws.x1), std::mem::take(&mut ws.z1));
         let neg_c = std::mem::take(&mut ws.neg_c);
-        ws.solve_kkt(p, &neg_c, &p.h, &mut x1, &mut z1);
+        ws.solve_kkt_passes(p, &neg_c, &p.h, &mut x1, &mut z1, 1);
         ws.neg_c = neg_c;
         let denom = kappa - tau * (dot(&p.c, &x1) + dot(&p.h, &z1));
 

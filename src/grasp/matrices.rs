@@ -85,6 +85,11 @@ pub struct GraspMatrices {
     pub rank_g: usize,
     /// e = rank F.
     pub e: usize,
+    /// U_F: orthonormal basis of range F (c × e), and F's coordinates in it, U_Fᵀ F (e × n):
+    /// F S = U_F (U_Fᵀ F S) up to F's dropped singular values, so E_s comes from the SVD of an
+    /// e × s matrix instead of a c × s one, with the same singular values.
+    range_f: Mat<f64>,
+    coords_f: Mat<f64>,
     /// Relative rank tolerance used for every rank decision here.
     pub rtol: f64,
 }
@@ -112,7 +117,9 @@ impl GraspMatrices {
         let a = null_space(&g, rtol);
         let p = null_space(&stack_rows(&g, &j.transpose().to_owned()), rtol);
         let rank_g = rank(&g, rtol);
-        let e = rank(&f, rtol);
+        let range_f = column_basis(&f, rtol);
+        let e = range_f.ncols();
+        let coords_f = range_f.transpose() * &f;
         GraspMatrices {
             g,
             j,
@@ -125,6 +132,8 @@ impl GraspMatrices {
             p,
             rank_g,
             e,
+            range_f,
+            coords_f,
             rtol,
         }
     }
@@ -150,7 +159,10 @@ impl GraspMatrices {
     /// E_s = colbasis(F S) (c × e_s, orthonormal columns): the active internal forces of a
     /// synergy subset with synergy matrix `s` (n × s columns of S̃), alone (SPEC §4).
     pub fn active_internal_forces(&self, s: &Mat<f64>) -> Mat<f64> {
-        column_basis(&(&self.f * s), self.rtol)
+        if self.e == 0 {
+            return Mat::zeros(self.c(), 0);
+        }
+        &self.range_f * column_basis(&(&self.coords_f * s), self.rtol)
     }
 
     /// The subspaces of a synergy subset with synergy matrix `s` (n × s columns of S̃).
