@@ -11,8 +11,8 @@
 //! diverging; Nesterov–Todd scaling recomputed from (s, z) every iteration; Mehrotra
 //! predictor–corrector steps; each Newton system reduced to the normal equations
 //! Gᵀ W⁻² G (n × n), factored as Rᵀ R from a Householder QR of W⁻¹G, with one step of
-//! iterative refinement for the directions taken (none for the predictor, which only sets the
-//! centring). The workspace's buffers are owned by the caller and reused from problem to
+//! iterative refinement for the direction taken and the starting point (none for the
+//! predictor, which only sets the centring, nor for the embedding's (−c, h) solve). The workspace's buffers are owned by the caller and reused from problem to
 //! problem: a solve allocates nothing once they have grown. Checked against clarabel on every
 //! problem type in `tests/dense_solver.rs`.
 
