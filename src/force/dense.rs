@@ -172,9 +172,19 @@ pub struct DenseWorkspace {
 
 /// aᵀb with four independent partial sums (a fixed order, so results do not depend on
 /// threads, and one the compiler can vectorise).
+#[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
+    if n < 4 {
+        // the second-order cones of contacts have 2 or 3 tangential rows: the same sum as
+        // below (all of it in the tail), without the chunking
+        let mut tail = 0.0;
+        for i in 0..n {
+            tail += a[i] * b[i];
+        }
+        return tail;
+    }
     let mut acc = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
@@ -225,9 +235,16 @@ fn max_step(blocks: &[Block], u: &[f64], d: &[f64], cap: f64) -> f64 {
             Block::Soc(k) => {
                 let (u0, u1, d0, d1) = (u[o], &u[o + 1..o + k], d[o], &d[o + 1..o + k]);
                 // q(α) = (u0 + α d0)² − ‖u1 + α d1‖² = a α² + b α + c, c > 0 (u interior)
-                let a = d0 * d0 - dot(d1, d1);
-                let bq = 2.0 * (u0 * d0 - dot(u1, d1));
-                let cq = (u0 * u0 - dot(u1, u1)).max(0.0);
+                // the three sums in one pass (the blocks are short)
+                let (mut dd, mut ud, mut uu) = (0.0, 0.0, 0.0);
+                for (x, y) in u1.iter().zip(d1) {
+                    dd += y * y;
+                    ud += x * y;
+                    uu += x * x;
+                }
+                let a = d0 * d0 - dd;
+                let bq = 2.0 * (u0 * d0 - ud);
+                let cq = (u0 * u0 - uu).max(0.0);
                 let mut root = f64::INFINITY;
                 let disc = bq * bq - 4.0 * a * cq;
                 if a.abs() <= f64::EPSILON * (bq.abs() + cq) {
