@@ -4,17 +4,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use common::ok;
 
-fn ok(out: std::process::Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+use std::path::{Path, PathBuf};
 
 fn failed(out: std::process::Output) -> String {
     assert!(

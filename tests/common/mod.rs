@@ -29,6 +29,18 @@ pub fn handsyn(dir: &Path, args: &[&str]) -> Output {
         .expect("handsyn runs")
 }
 
+/// The standard output of a command that must have succeeded (else both outputs, in the
+/// failure message).
+pub fn ok(out: std::process::Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// Files below `dir`, recursively, sorted.
 pub fn files_below(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
