@@ -207,12 +207,9 @@ pub(super) fn gather(
     let mut unit_results: Vec<Option<Vec<crate::sweep::SubsetResult>>> = vec![None; units.len()];
     for (k, f) in by_shard.iter().enumerate() {
         let (mpath, m) = f.expect("none missing");
-        let expected: Vec<WorkUnit> = units
-            .iter()
-            .zip(&of)
-            .filter(|(_, s)| **s == k)
-            .map(|(u, _)| *u)
-            .collect();
+        // the plan's units of this shard, by index into `units`
+        let mine: Vec<usize> = (0..units.len()).filter(|&i| of[i] == k).collect();
+        let expected: Vec<WorkUnit> = mine.iter().map(|&i| units[i]).collect();
         let bad = |msg: String| Error::data(mpath.display().to_string(), msg);
         if m.units != expected {
             return Err(bad(format!(
@@ -244,11 +241,7 @@ pub(super) fn gather(
             )));
         }
         let mut at = 0;
-        for u in &m.units {
-            let idx = units
-                .iter()
-                .position(|x| x == u)
-                .expect("units checked against the plan");
+        for (&idx, u) in mine.iter().zip(&m.units) {
             let take = work.masks.len();
             let (k_ss, k_stru) = work.points[u.point];
             let slice = rows
