@@ -5,9 +5,13 @@
 //! Then the full default sweep as the sweep stage runs it: every subset of every object.
 //!
 //! Run: `cargo bench --bench sweep` (then `python3 benches/cvxpy_compare.py`);
-//! `-- --sweep-only` for the full sweep alone, `-- --per-object` for a line per object.
+//! `-- --sweep-only` for the full sweep alone, `-- --per-object` for a line per object,
+//! `-- --object NAME` (repeatable) for those objects only.
 
 use std::time::Instant;
+// the allocator of the handsyn binary, so the figures are the tool's
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use handsyn::dataset::{ingest, Dataset};
 use handsyn::force::{force_closure, ContactCone, Solver};
@@ -121,6 +125,17 @@ fn main() {
         solver: handsyn::force::Solver::Dense,
     };
     let per_object = std::env::args().any(|a| a == "--per-object");
+    // `--object NAME` (repeatable): those objects only, e.g. to profile one grasp class
+    let args: Vec<String> = std::env::args().collect();
+    let only: Vec<&str> = args
+        .windows(2)
+        .filter(|w| w[0] == "--object")
+        .map(|w| w[1].as_str())
+        .collect();
+    let grasps: Vec<_> = grasps
+        .iter()
+        .filter(|g| only.is_empty() || only.contains(&g.object.as_str()))
+        .collect();
     let t = Instant::now();
     let mut iterations = 0u64;
     for g in &grasps {

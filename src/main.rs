@@ -11,6 +11,11 @@ use handsyn::hand::Hand;
 use handsyn::pipeline::{self, Pipeline, RunOptions, StageAction, StageKind};
 use handsyn::synth;
 
+// the sweep builds and drops many small matrices per subset: mimalloc serves them about 10 %
+// faster over the whole sweep than the system allocator (benches/sweep.rs uses it too)
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Postural-synergy models of the human hand from data-glove recordings.
 ///
 /// A run reads a dataset folder (dataset.toml, a glove profile, CSV recordings), takes one

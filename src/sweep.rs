@@ -13,8 +13,8 @@
 use faer::Mat;
 use rayon::prelude::*;
 
-use crate::force::{force_closure, ContactCone, Solver, Status, CERTIFIED_F_MIN};
-use crate::grasp::{optimal_cost, Cost, GraspMatrices};
+use crate::force::{force_closure_many, ContactCone, Solver, Status, CERTIFIED_F_MIN};
+use crate::grasp::{optimal_costs, Cost, GraspMatrices};
 
 /// Which subsets of n synergies to visit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -118,12 +118,26 @@ pub fn sweep_grasp(
 ) -> Vec<SubsetResult> {
     let n = s_full.ncols();
     if !settings.shortcuts {
-        return masks
-            .par_iter()
-            .map(|&mask| solve_subset(m, cones, s_full, mask, settings, None, false).0)
+        let parts: Vec<Vec<(SubsetResult, bool)>> = masks
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let none = vec![false; chunk.len()];
+                solve_subsets(m, cones, s_full, chunk, &none, settings, None)
+            })
             .collect();
+        return parts.into_iter().flatten().map(|r| r.0).collect();
     }
-    let full = solve_subset(m, cones, s_full, forward_mask(n), settings, None, false);
+    let full = solve_subsets(
+        m,
+        cones,
+        s_full,
+        &[forward_mask(n)],
+        &[false],
+        settings,
+        None,
+    )
+    .pop()
+    .expect("one result per subset");
     let full_certified = full.1;
     let mut out: Vec<Option<SubsetResult>> = vec![None; masks.len()];
     let mut certified: std::collections::HashSet<u32> = std::collections::HashSet::new();
@@ -131,16 +145,31 @@ pub fn sweep_grasp(
         let level: Vec<usize> = (0..masks.len())
             .filter(|&i| masks[i].count_ones() == size)
             .collect();
-        let results: Vec<(SubsetResult, bool)> = level
-            .par_iter()
-            .map(|&i| {
-                let mask = masks[i];
-                let inherited = full_certified
-                    || (0..n).any(|k| mask & (1 << k) == 0 && certified.contains(&(mask | 1 << k)));
-                solve_subset(m, cones, s_full, mask, settings, Some(&full.0), inherited)
+        let parts: Vec<Vec<(SubsetResult, bool)>> = level
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let chunk: Vec<u32> = chunk.iter().map(|&i| masks[i]).collect();
+                let inherited: Vec<bool> = chunk
+                    .iter()
+                    .map(|&mask| {
+                        full_certified
+                            || (0..n).any(|k| {
+                                mask & (1 << k) == 0 && certified.contains(&(mask | 1 << k))
+                            })
+                    })
+                    .collect();
+                solve_subsets(
+                    m,
+                    cones,
+                    s_full,
+                    &chunk,
+                    &inherited,
+                    settings,
+                    Some(&full.0),
+                )
             })
             .collect();
-        for (&i, (r, cert)) in level.iter().zip(results) {
+        for (&i, (r, cert)) in level.iter().zip(parts.into_iter().flatten()) {
             if cert {
                 certified.insert(r.mask);
             }
@@ -152,103 +181,117 @@ pub fn sweep_grasp(
         .collect()
 }
 
-/// One subset's result, and whether it is certified not force-closure: no admissible force
+/// Subsets solved together: their programs of one kind run in lockstep where they have the
+/// same shape (each answer is what it would be alone, so the grouping changes no result).
+const CHUNK: usize = 128;
+
+/// Each subset's result, and whether it is certified not force-closure: no admissible force
 /// has every normal component positive (the force-closure dual is a Farkas certificate; see
 /// [`crate::force::ForceClosure::normal_forces_infeasible`]).
 ///
-/// `inherited`: a superset is so certified. The certificate's cone multipliers annihilate the
-/// superset's admissible forces, range F_𝒯 ⊇ range F_𝒮, so they annihilate these too: the
-/// subset is not force-closure, its margin t* is exactly 0 (t ≤ every f_n, not all positive,
-/// and f = 0 attains it) and every cost is infeasible — without a solve.
-fn solve_subset(
+/// `inherited[i]`: a superset of `masks[i]` is so certified. The certificate's cone
+/// multipliers annihilate the superset's admissible forces, range F_𝒯 ⊇ range F_𝒮, so they
+/// annihilate these too: the subset is not force-closure, its margin t* is exactly 0 (t ≤
+/// every f_n, not all positive, and f = 0 attains it) and every cost is infeasible — without a
+/// solve. `full`: the full set's result, which subsets with e_s = e share (see the module doc).
+fn solve_subsets(
     m: &GraspMatrices,
     cones: &[ContactCone],
     s_full: &Mat<f64>,
-    mask: u32,
+    masks: &[u32],
+    inherited: &[bool],
     settings: &SweepSettings,
     full: Option<&SubsetResult>,
-    inherited: bool,
-) -> (SubsetResult, bool) {
-    let cols: Vec<usize> = (0..s_full.ncols())
-        .filter(|k| mask & (1 << k) != 0)
+) -> Vec<(SubsetResult, bool)> {
+    let s_mats: Vec<Mat<f64>> = masks
+        .iter()
+        .map(|&mask| {
+            let cols: Vec<usize> = (0..s_full.ncols())
+                .filter(|k| mask & (1 << k) != 0)
+                .collect();
+            Mat::from_fn(s_full.nrows(), cols.len(), |i, j| s_full[(i, cols[j])])
+        })
         .collect();
-    let s = Mat::from_fn(s_full.nrows(), cols.len(), |i, j| s_full[(i, cols[j])]);
-    let e_s_basis = m.active_internal_forces(&s);
-    let e_s = e_s_basis.ncols();
+    let bases: Vec<Mat<f64>> = s_mats.iter().map(|s| m.active_internal_forces(s)).collect();
     let wanted = |c: Cost| settings.costs.contains(&c);
     let infeasible = Some(CostOutcome {
         value: None,
         status: Status::Infeasible,
     });
-    if settings.shortcuts && (e_s == 0 || inherited) {
-        return (
-            SubsetResult {
-                mask,
-                e_s,
-                force_closure: false,
-                margin: Some(0.0),
-                fc_status: Status::Optimal,
-                costs: Cost::ALL.map(|c| if wanted(c) { infeasible } else { None }),
-                iterations: 0,
-            },
-            true,
-        );
-    }
-    let mut iterations = 0;
-    let same_range = settings.shortcuts && e_s == m.e;
-    let mut certified_infeasible = false;
-    let (force_closure_v, margin, fc_status) = match (same_range, full) {
-        (true, Some(f)) => (f.force_closure, f.margin, f.fc_status),
-        _ => {
-            let fc = force_closure(cones, &e_s_basis, m.rank_g, settings.solver);
-            iterations += fc.iterations;
+    // with a shortcut: not force-closure, margin 0, every cost infeasible, no solve
+    let trivial: Vec<bool> = (0..masks.len())
+        .map(|i| settings.shortcuts && (bases[i].ncols() == 0 || inherited[i]))
+        .collect();
+    let same_range: Vec<bool> = (0..masks.len())
+        .map(|i| settings.shortcuts && bases[i].ncols() == m.e)
+        .collect();
+    let shared = |i: usize| full.filter(|_| same_range[i]);
+
+    // force closure: the full set's where the range is the same, solved otherwise
+    let fc_of: Vec<usize> = (0..masks.len())
+        .filter(|&i| !trivial[i] && shared(i).is_none())
+        .collect();
+    let fc_bases: Vec<&Mat<f64>> = fc_of.iter().map(|&i| &bases[i]).collect();
+    let mut fcs = force_closure_many(cones, &fc_bases, m.rank_g, settings.solver).into_iter();
+    let mut out: Vec<SubsetResult> = Vec::with_capacity(masks.len());
+    let mut certified_infeasible = vec![false; masks.len()];
+    for i in 0..masks.len() {
+        let mut r = SubsetResult {
+            mask: masks[i],
+            e_s: bases[i].ncols(),
+            force_closure: false,
+            margin: Some(0.0),
+            fc_status: Status::Optimal,
+            costs: [None; 3],
+            iterations: 0,
+        };
+        if trivial[i] {
+            r.costs = Cost::ALL.map(|c| if wanted(c) { infeasible } else { None });
+            certified_infeasible[i] = true;
+        } else if let Some(f) = shared(i) {
+            (r.force_closure, r.margin, r.fc_status) = (f.force_closure, f.margin, f.fc_status);
+        } else {
+            let fc = fcs.next().expect("one answer per solved subset");
+            r.iterations += fc.iterations;
             // the force-closure dual proves every cost program infeasible (f_n ≥ f_min > 0
             // cannot hold): the status a solve would end with, without the solve
-            certified_infeasible = settings.shortcuts
+            certified_infeasible[i] = settings.shortcuts
                 && fc.normal_forces_infeasible
                 && settings.f_min >= CERTIFIED_F_MIN;
-            (fc.force_closure, fc.margin, fc.status)
+            (r.force_closure, r.margin, r.fc_status) = (fc.force_closure, fc.margin, fc.status);
         }
-    };
-    let mut costs = [None; 3];
-    for (i, c) in Cost::ALL.iter().enumerate() {
-        if !wanted(*c) {
+        out.push(r);
+    }
+
+    // each cost: the full set's where the range is the same (Ψ_f, Ψ_τ depend on the range
+    // only), infeasible where certified, solved otherwise
+    for (ci, cost) in Cost::ALL.into_iter().enumerate() {
+        if !wanted(cost) {
             continue;
         }
-        let reuse = same_range && *c != Cost::SynergyTorque;
-        costs[i] = match (reuse, full) {
-            (true, Some(f)) => f.costs[i],
-            _ if certified_infeasible => infeasible,
-            _ => {
-                let o = optimal_cost(
-                    m,
-                    &s,
-                    &e_s_basis,
-                    cones,
-                    *c,
-                    settings.f_min,
-                    settings.solver,
-                );
-                iterations += o.iterations;
-                Some(CostOutcome {
-                    value: o.objective,
-                    status: o.status,
-                })
+        let mut solve: Vec<usize> = Vec::new();
+        for i in 0..masks.len() {
+            if trivial[i] {
+                continue;
             }
-        };
+            match shared(i) {
+                Some(f) if cost != Cost::SynergyTorque => out[i].costs[ci] = f.costs[ci],
+                _ if certified_infeasible[i] => out[i].costs[ci] = infeasible,
+                _ => solve.push(i),
+            }
+        }
+        let subsets: Vec<(&Mat<f64>, &Mat<f64>)> =
+            solve.iter().map(|&i| (&s_mats[i], &bases[i])).collect();
+        let optima = optimal_costs(m, &subsets, cones, cost, settings.f_min, settings.solver);
+        for (&i, o) in solve.iter().zip(optima) {
+            out[i].iterations += o.iterations;
+            out[i].costs[ci] = Some(CostOutcome {
+                value: o.objective,
+                status: o.status,
+            });
+        }
     }
-    (
-        SubsetResult {
-            mask,
-            e_s,
-            force_closure: force_closure_v,
-            margin,
-            fc_status,
-            costs,
-            iterations,
-        },
-        certified_infeasible,
-    )
+    out.into_iter().zip(certified_infeasible).collect()
 }
 
 /// The minimal force-closure subsets (the antichain: force-closure, with no force-closure

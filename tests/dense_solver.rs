@@ -302,3 +302,63 @@ fn infeasible_and_unbounded_programs_give_certificates() {
         sol.x
     );
 }
+
+/// Lockstep solves change nothing: programs of mixed shapes (some infeasible, some unbounded,
+/// one with a NaN, so lanes finish at different iterations and with different statuses) solved
+/// together give, bit for bit, each program's own solve: status, iterations, x, s, z.
+#[test]
+fn lockstep_solves_equal_solving_each_program_alone() {
+    let mut rng = Rng(11);
+    let shapes: [Vec<Block>; 3] = [
+        vec![
+            Block::Soc(3),
+            Block::Soc(3),
+            Block::Nonneg(3),
+            Block::Soc(4),
+        ],
+        vec![Block::Nonneg(7)],
+        vec![Block::Soc(3), Block::Nonneg(2), Block::Soc(5)],
+    ];
+    let mut progs = Vec::new();
+    for k in 0..23 {
+        let n = [3, 2, 4][k % 3];
+        let mut p = random_program(&mut rng, n, &shapes[k % 3]);
+        match k {
+            // h far outside the cone: infeasible, or at least a long way from the others
+            4 | 9 => p.h.iter_mut().for_each(|v| *v = -10.0 - v.abs()),
+            // no objective's lower bound: c pushed along a recession direction
+            7 => p.c.iter_mut().for_each(|v| *v = -*v * 50.0),
+            13 => p.g[2] = f64::NAN,
+            _ => {}
+        }
+        progs.push(p);
+    }
+    let settings = DenseSettings::default();
+    let mut ws = DenseWorkspace::default();
+    let alone: Vec<DenseSolution> = progs
+        .iter()
+        .map(|p| {
+            let mut sol = DenseSolution::default();
+            dense::solve(p, &mut ws, &settings, &mut sol);
+            sol
+        })
+        .collect();
+    let refs: Vec<&DenseProgram> = progs.iter().collect();
+    let mut together = vec![DenseSolution::default(); progs.len()];
+    dense::solve_many(&refs, &mut ws, &settings, &mut together);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut statuses = std::collections::BTreeSet::new();
+    let mut iterations = std::collections::BTreeSet::new();
+    for (k, (a, b)) in alone.iter().zip(&together).enumerate() {
+        assert_eq!(a.status, b.status, "program {k}");
+        assert_eq!(a.iterations, b.iterations, "program {k}");
+        assert_eq!(bits(&a.x), bits(&b.x), "program {k}: x");
+        assert_eq!(bits(&a.s), bits(&b.s), "program {k}: s");
+        assert_eq!(bits(&a.z), bits(&b.z), "program {k}: z");
+        statuses.insert(format!("{:?}", a.status));
+        iterations.insert(a.iterations);
+    }
+    // the batch really mixed outcomes and lengths
+    assert!(statuses.len() >= 3, "{statuses:?}");
+    assert!(iterations.len() >= 4, "{iterations:?}");
+}

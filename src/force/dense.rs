@@ -12,14 +12,152 @@
 //! predictor–corrector steps; each Newton system reduced to the normal equations
 //! Gᵀ W⁻² G (n × n), factored as Rᵀ R from a Householder QR of W⁻¹G, with one step of
 //! iterative refinement for the direction taken and the starting point (none for the
-//! predictor, which only sets the centring, nor for the embedding's (−c, h) solve). The workspace's buffers are owned by the caller and reused from problem to
-//! problem: a solve allocates nothing once they have grown. Checked against clarabel on every
-//! problem type in `tests/dense_solver.rs`.
+//! predictor, which only sets the centring, nor for the embedding's (−c, h) solve).
+//!
+//! Lockstep: [`solve_many`] runs programs of the same shape (variables and cone blocks) [`LANES`]
+//! at a time, one per SIMD lane. Every operation is lane by lane and one generic code serves
+//! every lane count, so a program's iterates, status and iteration count are exactly, bit for
+//! bit, those of solving it alone with [`solve`]; a lane that has finished keeps its answer and
+//! stops moving while the others go on. The workspace's buffers are owned by the caller and
+//! reused from problem to problem: a solve allocates nothing once they have grown. Checked
+//! against clarabel on every problem type in `tests/dense_solver.rs`.
+
+// index loops are deliberate here: they vectorise where iterator adaptors were not inlined
+#![allow(clippy::needless_range_loop)]
+
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use super::program::Status;
 
+/// Programs solved side by side by [`solve_many`] (four f64 fill a 256-bit vector register).
+pub const LANES: usize = 8;
+
+/// One f64 per lane; arithmetic lane by lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lanes<const L: usize>([f64; L]);
+
+impl<const L: usize> Default for Lanes<L> {
+    fn default() -> Self {
+        Lanes([0.0; L])
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const L: usize> $tr for Lanes<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                let mut r = self.0;
+                for l in 0..L {
+                    r[l] = self.0[l] $op o.0[l];
+                }
+                Lanes(r)
+            }
+        }
+        impl<const L: usize> $tr<f64> for Lanes<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: f64) -> Self {
+                let mut r = self.0;
+                for l in 0..L {
+                    r[l] = self.0[l] $op o;
+                }
+                Lanes(r)
+            }
+        }
+    };
+}
+macro_rules! lane_assign {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const L: usize> $tr for Lanes<L> {
+            #[inline(always)]
+            fn $f(&mut self, o: Self) {
+                for l in 0..L {
+                    self.0[l] = self.0[l] $op o.0[l];
+                }
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+lane_assign!(AddAssign, add_assign, +);
+lane_assign!(SubAssign, sub_assign, -);
+lane_assign!(MulAssign, mul_assign, *);
+
+impl<const L: usize> Sub<Lanes<L>> for f64 {
+    type Output = Lanes<L>;
+    #[inline(always)]
+    fn sub(self, o: Lanes<L>) -> Lanes<L> {
+        o.map(|v| self - v)
+    }
+}
+
+impl<const L: usize> Neg for Lanes<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|v| -v)
+    }
+}
+
+/// One flag per lane.
+type Mask<const L: usize> = [bool; L];
+
+impl<const L: usize> Lanes<L> {
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Lanes([v; L])
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = f(*v);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        let mut r = self.0;
+        for l in 0..L {
+            r[l] = f(self.0[l], o.0[l]);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn test(self, o: Self, f: impl Fn(f64, f64) -> bool) -> Mask<L> {
+        let mut r = [false; L];
+        for l in 0..L {
+            r[l] = f(self.0[l], o.0[l]);
+        }
+        r
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        self.zip(o, f64::min)
+    }
+    /// Lane by lane: `if mask { self } else { other }`.
+    #[inline(always)]
+    fn select(mask: Mask<L>, a: Self, b: Self) -> Self {
+        let mut r = b.0;
+        for l in 0..L {
+            if mask[l] {
+                r[l] = a.0[l];
+            }
+        }
+        Lanes(r)
+    }
+}
 /// One cone block of the rows, in row order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Block {
     /// `dim` rows, each ≥ 0.
     Nonneg(usize),
@@ -123,91 +261,109 @@ pub struct DenseSolution {
     pub iterations: u32,
 }
 
-/// Per-solve buffers (the "data" of a solve; the program is the "model").
+/// Per-solve buffers (the "data" of a solve; the program is the "model"), for one program
+/// ([`solve`]) and for [`LANES`] programs in lockstep ([`solve_many`]).
 #[derive(Debug, Default)]
 pub struct DenseWorkspace {
-    x: Vec<f64>,
-    s: Vec<f64>,
-    z: Vec<f64>,
-    lambda: Vec<f64>,
+    one: Work<1>,
+    many: Work<LANES>,
+    /// Programs of [`solve_many`] by shape, reused.
+    order: Vec<usize>,
+}
+
+/// The buffers of L programs solved in lockstep, lane l holding program l.
+#[derive(Debug, Default)]
+struct Work<const L: usize> {
+    // the programs, interleaved: G row-major m × n
+    c: Vec<Lanes<L>>,
+    g: Vec<Lanes<L>>,
+    h: Vec<Lanes<L>>,
+    x: Vec<Lanes<L>>,
+    s: Vec<Lanes<L>>,
+    z: Vec<Lanes<L>>,
+    lambda: Vec<Lanes<L>>,
     /// Nesterov–Todd scaling: per non-negative row √(s/z); per second-order block its
     /// normalised scaling point w̄ (w̄ᵀJw̄ = 1) in the rows, and η per block in `eta`.
-    w: Vec<f64>,
-    eta: Vec<f64>,
+    w: Vec<Lanes<L>>,
+    eta: Vec<Lanes<L>>,
     /// W⁻¹ G, row-major m × n.
-    gs: Vec<f64>,
+    gs: Vec<Lanes<L>>,
     /// Upper factor R of Gᵀ W⁻² G = Rᵀ R, row-major n × n.
-    chol: Vec<f64>,
+    chol: Vec<Lanes<L>>,
     /// 1 / R_kk: the solves multiply instead of divide.
-    r_inv: Vec<f64>,
+    r_inv: Vec<Lanes<L>>,
     /// Householder QR of W⁻¹G, column-major.
-    qr: Vec<f64>,
-    x1: Vec<f64>,
-    z1: Vec<f64>,
-    dx: Vec<f64>,
-    dz: Vec<f64>,
-    ds: Vec<f64>,
-    dx_a: Vec<f64>,
-    dz_a: Vec<f64>,
-    ds_a: Vec<f64>,
-    rx: Vec<f64>,
-    rz: Vec<f64>,
-    r4: Vec<f64>,
-    tmp_m: Vec<f64>,
-    tmp_m2: Vec<f64>,
-    tmp_n: Vec<f64>,
-    d_s: Vec<f64>,
+    qr: Vec<Lanes<L>>,
+    x1: Vec<Lanes<L>>,
+    z1: Vec<Lanes<L>>,
+    dx: Vec<Lanes<L>>,
+    dz: Vec<Lanes<L>>,
+    ds: Vec<Lanes<L>>,
+    dx_a: Vec<Lanes<L>>,
+    dz_a: Vec<Lanes<L>>,
+    ds_a: Vec<Lanes<L>>,
+    rx: Vec<Lanes<L>>,
+    rz: Vec<Lanes<L>>,
+    r4: Vec<Lanes<L>>,
+    tmp_m: Vec<Lanes<L>>,
+    tmp_m2: Vec<Lanes<L>>,
+    tmp_n: Vec<Lanes<L>>,
+    d_s: Vec<Lanes<L>>,
     // right-hand sides and products of one iteration, kept so a solve allocates nothing
-    r1: Vec<f64>,
-    r2: Vec<f64>,
-    wr4: Vec<f64>,
-    a1: Vec<f64>,
-    a2: Vec<f64>,
-    corr: Vec<f64>,
-    neg_c: Vec<f64>,
-    zeros_n: Vec<f64>,
-    zeros_m: Vec<f64>,
-    xd: Vec<f64>,
+    r1: Vec<Lanes<L>>,
+    r2: Vec<Lanes<L>>,
+    wr4: Vec<Lanes<L>>,
+    a1: Vec<Lanes<L>>,
+    a2: Vec<Lanes<L>>,
+    corr: Vec<Lanes<L>>,
+    neg_c: Vec<Lanes<L>>,
+    zeros_n: Vec<Lanes<L>>,
+    zeros_m: Vec<Lanes<L>>,
+    xd: Vec<Lanes<L>>,
 }
 
 /// aᵀb with four independent partial sums (a fixed order, so results do not depend on
 /// threads, and one the compiler can vectorise).
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+#[inline(always)]
+fn dot<const L: usize>(a: &[Lanes<L>], b: &[Lanes<L>]) -> Lanes<L> {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     if n < 4 {
         // the second-order cones of contacts have 2 or 3 tangential rows: the same sum as
         // below (all of it in the tail), without the chunking
-        let mut tail = 0.0;
+        let mut tail = Lanes::default();
         for i in 0..n {
             tail += a[i] * b[i];
         }
         return tail;
     }
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
+    let mut acc = [Lanes::default(); 4];
+    let whole = n - n % 4;
+    // index loops, not chunk iterators: the iterator adaptors are not always inlined
+    let mut i = 0;
+    while i < whole {
         for k in 0..4 {
-            acc[k] += x[k] * y[k];
+            acc[k] += a[i + k] * b[i + k];
         }
+        i += 4;
     }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
+    let mut tail = Lanes::default();
+    for i in whole..n {
+        tail += a[i] * b[i];
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// y += α x.
-fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+#[inline(always)]
+fn axpy<const L: usize>(alpha: Lanes<L>, x: &[Lanes<L>], y: &mut [Lanes<L>]) {
     for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += alpha * xi;
+        *yi += alpha * *xi;
     }
 }
 
-fn norm(a: &[f64]) -> f64 {
+#[inline(always)]
+fn norm<const L: usize>(a: &[Lanes<L>]) -> Lanes<L> {
     dot(a, a).sqrt()
 }
 
@@ -220,62 +376,96 @@ fn block_rows(blocks: &[Block]) -> impl Iterator<Item = (Block, usize)> + '_ {
     })
 }
 
-/// Largest α ≥ 0 (capped at `cap`) with u + α d in the cone.
-fn max_step(blocks: &[Block], u: &[f64], d: &[f64], cap: f64) -> f64 {
-    let mut alpha = cap;
+/// Largest α ≥ 0 (capped at `cap`) with u + α d in the cone, per lane.
+#[inline(always)]
+fn max_step<const L: usize>(
+    blocks: &[Block],
+    u: &[Lanes<L>],
+    d: &[Lanes<L>],
+    cap: f64,
+) -> Lanes<L> {
+    let mut alpha = Lanes::splat(cap);
     for (b, o) in block_rows(blocks) {
         match b {
             Block::Nonneg(k) => {
                 for i in o..o + k {
-                    if d[i] < 0.0 {
-                        alpha = alpha.min(-u[i] / d[i]);
-                    }
+                    let step = -u[i] / d[i];
+                    alpha = Lanes::select(
+                        d[i].test(Lanes::default(), |a, b| a < b),
+                        alpha.min(step),
+                        alpha,
+                    );
                 }
             }
             Block::Soc(k) => {
                 let (u0, u1, d0, d1) = (u[o], &u[o + 1..o + k], d[o], &d[o + 1..o + k]);
                 // q(α) = (u0 + α d0)² − ‖u1 + α d1‖² = a α² + b α + c, c > 0 (u interior)
                 // the three sums in one pass (the blocks are short)
-                let (mut dd, mut ud, mut uu) = (0.0, 0.0, 0.0);
-                for (x, y) in u1.iter().zip(d1) {
+                let (mut dd, mut ud, mut uu) =
+                    (Lanes::default(), Lanes::default(), Lanes::default());
+                for i in 0..k - 1 {
+                    let (x, y) = (u1[i], d1[i]);
                     dd += y * y;
                     ud += x * y;
                     uu += x * x;
                 }
                 let a = d0 * d0 - dd;
-                let bq = 2.0 * (u0 * d0 - ud);
-                let cq = (u0 * u0 - uu).max(0.0);
-                let mut root = f64::INFINITY;
-                let disc = bq * bq - 4.0 * a * cq;
-                if a.abs() <= f64::EPSILON * (bq.abs() + cq) {
-                    if bq < 0.0 {
-                        root = -cq / bq;
-                    }
-                } else if disc >= 0.0 {
-                    // stable roots
-                    let sq = disc.sqrt();
-                    let qq = -0.5 * (bq + bq.signum() * sq);
-                    let r1 = qq / a;
-                    let r2 = if qq != 0.0 { cq / qq } else { f64::INFINITY };
-                    for r in [r1, r2] {
-                        if r > 0.0 && r < root {
-                            root = r;
-                        }
-                    }
-                }
-                // the first coordinate must stay non-negative too
-                if d0 < 0.0 {
-                    root = root.min(-u0 / d0);
-                }
-                alpha = alpha.min(root);
+                let bq = (u0 * d0 - ud) * 2.0;
+                let cq = (u0 * u0 - uu).map(|v| v.max(0.0));
+                alpha = alpha.min(soc_root(a, bq, cq, u0, d0));
             }
         }
     }
-    alpha.max(0.0)
+    alpha.map(|v| v.max(0.0))
+}
+
+/// Per lane, the smallest positive root of a α² + b α + c (c ≥ 0), and α ≤ −u₀/d₀ where
+/// d₀ < 0. Every case is computed and the right one selected, lane by lane, so that it runs
+/// as vector instructions.
+#[inline(always)]
+fn soc_root<const L: usize>(
+    a: Lanes<L>,
+    bq: Lanes<L>,
+    cq: Lanes<L>,
+    u0: Lanes<L>,
+    d0: Lanes<L>,
+) -> Lanes<L> {
+    let zero = Lanes::default();
+    let inf = Lanes::splat(f64::INFINITY);
+    let disc = bq * bq - a * cq * 4.0;
+    // a ≈ 0: the linear root
+    let linear = a
+        .map(f64::abs)
+        .test((bq.map(f64::abs) + cq) * f64::EPSILON, |x, y| x <= y);
+    let root_linear = Lanes::select(bq.test(zero, |x, y| x < y), -cq / bq, inf);
+    // stable roots of the quadratic, when real
+    let sq = disc.map(|v| v.max(0.0)).sqrt();
+    let qq = (bq + bq.map(f64::signum) * sq) * -0.5;
+    let r1 = qq / a;
+    let r2 = Lanes::select(qq.test(zero, |x, y| x != y), cq / qq, inf);
+    let positive_below = |r: Lanes<L>, than: Lanes<L>| {
+        let mut m = [false; L];
+        for l in 0..L {
+            m[l] = r.0[l] > 0.0 && r.0[l] < than.0[l];
+        }
+        m
+    };
+    let root_quad = Lanes::select(positive_below(r1, inf), r1, inf);
+    let root_quad = Lanes::select(positive_below(r2, root_quad), r2, root_quad);
+    let root_quad = Lanes::select(disc.test(zero, |x, y| x >= y), root_quad, inf);
+    let root = Lanes::select(linear, root_linear, root_quad);
+    // the first coordinate must stay non-negative too
+    Lanes::select(d0.test(zero, |x, y| x < y), root.min(-u0 / d0), root)
 }
 
 /// Jordan product u ∘ v, blockwise, into out.
-fn jordan_product(blocks: &[Block], u: &[f64], v: &[f64], out: &mut [f64]) {
+#[inline(always)]
+fn jordan_product<const L: usize>(
+    blocks: &[Block],
+    u: &[Lanes<L>],
+    v: &[Lanes<L>],
+    out: &mut [Lanes<L>],
+) {
     for (b, o) in block_rows(blocks) {
         match b {
             Block::Nonneg(k) => {
@@ -294,7 +484,13 @@ fn jordan_product(blocks: &[Block], u: &[f64], v: &[f64], out: &mut [f64]) {
 }
 
 /// Jordan division: the w with u ∘ w = v (u interior), blockwise.
-fn jordan_divide(blocks: &[Block], u: &[f64], v: &[f64], out: &mut [f64]) {
+#[inline(always)]
+fn jordan_divide<const L: usize>(
+    blocks: &[Block],
+    u: &[Lanes<L>],
+    v: &[Lanes<L>],
+    out: &mut [Lanes<L>],
+) {
     for (b, o) in block_rows(blocks) {
         match b {
             Block::Nonneg(k) => {
@@ -317,8 +513,9 @@ fn jordan_divide(blocks: &[Block], u: &[f64], v: &[f64], out: &mut [f64]) {
 }
 
 /// Smallest "eigenvalue" of u in the cone's Jordan algebra (≥ 0 iff u in the cone).
-fn min_eig(blocks: &[Block], u: &[f64]) -> f64 {
-    let mut lo = f64::INFINITY;
+#[inline(always)]
+fn min_eig<const L: usize>(blocks: &[Block], u: &[Lanes<L>]) -> Lanes<L> {
+    let mut lo = Lanes::splat(f64::INFINITY);
     for (b, o) in block_rows(blocks) {
         match b {
             Block::Nonneg(k) => u[o..o + k].iter().for_each(|&v| lo = lo.min(v)),
@@ -329,7 +526,8 @@ fn min_eig(blocks: &[Block], u: &[f64]) -> f64 {
 }
 
 /// u += α e (e the cone's identity).
-fn add_identity(blocks: &[Block], u: &mut [f64], alpha: f64) {
+#[inline(always)]
+fn add_identity<const L: usize>(blocks: &[Block], u: &mut [Lanes<L>], alpha: Lanes<L>) {
     for (b, o) in block_rows(blocks) {
         match b {
             Block::Nonneg(k) => u[o..o + k].iter_mut().for_each(|v| *v += alpha),
@@ -338,8 +536,17 @@ fn add_identity(blocks: &[Block], u: &mut [f64], alpha: f64) {
     }
 }
 
-impl DenseWorkspace {
-    fn resize(&mut self, n: usize, m: usize) {
+/// Lane l of each element of `v`, appended to `out`.
+fn lane_of<const L: usize>(v: &[Lanes<L>], l: usize, out: &mut Vec<f64>) {
+    out.extend(v.iter().map(|x| x.0[l]));
+}
+
+impl<const L: usize> Work<L> {
+    /// Sizes every buffer for `n` variables and `m` rows and copies the programs in, one per
+    /// lane (all of the same shape).
+    fn load(&mut self, progs: &[&DenseProgram]) {
+        debug_assert_eq!(progs.len(), L);
+        let (n, m) = (progs[0].n, progs[0].m());
         for v in [
             &mut self.x,
             &mut self.x1,
@@ -351,9 +558,10 @@ impl DenseWorkspace {
             &mut self.neg_c,
             &mut self.zeros_n,
             &mut self.xd,
+            &mut self.c,
         ] {
             v.clear();
-            v.resize(n, 0.0);
+            v.resize(n, Lanes::default());
         }
         for v in [
             &mut self.s,
@@ -376,24 +584,41 @@ impl DenseWorkspace {
             &mut self.a2,
             &mut self.corr,
             &mut self.zeros_m,
+            &mut self.h,
         ] {
             v.clear();
-            v.resize(m, 0.0);
+            v.resize(m, Lanes::default());
         }
-        self.gs.clear();
-        self.gs.resize(m * n, 0.0);
+        for v in [&mut self.gs, &mut self.g] {
+            v.clear();
+            v.resize(m * n, Lanes::default());
+        }
         self.chol.clear();
-        self.chol.resize(n * n, 0.0);
+        self.chol.resize(n * n, Lanes::default());
         self.r_inv.clear();
-        self.r_inv.resize(n, 0.0);
+        self.r_inv.resize(n, Lanes::default());
         self.eta.clear();
+        for (l, p) in progs.iter().enumerate() {
+            for (d, v) in self.c.iter_mut().zip(&p.c) {
+                d.0[l] = *v;
+            }
+            for (d, v) in self.h.iter_mut().zip(&p.h) {
+                d.0[l] = *v;
+            }
+            for (d, v) in self.g.iter_mut().zip(&p.g) {
+                d.0[l] = *v;
+            }
+        }
     }
 
     /// Nesterov–Todd scaling W of (s, z): W z = W⁻¹ s = λ. Nonneg: W = diag(√(s/z)).
     /// Second-order: W = η W̄, W̄ = [[w₀, w₁ᵀ], [w₁, I + w₁w₁ᵀ/(1 + w₀)]] with
     /// w̄ = (s̄ + J z̄)/(2γ), s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ² = (1 + s̄ᵀz̄)/2,
-    /// η = (sᵀJs / zᵀJz)^{1/4}; then W̄² = 2w̄w̄ᵀ − J and W² z = s.
-    fn nt_scaling(&mut self, blocks: &[Block]) -> bool {
+    /// η = (sᵀJs / zᵀJz)^{1/4}; then W̄² = 2w̄w̄ᵀ − J and W² z = s. False in a lane whose s or
+    /// z has left the cone's interior.
+    #[inline(always)]
+    fn nt_scaling(&mut self, blocks: &[Block]) -> Mask<L> {
+        let mut ok = [true; L];
         self.eta.clear();
         for (b, o) in block_rows(blocks) {
             match b {
@@ -408,48 +633,58 @@ impl DenseWorkspace {
                     let (n1s, n1z) = (norm(&s[1..]), norm(&z[1..]));
                     let sjs = (s[0] - n1s) * (s[0] + n1s);
                     let zjz = (z[0] - n1z) * (z[0] + n1z);
-                    if !(sjs > 0.0 && zjz > 0.0) {
-                        return false;
+                    for l in 0..L {
+                        ok[l] &= sjs.0[l] > 0.0 && zjz.0[l] > 0.0;
                     }
                     let (ns, nz) = (sjs.sqrt(), zjz.sqrt());
                     let sz = dot(s, z) / (ns * nz);
-                    let gamma = ((1.0 + sz) / 2.0).sqrt();
-                    self.w[o] = (s[0] / ns + z[0] / nz) / (2.0 * gamma);
+                    let two_gamma = ((sz + 1.0) / 2.0).sqrt() * 2.0;
+                    self.w[o] = (s[0] / ns + z[0] / nz) / two_gamma;
                     for i in 1..k {
-                        self.w[o + i] = (s[i] / ns - z[i] / nz) / (2.0 * gamma);
+                        self.w[o + i] = (s[i] / ns - z[i] / nz) / two_gamma;
                     }
                     self.eta.push((sjs / zjz).sqrt().sqrt());
                 }
             }
         }
-        true
+        ok
     }
 
     /// out = W v (inverse: W⁻¹ v), blockwise.
-    fn apply_w(&self, blocks: &[Block], v: &[f64], out: &mut [f64], inverse: bool) {
+    #[inline(always)]
+    fn apply_w(&self, blocks: &[Block], v: &[Lanes<L>], out: &mut [Lanes<L>], inverse: bool) {
         let mut soc = 0;
         for (b, o) in block_rows(blocks) {
             match b {
                 Block::Nonneg(k) => {
-                    for i in o..o + k {
-                        out[i] = if inverse {
-                            v[i] / self.w[i]
-                        } else {
-                            v[i] * self.w[i]
-                        };
+                    if inverse {
+                        for i in o..o + k {
+                            out[i] = v[i] / self.w[i];
+                        }
+                    } else {
+                        for i in o..o + k {
+                            out[i] = v[i] * self.w[i];
+                        }
                     }
                 }
                 Block::Soc(k) => {
                     let eta = self.eta[soc];
                     soc += 1;
                     let w = &self.w[o..o + k];
-                    let sign = if inverse { -1.0 } else { 1.0 };
-                    let scale = if inverse { 1.0 / eta } else { eta };
+                    let scale = if inverse {
+                        Lanes::splat(1.0) / eta
+                    } else {
+                        eta
+                    };
                     // W̄⁻¹ = J W̄ J: flip the sign of w₁
                     let w1v1 = dot(&w[1..], &v[o + 1..o + k]);
                     let v0 = v[o];
-                    out[o] = scale * (w[0] * v0 + sign * w1v1);
-                    let coef = sign * v0 + w1v1 / (1.0 + w[0]);
+                    let (head, coef) = if inverse {
+                        (w[0] * v0 - w1v1, -v0 + w1v1 / (w[0] + 1.0))
+                    } else {
+                        (w[0] * v0 + w1v1, v0 + w1v1 / (w[0] + 1.0))
+                    };
+                    out[o] = scale * head;
                     for i in 1..k {
                         out[o + i] = scale * (v[o + i] + coef * w[i]);
                     }
@@ -459,13 +694,15 @@ impl DenseWorkspace {
     }
 
     /// gs = W⁻¹ G for G row-major m × n, whole rows at a time.
-    fn scale_rows(&mut self, blocks: &[Block], g: &[f64], n: usize) {
+    #[inline(always)]
+    fn scale_rows(&mut self, blocks: &[Block], n: usize) {
+        let g = &self.g;
         let mut soc = 0;
         for (b, o) in block_rows(blocks) {
             match b {
                 Block::Nonneg(k) => {
                     for i in o..o + k {
-                        let inv = 1.0 / self.w[i];
+                        let inv = Lanes::splat(1.0) / self.w[i];
                         for j in 0..n {
                             self.gs[i * n + j] = g[i * n + j] * inv;
                         }
@@ -474,95 +711,98 @@ impl DenseWorkspace {
                 Block::Soc(k) => {
                     // W⁻¹ = (1/η) J W̄ J: row₀ = (w₀ g₀ − Σ wᵢ gᵢ)/η,
                     // rowᵢ = (gᵢ + (−g₀ + (Σ wⱼ gⱼ)/(1 + w₀)) wᵢ)/η
-                    let inv_eta = 1.0 / self.eta[soc];
+                    let inv_eta = Lanes::splat(1.0) / self.eta[soc];
                     soc += 1;
                     let w = &self.w[o..o + k];
-                    let mut sum = std::mem::take(&mut self.tmp_n);
-                    sum.iter_mut().for_each(|v| *v = 0.0);
+                    let sum = &mut self.tmp_n;
+                    sum.iter_mut().for_each(|v| *v = Lanes::default());
                     for i in 1..k {
-                        axpy(w[i], &g[(o + i) * n..(o + i + 1) * n], &mut sum);
+                        axpy(w[i], &g[(o + i) * n..(o + i + 1) * n], sum);
                     }
                     let g0 = &g[o * n..(o + 1) * n];
                     for j in 0..n {
                         self.gs[o * n + j] = inv_eta * (w[0] * g0[j] - sum[j]);
                     }
-                    let d = 1.0 / (1.0 + w[0]);
+                    let d = Lanes::splat(1.0) / (w[0] + 1.0);
                     for i in 1..k {
                         let gi = &g[(o + i) * n..(o + i + 1) * n];
                         for j in 0..n {
                             self.gs[(o + i) * n + j] =
-                                inv_eta * (gi[j] + (-g0[j] + d * sum[j]) * w[i]);
+                                inv_eta * (gi[j] + (d * sum[j] - g0[j]) * w[i]);
                         }
                     }
-                    self.tmp_n = sum;
                 }
             }
         }
     }
 
-    /// Forms W⁻¹G and the factor of Gᵀ W⁻² G. False on non-finite data.
-    fn factor(&mut self, p: &DenseProgram) -> bool {
-        let (n, m) = (p.n, p.m());
-        self.scale_rows(&p.blocks, &p.g, n);
+    /// Forms W⁻¹G and the factor of Gᵀ W⁻² G. False in a lane with non-finite data.
+    #[inline(always)]
+    fn factor(&mut self, blocks: &[Block], n: usize, m: usize) -> Mask<L> {
+        self.scale_rows(blocks, n);
         // H = Gᵀ W⁻² G = (W⁻¹G)ᵀ (W⁻¹G) = Rᵀ R from a Householder QR of W⁻¹G: the factor of H
         // without forming H, whose condition number is the square of W⁻¹G's
         let qr = &mut self.qr;
         qr.clear();
-        qr.resize(m * n, 0.0);
-        let mut scale = 0.0f64;
+        qr.resize(m * n, Lanes::default());
+        let mut scale = Lanes::<L>::default();
         for (i, row) in self.gs.chunks_exact(n).enumerate() {
             for (j, &v) in row.iter().enumerate() {
                 qr[j * m + i] = v;
                 // not f64::max: its NaN rules cost more than the comparison; a NaN or an
                 // infinity shows in R's diagonal, checked below
-                let a = v.abs();
-                if a > scale {
-                    scale = a;
+                for l in 0..L {
+                    let a = v.0[l].abs();
+                    if a > scale.0[l] {
+                        scale.0[l] = a;
+                    }
                 }
             }
         }
-        if !(scale.is_finite()) || scale == 0.0 {
-            return false;
+        let mut ok = [true; L];
+        for l in 0..L {
+            ok[l] = scale.0[l].is_finite() && scale.0[l] != 0.0;
         }
-        let l = &mut self.chol;
+        let floor = scale * 1e-14;
+        let r = &mut self.chol;
         for k in 0..n {
             let (head, tail) = qr.split_at_mut((k + 1) * m);
             let col = &mut head[k * m..];
             let nrm = norm(&col[k..]);
-            let alpha = if col[k] > 0.0 { -nrm } else { nrm };
+            let alpha = Lanes::select(col[k].test(Lanes::default(), |a, b| a > b), -nrm, nrm);
             // R_kk = α; keep H positive definite when W⁻¹G is (numerically) rank deficient
-            let r_kk = if alpha.abs() < 1e-14 * scale {
-                1e-14 * scale
-            } else {
-                alpha
-            };
-            if alpha != 0.0 {
-                col[k] -= alpha;
-                let vv = dot(&col[k..], &col[k..]);
-                if vv > 0.0 {
-                    let v = &col[k..m];
-                    for jj in 0..n - k - 1 {
-                        let other = &mut tail[jj * m + k..(jj + 1) * m];
-                        let f = 2.0 * dot(v, other) / vv;
-                        axpy(-f, v, other);
-                    }
+            let r_kk = Lanes::select(alpha.map(f64::abs).test(floor, |a, b| a < b), floor, alpha);
+            col[k] -= alpha;
+            let vv = dot(&col[k..], &col[k..]);
+            // reflect the other columns, in each lane with a reflector (α ≠ 0, vᵀv > 0)
+            let mut two_over = Lanes::default();
+            for l in 0..L {
+                if alpha.0[l] != 0.0 && vv.0[l] > 0.0 {
+                    two_over.0[l] = 2.0 / vv.0[l];
                 }
             }
-            // R row-major: the solves then run along contiguous rows
-            if !r_kk.is_finite() {
-                return false;
-            }
-            l[k * n + k] = r_kk;
-            self.r_inv[k] = 1.0 / r_kk;
+            let v = &col[k..m];
             for jj in 0..n - k - 1 {
-                l[k * n + k + 1 + jj] = tail[jj * m + k];
+                let other = &mut tail[jj * m + k..(jj + 1) * m];
+                let f = dot(v, other) * two_over;
+                axpy(-f, v, other);
+            }
+            // R row-major: the solves then run along contiguous rows
+            for l in 0..L {
+                ok[l] &= r_kk.0[l].is_finite();
+            }
+            r[k * n + k] = r_kk;
+            self.r_inv[k] = Lanes::splat(1.0) / r_kk;
+            for jj in 0..n - k - 1 {
+                r[k * n + k + 1 + jj] = tail[jj * m + k];
             }
         }
-        true
+        ok
     }
 
     /// x ← H⁻¹ x with H = Rᵀ R (R upper triangular, row-major).
-    fn solve_normal(&self, n: usize, x: &mut [f64]) {
+    #[inline(always)]
+    fn solve_normal(&self, n: usize, x: &mut [Lanes<L>]) {
         let (r, inv) = (&self.chol, &self.r_inv);
         // Rᵀ y = x, by columns of Rᵀ = rows of R
         for k in 0..n {
@@ -579,29 +819,28 @@ impl DenseWorkspace {
     }
 
     /// Solves [[0, Gᵀ], [G, −W²]] [x; z] = [a; b] with the current factorization: in scaled
-    /// form Ĝᵀζ = a, Ĝx − ζ = W⁻¹b (Ĝ = W⁻¹G, ζ = Wz), then one step of iterative refinement (corrected semi-normal equations)
-    /// on the first equation (the second holds by construction of ζ).
-    fn solve_kkt(&mut self, p: &DenseProgram, a: &[f64], b: &[f64], x: &mut [f64], z: &mut [f64]) {
-        self.solve_kkt_passes(p, a, b, x, z, 2);
-    }
-
-    /// [`Self::solve_kkt`] with `passes` − 1 refinement steps.
-    fn solve_kkt_passes(
+    /// form Ĝᵀζ = a, Ĝx − ζ = W⁻¹b (Ĝ = W⁻¹G, ζ = Wz), with `passes` − 1 steps of iterative
+    /// refinement (corrected semi-normal equations) on the first equation (the second holds by
+    /// construction of ζ).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn solve_kkt(
         &mut self,
-        p: &DenseProgram,
-        a: &[f64],
-        b: &[f64],
-        x: &mut [f64],
-        z: &mut [f64],
+        blocks: &[Block],
+        n: usize,
+        a: &[Lanes<L>],
+        b: &[Lanes<L>],
+        x: &mut [Lanes<L>],
+        z: &mut [Lanes<L>],
         passes: usize,
     ) {
-        let (n, m) = (p.n, p.m());
+        let m = b.len();
         let mut t = std::mem::take(&mut self.tmp_m);
         let mut zeta = std::mem::take(&mut self.tmp_m2);
         let mut r = std::mem::take(&mut self.tmp_n);
-        self.apply_w(&p.blocks, b, &mut t, true);
-        for j in 0..n {
-            x[j] = 0.0;
+        self.apply_w(blocks, b, &mut t, true);
+        for xj in x.iter_mut() {
+            *xj = Lanes::default();
         }
         for i in 0..m {
             zeta[i] = -t[i];
@@ -620,7 +859,7 @@ impl DenseWorkspace {
                 zeta[i] = dot(&self.gs[i * n..(i + 1) * n], x) - t[i];
             }
         }
-        self.apply_w(&p.blocks, &zeta, z, true);
+        self.apply_w(blocks, &zeta, z, true);
         self.tmp_m = t;
         self.tmp_m2 = zeta;
         self.tmp_n = r;
@@ -634,49 +873,177 @@ pub fn solve(
     settings: &DenseSettings,
     out: &mut DenseSolution,
 ) {
-    let (n, m) = (p.n, p.m());
-    ws.resize(n, m);
-    out.x.clear();
-    out.s.clear();
-    out.z.clear();
-    out.iterations = 0;
-    let status = run(p, ws, settings, &mut out.iterations);
-    out.status = Some(status);
-    out.x.extend_from_slice(&ws.x);
-    out.s.extend_from_slice(&ws.s);
-    out.z.extend_from_slice(&ws.z);
+    ws.one.load(&[p]);
+    run_fastest(
+        &p.blocks,
+        p.n,
+        &mut ws.one,
+        settings,
+        std::slice::from_mut(out),
+    );
 }
 
-fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mut u32) -> Status {
-    let (n, m) = (p.n, p.m());
-    let blocks = &p.blocks;
-    if p.g.len() != m * n
-        || p.c.len() != n
-        || p.g.iter().chain(&p.h).chain(&p.c).any(|v| !v.is_finite())
-    {
-        return Status::SetupError;
+/// Solves every program of `progs` into `outs` (same order), those of the same shape [`LANES`]
+/// at a time in lockstep; each answer is bit for bit what [`solve`] gives for it alone.
+pub fn solve_many(
+    progs: &[&DenseProgram],
+    ws: &mut DenseWorkspace,
+    settings: &DenseSettings,
+    outs: &mut [DenseSolution],
+) {
+    assert_eq!(progs.len(), outs.len(), "one solution per program");
+    let order = &mut ws.order;
+    order.clear();
+    order.extend(0..progs.len());
+    // same shape next to each other, in input order within a shape
+    order.sort_by(|&a, &b| {
+        let (pa, pb) = (progs[a], progs[b]);
+        (pa.n, pa.m(), &pa.blocks)
+            .cmp(&(pb.n, pb.m(), &pb.blocks))
+            .then(a.cmp(&b))
+    });
+    let mut sols: [DenseSolution; LANES] = Default::default();
+    let mut start = 0;
+    while start < ws.order.len() {
+        let first = progs[ws.order[start]];
+        let mut end = start + 1;
+        while end < ws.order.len() && end - start < LANES && same_shape(progs[ws.order[end]], first)
+        {
+            end += 1;
+        }
+        let chunk = &ws.order[start..end];
+        if chunk.len() == LANES {
+            let group: [&DenseProgram; LANES] = std::array::from_fn(|k| progs[chunk[k]]);
+            // the callers' buffers are lent to the lanes and handed back filled
+            for (k, &i) in chunk.iter().enumerate() {
+                std::mem::swap(&mut sols[k], &mut outs[i]);
+            }
+            ws.many.load(&group);
+            run_fastest(&first.blocks, first.n, &mut ws.many, settings, &mut sols);
+            for (k, &i) in chunk.iter().enumerate() {
+                std::mem::swap(&mut sols[k], &mut outs[i]);
+            }
+        } else {
+            for &i in chunk {
+                ws.one.load(&[progs[i]]);
+                let out = std::slice::from_mut(&mut outs[i]);
+                run_fastest(&progs[i].blocks, progs[i].n, &mut ws.one, settings, out);
+            }
+        }
+        start = end;
     }
+}
+
+fn same_shape(a: &DenseProgram, b: &DenseProgram) -> bool {
+    a.n == b.n && a.blocks == b.blocks
+}
+
+/// [`run`], compiled for AVX2 where the processor has it (the same IEEE operations, so the
+/// same bits, on any processor: Rust never fuses a multiply and an add on its own).
+fn run_fastest<const L: usize>(
+    blocks: &[Block],
+    n: usize,
+    ws: &mut Work<L>,
+    st: &DenseSettings,
+    outs: &mut [DenseSolution],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above
+        unsafe { run_avx2(blocks, n, ws, st, outs) };
+        return;
+    }
+    run(blocks, n, ws, st, outs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_avx2<const L: usize>(
+    blocks: &[Block],
+    n: usize,
+    ws: &mut Work<L>,
+    st: &DenseSettings,
+    outs: &mut [DenseSolution],
+) {
+    run(blocks, n, ws, st, outs)
+}
+
+/// The interior-point iterations of L programs of one shape (`blocks`, `n` variables) loaded
+/// in `ws`, lane l's answer into `outs[l]` when it finishes.
+#[inline(always)]
+fn run<const L: usize>(
+    blocks: &[Block],
+    n: usize,
+    ws: &mut Work<L>,
+    st: &DenseSettings,
+    outs: &mut [DenseSolution],
+) {
+    let m = ws.h.len();
     let degree: usize = blocks.iter().map(|b| b.degree()).sum();
+    let mut done = [false; L];
+    let mut iters = [0u32; L];
+    // a lane ends: its answer out, its iterate frozen from then on
+    let end = |ws: &Work<L>,
+               l: usize,
+               status: Status,
+               tau: f64,
+               it: u32,
+               out: &mut DenseSolution,
+               done: &mut bool| {
+        finish(ws, l, tau, status, out);
+        out.iterations = it;
+        *done = true;
+    };
+    for l in 0..L {
+        let finite = |v: &[Lanes<L>]| v.iter().all(|x| x.0[l].is_finite());
+        if !(finite(&ws.g) && finite(&ws.h) && finite(&ws.c)) {
+            end(
+                ws,
+                l,
+                Status::SetupError,
+                1.0,
+                0,
+                &mut outs[l],
+                &mut done[l],
+            );
+        }
+    }
 
     // start: W = I; x = argmin ‖Gx − h‖, s = h − Gx; z = least-norm solution of Gᵀz = −c;
     // then both pushed into the cone's interior
-    ws.w.iter_mut().for_each(|v| *v = 1.0);
+    ws.w.iter_mut().for_each(|v| *v = Lanes::splat(1.0));
     ws.eta.clear();
     ws.eta.extend(
         blocks
             .iter()
             .filter(|b| matches!(b, Block::Soc(_)))
-            .map(|_| 1.0),
+            .map(|_| Lanes::splat(1.0)),
     );
     // with W = I the SOC w̄ must be e
     for (b, o) in block_rows(blocks) {
         if let Block::Soc(k) = b {
-            ws.w[o] = 1.0;
-            ws.w[o + 1..o + k].iter_mut().for_each(|v| *v = 0.0);
+            ws.w[o] = Lanes::splat(1.0);
+            ws.w[o + 1..o + k]
+                .iter_mut()
+                .for_each(|v| *v = Lanes::default());
         }
     }
-    if !ws.factor(p) {
-        return Status::NumericalError;
+    let ok = ws.factor(blocks, n, m);
+    for l in 0..L {
+        if !ok[l] && !done[l] {
+            end(
+                ws,
+                l,
+                Status::NumericalError,
+                1.0,
+                0,
+                &mut outs[l],
+                &mut done[l],
+            );
+        }
+    }
+    if done.iter().all(|&d| d) {
+        return;
     }
     let zeros_n = std::mem::take(&mut ws.zeros_n);
     let zeros_m = std::mem::take(&mut ws.zeros_m);
@@ -684,104 +1051,115 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
     let mut xd = std::mem::take(&mut ws.xd);
     let mut x = std::mem::take(&mut ws.x);
     let mut z = std::mem::take(&mut ws.z);
-    ws.solve_kkt(p, &zeros_n, &p.h, &mut x, &mut z);
+    let h = std::mem::take(&mut ws.h);
+    ws.solve_kkt(blocks, n, &zeros_n, &h, &mut x, &mut z, 2);
     // [0 Gᵀ; G −I][x; z] = [0; h] gives Gᵀz = 0, Gx − z = h: x least squares, s = −z = h − Gx
     let mut s = std::mem::take(&mut ws.s);
     for i in 0..m {
         s[i] = -z[i];
     }
-    for (a, v) in neg_c.iter_mut().zip(&p.c) {
-        *a = -v;
+    for (a, v) in neg_c.iter_mut().zip(&ws.c) {
+        *a = -*v;
     }
-    ws.solve_kkt(p, &neg_c, &zeros_m, &mut xd, &mut z);
+    ws.solve_kkt(blocks, n, &neg_c, &zeros_m, &mut xd, &mut z, 2);
+    ws.h = h;
     ws.zeros_n = zeros_n;
     ws.zeros_m = zeros_m;
     ws.xd = xd;
     ws.neg_c = neg_c;
-    for (u, scale) in [(&mut s, norm(&p.h)), (&mut z, norm(&p.c))] {
+    for (u, scale) in [(&mut s, norm(&ws.h)), (&mut z, norm(&ws.c))] {
         let lo = min_eig(blocks, u);
-        if lo <= 1e-8 * scale.max(1.0) {
-            add_identity(blocks, u, 1.0 - lo);
-        }
+        let push = lo.test(scale.map(|v| v.max(1.0)) * 1e-8, |a, b| a <= b);
+        add_identity(blocks, u, Lanes::select(push, 1.0 - lo, Lanes::default()));
     }
     ws.x = x;
     ws.s = s;
     ws.z = z;
-    let (mut tau, mut kappa) = (1.0f64, 1.0f64);
+    let (mut tau, mut kappa) = (Lanes::<L>::splat(1.0), Lanes::<L>::splat(1.0));
+    // lanes whose last step could not be taken: judged at the top of the next iteration
+    let mut stalled = [false; L];
 
     for it in 0..=st.max_iter {
-        *iters = it;
-        let (rt, mu) = residuals(p, ws, tau, kappa, degree);
-        if let Some(status) = assess(p, ws, tau, st, 1.0) {
-            return finish(p, ws, tau, status);
+        let (rt, mu) = residuals(ws, n, tau, kappa, degree);
+        let verdict = assess(ws, n, tau, st, 1.0);
+        // the 100× looser verdict, only when a lane needs it (same iterate until the step)
+        let needs_relaxed = it == st.max_iter || (0..L).any(|l| stalled[l] && !done[l]);
+        let mut relaxed = needs_relaxed.then(|| assess(ws, n, tau, st, 100.0));
+        for l in 0..L {
+            if done[l] {
+                continue;
+            }
+            if stalled[l] {
+                // judge the iterate just reached, with its own residuals and τ
+                let status = if tau.0[l].is_finite() && kappa.0[l].is_finite() {
+                    relaxed.expect("computed for stalled lanes")[l]
+                        .unwrap_or(Status::InsufficientProgress)
+                } else {
+                    Status::InsufficientProgress
+                };
+                end(
+                    ws,
+                    l,
+                    status,
+                    tau.0[l],
+                    iters[l],
+                    &mut outs[l],
+                    &mut done[l],
+                );
+                continue;
+            }
+            iters[l] = it;
+            if let Some(status) = verdict[l] {
+                end(ws, l, status, tau.0[l], it, &mut outs[l], &mut done[l]);
+            } else if it == st.max_iter {
+                let status = relaxed.expect("computed at the last iteration")[l]
+                    .unwrap_or(Status::MaxIterations);
+                end(ws, l, status, tau.0[l], it, &mut outs[l], &mut done[l]);
+            }
         }
-        if it == st.max_iter {
-            break;
+        if done.iter().all(|&d| d) {
+            return;
         }
         // a step that cannot be taken: accept the iterate if it meets 100× looser tolerances
-        let give_up =
-            move |ws: &mut DenseWorkspace, failure: Status| match assess(p, ws, tau, st, 100.0) {
-                Some(status) => finish(p, ws, tau, status),
-                None => failure,
-            };
+        let mut give_up = |ws: &Work<L>, ok: Mask<L>, done: &mut Mask<L>| {
+            for l in 0..L {
+                if !ok[l] && !done[l] {
+                    let r = *relaxed.get_or_insert_with(|| assess(ws, n, tau, st, 100.0));
+                    let status = r[l].unwrap_or(Status::NumericalError);
+                    end(ws, l, status, tau.0[l], it, &mut outs[l], &mut done[l]);
+                }
+            }
+        };
 
-        if !ws.nt_scaling(blocks) {
-            return give_up(ws, Status::NumericalError);
-        }
+        let ok = ws.nt_scaling(blocks);
+        give_up(ws, ok, &mut done);
         let mut lambda = std::mem::take(&mut ws.lambda);
         ws.apply_w(blocks, &ws.z, &mut lambda, false);
-        if !ws.factor(p) {
-            return give_up(ws, Status::NumericalError);
+        let ok = ws.factor(blocks, n, m);
+        give_up(ws, ok, &mut done);
+        if done.iter().all(|&d| d) {
+            ws.lambda = lambda;
+            return;
         }
         // [x1; z1] solves K [x1; z1] = [−c; h]
         let (mut x1, mut z1) = (std::mem::take(&mut ws.x1), std::mem::take(&mut ws.z1));
         let neg_c = std::mem::take(&mut ws.neg_c);
-        ws.solve_kkt_passes(p, &neg_c, &p.h, &mut x1, &mut z1, 1);
+        let h = std::mem::take(&mut ws.h);
+        ws.solve_kkt(blocks, n, &neg_c, &h, &mut x1, &mut z1, 1);
         ws.neg_c = neg_c;
-        let denom = kappa - tau * (dot(&p.c, &x1) + dot(&p.h, &z1));
+        ws.h = h;
+        let denom = kappa - tau * (dot(&ws.c, &x1) + dot(&ws.h, &z1));
 
-        // one Newton direction for a given centring: η (residual reduction), d_s, r5
-        let direction = |ws: &mut DenseWorkspace,
-                         passes: usize,
-                         eta: f64,
-                         d_s: &[f64],
-                         r5: f64,
-                         dx: &mut [f64],
-                         dz: &mut [f64],
-                         ds: &mut [f64]|
-         -> (f64, f64) {
-            let mut r4 = std::mem::take(&mut ws.r4);
-            jordan_divide(blocks, &lambda, d_s, &mut r4);
-            let mut r1 = std::mem::take(&mut ws.r1);
-            let mut r2 = std::mem::take(&mut ws.r2);
-            let mut wr4 = std::mem::take(&mut ws.wr4);
-            for (a, v) in r1.iter_mut().zip(&ws.rx) {
-                *a = -eta * v;
-            }
-            ws.apply_w(blocks, &r4, &mut wr4, false);
-            for i in 0..m {
-                r2[i] = -eta * ws.rz[i] - wr4[i];
-            }
-            let r3 = -eta * rt;
-            ws.solve_kkt_passes(p, &r1, &r2, dx, dz, passes);
-            let dtau = (r5 - tau * r3 + tau * (dot(&p.c, dx) + dot(&p.h, dz))) / denom;
-            for j in 0..n {
-                dx[j] += dtau * x1[j];
-            }
-            for i in 0..m {
-                dz[i] += dtau * z1[i];
-            }
-            // ds from the linearised primal residual, G dx + ds − h dτ = −η r_z, exactly (not
-            // from W (r4 − W dz): with extreme scalings that loses the primal residual)
-            for i in 0..m {
-                ds[i] = -eta * ws.rz[i] - dot(&p.g[i * n..(i + 1) * n], dx) + p.h[i] * dtau;
-            }
-            let dkappa = r3 - dot(&p.c, dx) - dot(&p.h, dz);
-            ws.r4 = r4;
-            ws.r1 = r1;
-            ws.r2 = r2;
-            ws.wr4 = wr4;
-            (dtau, dkappa)
+        let step = Step {
+            blocks,
+            n,
+            lambda: &lambda,
+            x1: &x1,
+            z1: &z1,
+            rt,
+            tau,
+            kappa,
+            denom,
         };
 
         // predictor
@@ -795,16 +1173,9 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         );
         let (dtau_a, dkappa_a) =
             // the predictor only sets the centring and the second-order term: no refinement
-            direction(ws, 1, 1.0, &d_s, -tau * kappa, &mut dx_a, &mut dz_a, &mut ds_a);
-        let mut alpha_a =
-            max_step(blocks, &ws.s, &ds_a, 1.0).min(max_step(blocks, &ws.z, &dz_a, 1.0));
-        if dtau_a < 0.0 {
-            alpha_a = alpha_a.min(-tau / dtau_a);
-        }
-        if dkappa_a < 0.0 {
-            alpha_a = alpha_a.min(-kappa / dkappa_a);
-        }
-        let sigma = (1.0 - alpha_a).clamp(0.0, 1.0).powi(3);
+            step.direction(ws, 1, Lanes::splat(1.0), &d_s, -tau * kappa, &mut dx_a, &mut dz_a, &mut ds_a);
+        let alpha_a = step.to_boundary(ws, &ds_a, &dz_a, dtau_a, dkappa_a, 1.0);
+        let sigma = alpha_a.map(|a| (1.0 - a).clamp(0.0, 1.0).powi(3));
 
         // corrector: d_s = −λ∘λ + σμe − (W⁻¹Δs_a)∘(WΔz_a)
         let mut a1 = std::mem::take(&mut ws.a1);
@@ -825,29 +1196,27 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
             std::mem::take(&mut ws.dz),
             std::mem::take(&mut ws.ds),
         );
-        let (dtau, dkappa) = direction(ws, 2, 1.0 - sigma, &d_s, r5, &mut dx, &mut dz, &mut ds);
-        let mut alpha = max_step(blocks, &ws.s, &ds, f64::INFINITY).min(max_step(
-            blocks,
-            &ws.z,
-            &dz,
-            f64::INFINITY,
-        ));
-        if dtau < 0.0 {
-            alpha = alpha.min(-tau / dtau);
+        let (dtau, dkappa) =
+            step.direction(ws, 2, 1.0 - sigma, &d_s, r5, &mut dx, &mut dz, &mut ds);
+        let alpha = step.to_boundary(ws, &ds, &dz, dtau, dkappa, f64::INFINITY);
+        // a finished lane does not move
+        let alpha = Lanes::select(done, Lanes::default(), (alpha * 0.99).map(|a| a.min(1.0)));
+        for l in 0..L {
+            if done[l] {
+                continue;
+            }
+            let a = alpha.0[l];
+            for j in 0..n {
+                ws.x[j].0[l] += a * dx[j].0[l];
+            }
+            for i in 0..m {
+                ws.s[i].0[l] += a * ds[i].0[l];
+                ws.z[i].0[l] += a * dz[i].0[l];
+            }
+            tau.0[l] += a * dtau.0[l];
+            kappa.0[l] += a * dkappa.0[l];
+            stalled[l] = !(tau.0[l].is_finite() && kappa.0[l].is_finite()) || a < 1e-12;
         }
-        if dkappa < 0.0 {
-            alpha = alpha.min(-kappa / dkappa);
-        }
-        let alpha = (0.99 * alpha).min(1.0);
-        for j in 0..n {
-            ws.x[j] += alpha * dx[j];
-        }
-        for i in 0..m {
-            ws.s[i] += alpha * ds[i];
-            ws.z[i] += alpha * dz[i];
-        }
-        tau += alpha * dtau;
-        kappa += alpha * dkappa;
         ws.corr = corr;
         ws.lambda = lambda;
         ws.x1 = x1;
@@ -859,131 +1228,225 @@ fn run(p: &DenseProgram, ws: &mut DenseWorkspace, st: &DenseSettings, iters: &mu
         ws.dx = dx;
         ws.dz = dz;
         ws.ds = ds;
-        if !(tau.is_finite() && kappa.is_finite()) || alpha < 1e-12 {
-            // judge the iterate just reached, with its own residuals and τ
-            if tau.is_finite() && kappa.is_finite() {
-                residuals(p, ws, tau, kappa, degree);
-                if let Some(status) = assess(p, ws, tau, st, 100.0) {
-                    return finish(p, ws, tau, status);
-                }
-            }
-            return Status::InsufficientProgress;
-        }
     }
-    match assess(p, ws, tau, st, 100.0) {
-        Some(status) => finish(p, ws, tau, status),
-        None => Status::MaxIterations,
+}
+
+/// What one iteration's Newton directions share: the scaled point λ, the solution (x1, z1) of
+/// K [x1; z1] = [−c; h], r_τ, τ, κ and the denominator of Δτ.
+struct Step<'a, const L: usize> {
+    blocks: &'a [Block],
+    n: usize,
+    lambda: &'a [Lanes<L>],
+    x1: &'a [Lanes<L>],
+    z1: &'a [Lanes<L>],
+    rt: Lanes<L>,
+    tau: Lanes<L>,
+    kappa: Lanes<L>,
+    denom: Lanes<L>,
+}
+
+impl<const L: usize> Step<'_, L> {
+    /// One Newton direction for a given centring: η (residual reduction), d_s, r5; returns
+    /// (Δτ, Δκ).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn direction(
+        &self,
+        ws: &mut Work<L>,
+        passes: usize,
+        eta: Lanes<L>,
+        d_s: &[Lanes<L>],
+        r5: Lanes<L>,
+        dx: &mut [Lanes<L>],
+        dz: &mut [Lanes<L>],
+        ds: &mut [Lanes<L>],
+    ) -> (Lanes<L>, Lanes<L>) {
+        let (blocks, n, m, tau) = (self.blocks, self.n, ws.h.len(), self.tau);
+        let mut r4 = std::mem::take(&mut ws.r4);
+        jordan_divide(blocks, self.lambda, d_s, &mut r4);
+        let mut r1 = std::mem::take(&mut ws.r1);
+        let mut r2 = std::mem::take(&mut ws.r2);
+        let mut wr4 = std::mem::take(&mut ws.wr4);
+        for (a, v) in r1.iter_mut().zip(&ws.rx) {
+            *a = -eta * *v;
+        }
+        ws.apply_w(blocks, &r4, &mut wr4, false);
+        for i in 0..m {
+            r2[i] = -eta * ws.rz[i] - wr4[i];
+        }
+        let r3 = -eta * self.rt;
+        ws.solve_kkt(blocks, n, &r1, &r2, dx, dz, passes);
+        let dtau = (r5 - tau * r3 + tau * (dot(&ws.c, dx) + dot(&ws.h, dz))) / self.denom;
+        for j in 0..n {
+            dx[j] += dtau * self.x1[j];
+        }
+        for i in 0..m {
+            dz[i] += dtau * self.z1[i];
+        }
+        // ds from the linearised primal residual, G dx + ds − h dτ = −η r_z, exactly (not
+        // from W (r4 − W dz): with extreme scalings that loses the primal residual)
+        for i in 0..m {
+            ds[i] = -eta * ws.rz[i] - dot(&ws.g[i * n..(i + 1) * n], dx) + ws.h[i] * dtau;
+        }
+        let dkappa = r3 - dot(&ws.c, dx) - dot(&ws.h, dz);
+        ws.r4 = r4;
+        ws.r1 = r1;
+        ws.r2 = r2;
+        ws.wr4 = wr4;
+        (dtau, dkappa)
+    }
+
+    /// The step to the boundary of the cone along (ds, dz, Δτ, Δκ), capped at `cap`, per lane.
+    #[inline(always)]
+    fn to_boundary(
+        &self,
+        ws: &Work<L>,
+        ds: &[Lanes<L>],
+        dz: &[Lanes<L>],
+        dtau: Lanes<L>,
+        dkappa: Lanes<L>,
+        cap: f64,
+    ) -> Lanes<L> {
+        let blocks = self.blocks;
+        let mut alpha = max_step(blocks, &ws.s, ds, cap).min(max_step(blocks, &ws.z, dz, cap));
+        for l in 0..L {
+            if dtau.0[l] < 0.0 {
+                alpha.0[l] = alpha.0[l].min(-self.tau.0[l] / dtau.0[l]);
+            }
+            if dkappa.0[l] < 0.0 {
+                alpha.0[l] = alpha.0[l].min(-self.kappa.0[l] / dkappa.0[l]);
+            }
+        }
+        alpha
     }
 }
 
 /// The embedding's residuals into ws.rx = Gᵀz + cτ, ws.rz = s + Gx − hτ; returns
 /// (r_τ = κ + cᵀx + hᵀz, μ = (sᵀz + τκ)/(degree + 1)).
-fn residuals(
-    p: &DenseProgram,
-    ws: &mut DenseWorkspace,
-    tau: f64,
-    kappa: f64,
+#[inline(always)]
+fn residuals<const L: usize>(
+    ws: &mut Work<L>,
+    n: usize,
+    tau: Lanes<L>,
+    kappa: Lanes<L>,
     degree: usize,
-) -> (f64, f64) {
-    let (n, m) = (p.n, p.m());
+) -> (Lanes<L>, Lanes<L>) {
+    let m = ws.h.len();
     for j in 0..n {
-        ws.rx[j] = p.c[j] * tau;
+        ws.rx[j] = ws.c[j] * tau;
     }
     for i in 0..m {
-        let row = &p.g[i * n..(i + 1) * n];
+        let row = &ws.g[i * n..(i + 1) * n];
+        let zi = ws.z[i];
         for j in 0..n {
-            ws.rx[j] += row[j] * ws.z[i];
+            ws.rx[j] += row[j] * zi;
         }
-        ws.rz[i] = ws.s[i] + dot(row, &ws.x) - p.h[i] * tau;
+        ws.rz[i] = ws.s[i] + dot(row, &ws.x) - ws.h[i] * tau;
     }
-    let rt = kappa + dot(&p.c, &ws.x) + dot(&p.h, &ws.z);
+    let rt = kappa + dot(&ws.c, &ws.x) + dot(&ws.h, &ws.z);
     let mu = (dot(&ws.s, &ws.z) + tau * kappa) / (degree as f64 + 1.0);
     (rt, mu)
 }
 
-/// Whether the current iterate (residuals in ws) is optimal or a certificate, with the
-/// tolerances multiplied by `relax` (> 1 gives the "almost" statuses). Normalisations as
+/// Per lane, whether the current iterate (residuals in ws) is optimal or a certificate, with
+/// the tolerances multiplied by `relax` (> 1 gives the "almost" statuses). Normalisations as
 /// clarabel's: primal residual by max(1, ‖h‖ + ‖x‖ + ‖s‖), dual by max(1, ‖c‖ + ‖x‖ + ‖z‖).
-fn assess(
-    p: &DenseProgram,
-    ws: &DenseWorkspace,
-    tau: f64,
+#[inline(always)]
+fn assess<const L: usize>(
+    ws: &Work<L>,
+    n: usize,
+    tau: Lanes<L>,
     st: &DenseSettings,
     relax: f64,
-) -> Option<Status> {
-    let (n, m) = (p.n, p.m());
+) -> [Option<Status>; L] {
+    let m = ws.h.len();
     let (nx, ns, nz) = (norm(&ws.x) / tau, norm(&ws.s) / tau, norm(&ws.z) / tau);
-    let cx = dot(&p.c, &ws.x);
-    let hz = dot(&p.h, &ws.z);
+    let cx = dot(&ws.c, &ws.x);
+    let hz = dot(&ws.h, &ws.z);
     let pres = norm(&ws.rz) / tau;
     let dres = norm(&ws.rx) / tau;
-    let (pcost, dcost) = (cx / tau, -hz / tau);
-    let gap = (pcost - dcost).abs();
-    let gap_ok = gap <= relax * st.tol_gap_abs
-        || gap <= relax * st.tol_gap_rel * pcost.abs().min(dcost.abs());
-    let almost = relax > 1.0;
-    if pres <= relax * st.tol_feas * (1.0 + norm(&p.h) + nx + ns)
-        && dres <= relax * st.tol_feas * (1.0 + norm(&p.c) + nx + nz)
-        && gap_ok
-    {
-        return Some(if almost {
-            Status::AlmostOptimal
-        } else {
-            Status::Optimal
-        });
-    }
+    let (nh, nc) = (norm(&ws.h), norm(&ws.c));
     // certificates: Gᵀz = 0, hᵀz < 0 (primal infeasible); Gx + s = 0, cᵀx < 0 (unbounded)
     // Gᵀz = r_x − cτ and Gx + s = r_z + hτ, from the residuals already formed
-    if hz < 0.0 {
-        let gz: f64 = (0..n)
-            .map(|j| (ws.rx[j] - p.c[j] * tau).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if gz / -hz <= relax * st.tol_infeas * norm(&p.c).max(1.0) {
-            return Some(if almost {
+    let mut gz = Lanes::<L>::default();
+    for j in 0..n {
+        let v = ws.rx[j] - ws.c[j] * tau;
+        gz += v * v;
+    }
+    let gz = gz.sqrt();
+    let mut gxs = Lanes::<L>::default();
+    for i in 0..m {
+        let v = ws.rz[i] + ws.h[i] * tau;
+        gxs += v * v;
+    }
+    let gxs = gxs.sqrt();
+    let almost = relax > 1.0;
+    let mut out = [None; L];
+    for l in 0..L {
+        let (pcost, dcost) = (cx.0[l] / tau.0[l], -hz.0[l] / tau.0[l]);
+        let gap = (pcost - dcost).abs();
+        let gap_ok = gap <= relax * st.tol_gap_abs
+            || gap <= relax * st.tol_gap_rel * pcost.abs().min(dcost.abs());
+        if pres.0[l] <= relax * st.tol_feas * (1.0 + nh.0[l] + nx.0[l] + ns.0[l])
+            && dres.0[l] <= relax * st.tol_feas * (1.0 + nc.0[l] + nx.0[l] + nz.0[l])
+            && gap_ok
+        {
+            out[l] = Some(if almost {
+                Status::AlmostOptimal
+            } else {
+                Status::Optimal
+            });
+        } else if hz.0[l] < 0.0 && gz.0[l] / -hz.0[l] <= relax * st.tol_infeas * nc.0[l].max(1.0) {
+            out[l] = Some(if almost {
                 Status::AlmostInfeasible
             } else {
                 Status::Infeasible
             });
-        }
-    }
-    if cx < 0.0 {
-        let gxs: f64 = (0..m)
-            .map(|i| (ws.rz[i] + p.h[i] * tau).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if gxs / -cx <= relax * st.tol_infeas * norm(&p.h).max(1.0) {
-            return Some(if almost {
+        } else if cx.0[l] < 0.0 && gxs.0[l] / -cx.0[l] <= relax * st.tol_infeas * nh.0[l].max(1.0) {
+            out[l] = Some(if almost {
                 Status::AlmostUnbounded
             } else {
                 Status::Unbounded
             });
         }
     }
-    None
+    out
 }
 
-/// Scales the iterate into the answer `status` stands for.
-fn finish(p: &DenseProgram, ws: &mut DenseWorkspace, tau: f64, status: Status) -> Status {
+/// Lane l's iterate, scaled into the answer `status` stands for, into `out`.
+fn finish<const L: usize>(
+    ws: &Work<L>,
+    l: usize,
+    tau: f64,
+    status: Status,
+    out: &mut DenseSolution,
+) {
+    out.status = Some(status);
+    for v in [&mut out.x, &mut out.s, &mut out.z] {
+        v.clear();
+    }
+    lane_of(&ws.x, l, &mut out.x);
+    lane_of(&ws.s, l, &mut out.s);
+    lane_of(&ws.z, l, &mut out.z);
     match status {
         Status::Optimal | Status::AlmostOptimal => {
-            for v in
-                ws.x.iter_mut()
-                    .chain(ws.s.iter_mut())
-                    .chain(ws.z.iter_mut())
+            for v in out
+                .x
+                .iter_mut()
+                .chain(out.s.iter_mut())
+                .chain(out.z.iter_mut())
             {
                 *v /= tau;
             }
         }
         Status::Infeasible | Status::AlmostInfeasible => {
-            let k = -1.0 / dot(&p.h, &ws.z);
-            ws.z.iter_mut().for_each(|v| *v *= k);
+            let k = -1.0 / dot(&ws.h, &ws.z).0[l];
+            out.z.iter_mut().for_each(|v| *v *= k);
         }
         Status::Unbounded | Status::AlmostUnbounded => {
-            let k = -1.0 / dot(&p.c, &ws.x);
-            ws.x.iter_mut().for_each(|v| *v *= k);
+            let k = -1.0 / dot(&ws.c, &ws.x).0[l];
+            out.x.iter_mut().for_each(|v| *v *= k);
         }
         _ => {}
     }
-    status
 }

@@ -9,7 +9,7 @@ mod program;
 
 pub use cones::{cone_margin, log_det, ContactCone};
 pub use problem::{
-    force_closure, ForceClosure, ForceProblem, ForceSolution, JointLimits, Objective,
-    CERTIFIED_F_MIN, FORCE_CLOSURE_TOL,
+    force_closure, force_closure_many, ForceClosure, ForceProblem, ForceSolution, JointLimits,
+    Objective, CERTIFIED_F_MIN, FORCE_CLOSURE_TOL,
 };
 pub use program::{Affine, ConeProgram, ConeSolution, Solver, Status};

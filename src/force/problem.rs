@@ -5,7 +5,7 @@
 use faer::Mat;
 
 use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
-use super::program::{Affine, ConeProgram, Solver, Status};
+use super::program::{Affine, ConeProgram, ConeSolution, Solver, Status};
 use crate::grasp::ContactModel;
 
 /// Force-closure margin tolerance: force closure iff t* > `FORCE_CLOSURE_TOL` (N, with the
@@ -184,6 +184,23 @@ impl ForceProblem {
 
     /// Solves `objective` over the admissible forces with the chosen solver.
     pub fn solve_with(&self, objective: &Objective, solver: Solver) -> ForceSolution {
+        let sol = self.program(objective).solve_with(solver);
+        self.solution(objective, sol)
+    }
+
+    /// Solves each (problem, objective), every answer exactly what [`Self::solve_with`] gives
+    /// for it alone; same-shaped programs run in lockstep ([`ConeProgram::solve_many`]).
+    pub fn solve_many(items: &[(&ForceProblem, &Objective)], solver: Solver) -> Vec<ForceSolution> {
+        let progs: Vec<ConeProgram> = items.iter().map(|(p, o)| p.program(o)).collect();
+        ConeProgram::solve_many(&progs, solver)
+            .into_iter()
+            .zip(items)
+            .map(|(sol, (p, o))| p.solution(o, sol))
+            .collect()
+    }
+
+    /// The cone program of `objective` over the admissible forces.
+    fn program(&self, objective: &Objective) -> ConeProgram {
         let m = self.basis.ncols();
         let extras_logdet: usize = self
             .cones
@@ -286,7 +303,12 @@ impl ForceProblem {
                 prog.q = obj.coeffs;
             }
         }
-        let sol = prog.solve_with(solver);
+        prog
+    }
+
+    /// The forces and objective value of a solution of [`Self::program`].
+    fn solution(&self, objective: &Objective, sol: ConeSolution) -> ForceSolution {
+        let m = self.basis.ncols();
         if !sol.status.solved() {
             return ForceSolution {
                 status: sol.status,
@@ -364,27 +386,53 @@ pub fn force_closure(
     rank_g: usize,
     solver: Solver,
 ) -> ForceClosure {
+    force_closure_many(cones, &[basis], rank_g, solver)
+        .pop()
+        .expect("one answer per basis")
+}
+
+/// [`force_closure`] for each basis in `bases`, every answer exactly what it gives alone; the
+/// programs run in lockstep where they have the same shape ([`ConeProgram::solve_many`]).
+pub fn force_closure_many(
+    cones: &[ContactCone],
+    bases: &[&Mat<f64>],
+    rank_g: usize,
+    solver: Solver,
+) -> Vec<ForceClosure> {
+    let c: usize = cones.iter().map(|k| k.dims()).sum();
+    let solved: Vec<usize> = (0..bases.len()).filter(|&i| bases[i].ncols() > 0).collect();
+    let progs: Vec<ConeProgram> = solved
+        .iter()
+        .map(|&i| force_closure_program(cones, bases[i]))
+        .collect();
+    let mut sols = ConeProgram::solve_many(&progs, solver)
+        .into_iter()
+        .zip(progs);
+    let mut out = Vec::with_capacity(bases.len());
+    for basis in bases {
+        if basis.ncols() == 0 {
+            // f = 0 is the only internal force: t* = 0, never interior
+            out.push(ForceClosure {
+                force_closure: false,
+                margin: Some(0.0),
+                f: Some(vec![0.0; c]),
+                status: Status::Optimal,
+                iterations: 0,
+                normal_forces_infeasible: true,
+            });
+            continue;
+        }
+        let (sol, prog) = sols.next().expect("one solution per program");
+        out.push(force_closure_answer(cones, basis, rank_g, &prog, sol));
+    }
+    out
+}
+
+/// max t: every cone margin ≥ t, every f_n ≥ t, Σ f_n ≤ 1, over f = V y (variables y, t).
+fn force_closure_program(cones: &[ContactCone], basis: &Mat<f64>) -> ConeProgram {
     let c: usize = cones.iter().map(|k| k.dims()).sum();
     let m = basis.ncols();
-    if m == 0 {
-        // f = 0 is the only internal force: t* = 0, never interior
-        return ForceClosure {
-            force_closure: false,
-            margin: Some(0.0),
-            f: Some(vec![0.0; c]),
-            status: Status::Optimal,
-            iterations: 0,
-            normal_forces_infeasible: true,
-        };
-    }
-    let problem = ForceProblem {
-        cones: cones.to_vec(),
-        f0: vec![0.0; c],
-        basis: basis.clone(),
-        f_min: None,
-        bounds: None,
-        joints: None,
-    };
+    let problem = internal_forces(cones, basis, c);
     let n_vars = m + 1;
     let mut prog = ConeProgram::new(n_vars);
     let f = problem.force_exprs(n_vars);
@@ -401,7 +449,30 @@ pub fn force_closure(
     normals.push(sum);
     prog.nonneg(normals);
     prog.q[m] = -1.0;
-    let sol = prog.solve_with(solver);
+    prog
+}
+
+/// The pure internal forces f = V y in the cones, as a [`ForceProblem`].
+fn internal_forces(cones: &[ContactCone], basis: &Mat<f64>, c: usize) -> ForceProblem {
+    ForceProblem {
+        cones: cones.to_vec(),
+        f0: vec![0.0; c],
+        basis: basis.clone(),
+        f_min: None,
+        bounds: None,
+        joints: None,
+    }
+}
+
+/// The verdict, margin and certificate of a solution of [`force_closure_program`].
+fn force_closure_answer(
+    cones: &[ContactCone],
+    basis: &Mat<f64>,
+    rank_g: usize,
+    prog: &ConeProgram,
+    sol: ConeSolution,
+) -> ForceClosure {
+    let m = basis.ncols();
     if !sol.status.solved() {
         return ForceClosure {
             force_closure: false,
@@ -412,8 +483,9 @@ pub fn force_closure(
             normal_forces_infeasible: false,
         };
     }
+    let c: usize = cones.iter().map(|k| k.dims()).sum();
     let y = &sol.x[..m];
-    let fv = problem.f_of(y);
+    let fv = internal_forces(cones, basis, c).f_of(y);
     let t_star = sol.x[m];
     // rows: every cone's margin rows, then the k normal rows f_n − t ≥ 0, then Σ f_n ≤ 1; the
     // first two groups with their multipliers are a Farkas certificate for "f_n ≥ f_min" when

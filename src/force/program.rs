@@ -172,8 +172,8 @@ impl Solver {
 }
 
 thread_local! {
-    // one dense program, workspace and solution per thread, reused from solve to solve
-    static DENSE: std::cell::RefCell<(DenseProgram, DenseWorkspace, DenseSolution)> = Default::default();
+    // dense programs, workspace and solutions per thread, reused from solve to solve
+    static DENSE: std::cell::RefCell<(Vec<DenseProgram>, DenseWorkspace, Vec<DenseSolution>)> = Default::default();
 }
 
 /// min qᵀx subject to affine rows lying in cones.
@@ -250,56 +250,92 @@ impl ConeProgram {
 
     /// Solves with the chosen solver (default tolerances of clarabel for both).
     pub fn solve_with(&self, solver: Solver) -> ConeSolution {
-        let dense_ok = self
-            .cones
-            .iter()
-            .all(|(k, _)| matches!(k, Kind::Nonneg | Kind::Soc));
-        if solver == Solver::Dense && dense_ok {
-            let sol = self.solve_dense();
-            // the fast path answers the well-posed programs of the sweep; anything it cannot
-            // settle cleanly (rank-deficient data, stalls) is handed to the reference solver
-            if matches!(
-                sol.status,
-                Status::Optimal | Status::Infeasible | Status::Unbounded
-            ) {
-                return sol;
-            }
-        }
-        self.solve_clarabel()
+        ConeProgram::solve_many(std::slice::from_ref(self), solver)
+            .pop()
+            .expect("one solution per program")
     }
 
-    fn solve_dense(&self) -> ConeSolution {
-        DENSE.with(|cell| {
-            let (prog, ws, sol) = &mut *cell.borrow_mut();
-            prog.reset(self.n);
-            prog.c.copy_from_slice(&self.q);
-            let mut r = 0;
-            for &(k, d) in &self.cones {
-                for row in &self.rows[r..r + d] {
-                    prog.push_row(&row.coeffs, row.constant);
+    /// Solves every program, each answer exactly what [`Self::solve_with`] gives for it alone;
+    /// the dense solver runs programs of the same shape in lockstep ([`dense::solve_many`]).
+    pub fn solve_many(progs: &[ConeProgram], solver: Solver) -> Vec<ConeSolution> {
+        let dense: Vec<usize> = match solver {
+            Solver::Dense => (0..progs.len()).filter(|&i| progs[i].dense_ok()).collect(),
+            Solver::Clarabel => Vec::new(),
+        };
+        let mut out: Vec<Option<ConeSolution>> = vec![None; progs.len()];
+        if !dense.is_empty() {
+            DENSE.with(|cell| {
+                let (dps, ws, sols) = &mut *cell.borrow_mut();
+                dps.resize_with(dense.len().max(dps.len()), Default::default);
+                sols.resize_with(dense.len().max(sols.len()), Default::default);
+                for (d, &i) in dps.iter_mut().zip(&dense) {
+                    progs[i].to_dense(d);
                 }
-                r += d;
-                prog.close_block(if k == Kind::Soc {
-                    Block::Soc(d)
-                } else {
-                    Block::Nonneg(d)
-                });
+                let refs: Vec<&DenseProgram> = dps[..dense.len()].iter().collect();
+                dense::solve_many(
+                    &refs,
+                    ws,
+                    &DenseSettings::default(),
+                    &mut sols[..dense.len()],
+                );
+                for (sol, &i) in sols.iter().zip(&dense) {
+                    let status = sol.status.unwrap_or(Status::NumericalError);
+                    // the fast path answers the well-posed programs of the sweep; anything it
+                    // cannot settle cleanly (rank-deficient data, stalls) is handed to the
+                    // reference solver
+                    if matches!(
+                        status,
+                        Status::Optimal | Status::Infeasible | Status::Unbounded
+                    ) {
+                        out[i] = Some(progs[i].dense_solution(status, sol));
+                    }
+                }
+            });
+        }
+        out.into_iter()
+            .enumerate()
+            .map(|(i, s)| s.unwrap_or_else(|| progs[i].solve_clarabel()))
+            .collect()
+    }
+
+    /// Whether the dense solver takes the program (non-negative and second-order cones only).
+    fn dense_ok(&self) -> bool {
+        self.cones
+            .iter()
+            .all(|(k, _)| matches!(k, Kind::Nonneg | Kind::Soc))
+    }
+
+    /// The program in the dense solver's form, into `prog` (its buffers reused).
+    fn to_dense(&self, prog: &mut DenseProgram) {
+        prog.reset(self.n);
+        prog.c.copy_from_slice(&self.q);
+        let mut r = 0;
+        for &(k, d) in &self.cones {
+            for row in &self.rows[r..r + d] {
+                prog.push_row(&row.coeffs, row.constant);
             }
-            dense::solve(prog, ws, &DenseSettings::default(), sol);
-            let status = sol.status.unwrap_or(Status::NumericalError);
-            let objective = if status.solved() {
-                self.q.iter().zip(&sol.x).map(|(a, b)| a * b).sum()
+            r += d;
+            prog.close_block(if k == Kind::Soc {
+                Block::Soc(d)
             } else {
-                f64::NAN
-            };
-            ConeSolution {
-                status,
-                x: sol.x.clone(),
-                z: sol.z.clone(),
-                objective,
-                iterations: sol.iterations,
-            }
-        })
+                Block::Nonneg(d)
+            });
+        }
+    }
+
+    fn dense_solution(&self, status: Status, sol: &DenseSolution) -> ConeSolution {
+        let objective = if status.solved() {
+            self.q.iter().zip(&sol.x).map(|(a, b)| a * b).sum()
+        } else {
+            f64::NAN
+        };
+        ConeSolution {
+            status,
+            x: sol.x.clone(),
+            z: sol.z.clone(),
+            objective,
+            iterations: sol.iterations,
+        }
     }
 
     fn solve_clarabel(&self) -> ConeSolution {

@@ -16,4 +16,4 @@ pub use matrices::{
     grasp_matrix, hand_jacobian, DerivedMotions, GraspMatrices, SynergySubspace, NOMINAL_K_SS,
     NOMINAL_K_STRU,
 };
-pub use optimal::{optimal_cost, optimal_grasp_force, Cost, SynergyOptimum};
+pub use optimal::{optimal_cost, optimal_costs, optimal_grasp_force, Cost, SynergyOptimum};

@@ -55,21 +55,43 @@ pub fn optimal_cost(
     f_min: f64,
     solver: Solver,
 ) -> ForceSolution {
+    optimal_costs(m, &[(s, e_s)], cones, cost, f_min, solver)
+        .pop()
+        .expect("one optimum per subset")
+}
+
+/// [`optimal_cost`] for each subset (S, E_s) of one grasp, every answer exactly what it gives
+/// alone; same-shaped programs run in lockstep ([`ForceProblem::solve_many`]).
+pub fn optimal_costs(
+    m: &GraspMatrices,
+    subsets: &[(&Mat<f64>, &Mat<f64>)],
+    cones: &[ContactCone],
+    cost: Cost,
+    f_min: f64,
+    solver: Solver,
+) -> Vec<ForceSolution> {
     let c = m.c();
-    let weight = match cost {
-        Cost::Force => Mat::identity(c, c),
-        Cost::Torque => m.j.transpose().to_owned(),
-        Cost::SynergyTorque => s.transpose() * m.j.transpose(),
-    };
-    let problem = ForceProblem {
-        cones: cones.to_vec(),
-        f0: vec![0.0; c],
-        basis: e_s.clone(),
-        f_min: Some(f_min),
-        bounds: None,
-        joints: None,
-    };
-    problem.solve_with(&Objective::Norm(weight), solver)
+    let problems: Vec<(ForceProblem, Objective)> = subsets
+        .iter()
+        .map(|&(s, e_s)| {
+            let weight = match cost {
+                Cost::Force => Mat::identity(c, c),
+                Cost::Torque => m.j.transpose().to_owned(),
+                Cost::SynergyTorque => s.transpose() * m.j.transpose(),
+            };
+            let problem = ForceProblem {
+                cones: cones.to_vec(),
+                f0: vec![0.0; c],
+                basis: e_s.clone(),
+                f_min: Some(f_min),
+                bounds: None,
+                joints: None,
+            };
+            (problem, Objective::Norm(weight))
+        })
+        .collect();
+    let items: Vec<(&ForceProblem, &Objective)> = problems.iter().map(|(p, o)| (p, o)).collect();
+    ForceProblem::solve_many(&items, solver)
 }
 
 /// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N),
