@@ -37,8 +37,9 @@ impl Project {
             );
         }
         fs::create_dir_all(dir.path().join("pipelines")).unwrap();
+        // the quick pipeline as the project's default: the same stages, fewer subsets
         fs::copy(
-            root.join("pipelines/default.toml"),
+            root.join(common::QUICK),
             dir.path().join("pipelines/default.toml"),
         )
         .unwrap();

@@ -11,7 +11,13 @@ fn default_run() -> tempfile::TempDir {
     let tmp = tempfile::tempdir().unwrap();
     let out = common::handsyn(
         &common::root(),
-        &["run", "--quiet", "--reports", tmp.path().to_str().unwrap()],
+        &[
+            "run",
+            common::QUICK,
+            "--quiet",
+            "--reports",
+            tmp.path().to_str().unwrap(),
+        ],
     );
     assert!(
         out.status.success(),

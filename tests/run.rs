@@ -60,10 +60,17 @@ fn type_name(dt: &DataType) -> String {
     .to_string()
 }
 
+/// The default dataset through the quick pipeline (the default one, fewer subsets).
 fn run_default(reports: &Path) {
     let out = common::handsyn(
         &common::root(),
-        &["run", "--quiet", "--reports", reports.to_str().unwrap()],
+        &[
+            "run",
+            common::QUICK,
+            "--quiet",
+            "--reports",
+            reports.to_str().unwrap(),
+        ],
     );
     assert!(
         out.status.success(),
@@ -253,6 +260,7 @@ fn every_sample_rule_writes_documented_samples() {
         &root,
         &[
             "run",
+            common::QUICK,
             "--quiet",
             "--dataset",
             ds.to_str().unwrap(),

@@ -17,12 +17,11 @@ fn failed(out: std::process::Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// `handsyn <args…> [pipeline] --reports DIR --quiet`, from the repository root.
+/// `handsyn <args…> PIPELINE --reports DIR --quiet`, from the repository root (the quick
+/// pipeline unless another is given).
 fn handsyn(args: &[&str], pipeline: Option<&Path>, reports: &Path) -> std::process::Output {
     let mut a: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-    if let Some(p) = pipeline {
-        a.push(p.display().to_string());
-    }
+    a.push(pipeline.map_or(common::QUICK.into(), |p| p.display().to_string()));
     a.extend([
         "--reports".into(),
         reports.display().to_string(),
@@ -82,7 +81,7 @@ fn four_shards_merge_to_the_single_machine_bytes() {
         assert!(r > 0, "{out}");
         rows += r;
     }
-    // the default sweep: 42 subsets of each of 57 objects at one stiffness point
+    // the quick pipeline's sweep: 42 subsets of each of 57 objects at one stiffness point
     assert_eq!(rows, 42 * 57);
     let out = ok(handsyn(&["sweep", "--merge"], None, sharded.path()));
     assert!(out.contains("merged 4 parts"), "{out}");
@@ -176,7 +175,7 @@ fn merge_refuses_an_altered_part() {
 fn merge_refuses_a_part_computed_with_other_parameters() {
     let d = prepared_with_parts(2);
     // the same pipeline with another f_min: same upstream stages, another sweep fingerprint
-    let text = std::fs::read_to_string(common::root().join("pipelines/default.toml"))
+    let text = std::fs::read_to_string(common::root().join(common::QUICK))
         .unwrap()
         .replace(
             "../datasets/santello-synthetic",

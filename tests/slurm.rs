@@ -1,5 +1,5 @@
 //! The sweep on a real Slurm: `handsyn submit slurm` runs prepare, a 4-shard job array and the
-//! merge (afterok) of the default pipeline, and the merged reports equal a single-machine run's,
+//! merge (afterok) of the quick pipeline, and the merged reports equal a single-machine run's,
 //! byte for byte; a cancelled shard, resubmitted, gives the same bytes.
 //!
 //! Needs a running cluster (`SLURM_CONF` naming its configuration): `.ci/run` starts a
@@ -85,6 +85,7 @@ fn submit(reports: &Path, extra: &[&str]) -> String {
     let mut args = vec![
         "submit",
         "slurm",
+        common::QUICK,
         "--shards",
         "4",
         "--reports",
@@ -121,7 +122,13 @@ fn single_machine() -> tempfile::TempDir {
     let d = tempfile::tempdir().unwrap();
     ok(common::handsyn(
         &common::root(),
-        &["run", "--quiet", "--reports", d.path().to_str().unwrap()],
+        &[
+            "run",
+            common::QUICK,
+            "--quiet",
+            "--reports",
+            d.path().to_str().unwrap(),
+        ],
     ));
     d
 }

@@ -184,7 +184,13 @@ fn reports_are_byte_identical_for_one_and_two_threads() {
     for threads in ["1", "2"] {
         let tmp = tempfile::tempdir().unwrap();
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_handsyn"))
-            .args(["run", "--quiet", "--reports", tmp.path().to_str().unwrap()])
+            .args([
+                "run",
+                common::QUICK,
+                "--quiet",
+                "--reports",
+                tmp.path().to_str().unwrap(),
+            ])
             .env("RAYON_NUM_THREADS", threads)
             .current_dir(common::root())
             .output()

@@ -1,5 +1,6 @@
 //! Make-style runs: fingerprints, staleness with reasons, the run lock, and stage execution.
 
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -546,44 +547,50 @@ fn compute(
                 // stage's fingerprint, so an interrupted sweep resumes and stale parts never
                 // count
                 let parts = checkpoint_dir(&cx.dir, fingerprint);
-                let mut done = 0u64;
+                let units: Vec<(usize, usize)> = (0..work.points.len())
+                    .flat_map(|pi| (0..work.grasps[pi].len()).map(move |oi| (pi, oi)))
+                    .collect();
+                // a few grasps side by side (each parallel inside): a thread idle at one
+                // grasp's small levels helps another, and checkpoints are written in parallel
+                let batch = 2 * rayon::current_num_threads();
                 let mut resumed = 0usize;
-                for (pi, &(k_ss, k_stru)) in work.points.iter().enumerate() {
-                    for (oi, g) in work.grasps[pi].iter().enumerate() {
-                        let part = parts.join(format!("{pi}-{oi}.json"));
-                        let cached: Option<Vec<crate::sweep::SubsetResult>> =
-                            std::fs::read_to_string(&part)
-                                .ok()
-                                .and_then(|t| serde_json::from_str(&t).ok())
-                                .filter(|r: &Vec<crate::sweep::SubsetResult>| {
-                                    r.len() == masks.len()
-                                        && r.iter().zip(masks).all(|(x, m)| x.mask == *m)
-                                });
-                        let results = match cached {
-                            Some(r) => {
-                                resumed += 1;
-                                r
+                for (b, chunk) in units.chunks(batch).enumerate() {
+                    let results: Vec<(Vec<crate::sweep::SubsetResult>, bool)> = chunk
+                        .par_iter()
+                        .map(|&(pi, oi)| -> Result<_, Error> {
+                            let part = parts.join(format!("{pi}-{oi}.json"));
+                            let cached: Option<Vec<crate::sweep::SubsetResult>> =
+                                std::fs::read_to_string(&part)
+                                    .ok()
+                                    .and_then(|t| serde_json::from_str(&t).ok())
+                                    .filter(|r: &Vec<crate::sweep::SubsetResult>| {
+                                        r.len() == masks.len()
+                                            && r.iter().zip(masks).all(|(x, m)| x.mask == *m)
+                                    });
+                            if let Some(r) = cached {
+                                return Ok((r, true));
                             }
-                            None => {
-                                let r = work.solve(pi, oi, masks);
-                                std::fs::create_dir_all(&parts)
-                                    .map_err(|e| Error::io(&parts, "cannot create folder", e))?;
-                                let text = serde_json::to_string(&r).map_err(|e| {
-                                    Error::data(part.display().to_string(), e.to_string())
-                                })?;
-                                crate::report::write_text_atomic(&part, &text)?;
-                                r
-                            }
-                        };
+                            let r = work.solve(pi, oi, masks);
+                            std::fs::create_dir_all(&parts)
+                                .map_err(|e| Error::io(&parts, "cannot create folder", e))?;
+                            let text = serde_json::to_string(&r).map_err(|e| {
+                                Error::data(part.display().to_string(), e.to_string())
+                            })?;
+                            crate::report::write_text_atomic(&part, &text)?;
+                            Ok((r, false))
+                        })
+                        .collect::<Result<_, Error>>()?;
+                    for (&(pi, oi), (results, from_checkpoint)) in chunk.iter().zip(results) {
+                        resumed += from_checkpoint as usize;
+                        let (k_ss, k_stru) = work.points[pi];
                         sweeps.push(stages::sweep::GraspSweep {
-                            object: g.object.clone(),
+                            object: work.grasps[pi][oi].object.clone(),
                             k_ss,
                             k_stru,
                             results,
                         });
-                        done += 1;
-                        progress(done, total);
                     }
+                    progress(((b * batch + chunk.len()) as u64).min(total), total);
                 }
                 if resumed > 0 {
                     notes.push(format!(

@@ -20,6 +20,10 @@ pub fn shared() -> PathBuf {
     p
 }
 
+/// The pipeline most tests run: the default one with the paper's curves (nested and single
+/// subsets) instead of every subset, so that a debug-build run takes seconds, not minutes.
+pub const QUICK: &str = "pipelines/quick.toml";
+
 /// Runs the `handsyn` binary with `args` in `dir`.
 pub fn handsyn(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_handsyn"))
