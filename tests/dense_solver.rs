@@ -305,24 +305,40 @@ fn infeasible_and_unbounded_programs_give_certificates() {
 
 /// Lockstep solves change nothing: programs of mixed shapes (some infeasible, some unbounded,
 /// one with a NaN, so lanes finish at different iterations and with different statuses) solved
-/// together give, bit for bit, each program's own solve: status, iterations, x, s, z.
+/// together give, bit for bit, each program's own solve: status, iterations, x, s, z, whether
+/// a program lands in a full batch, a padded one or alone.
 #[test]
 fn lockstep_solves_equal_solving_each_program_alone() {
     let mut rng = Rng(11);
-    let shapes: [Vec<Block>; 3] = [
-        vec![
-            Block::Soc(3),
-            Block::Soc(3),
-            Block::Nonneg(3),
-            Block::Soc(4),
-        ],
-        vec![Block::Nonneg(7)],
-        vec![Block::Soc(3), Block::Nonneg(2), Block::Soc(5)],
+    let shapes: [(usize, Vec<Block>); 4] = [
+        (
+            3,
+            vec![
+                Block::Soc(3),
+                Block::Soc(3),
+                Block::Nonneg(3),
+                Block::Soc(4),
+            ],
+        ),
+        (2, vec![Block::Nonneg(7)]),
+        (4, vec![Block::Soc(3), Block::Nonneg(2), Block::Soc(5)]),
+        (3, vec![Block::Soc(4), Block::Nonneg(4)]),
     ];
+    // 9, 11, 2 and 1 programs of the four shapes, interleaved: full batches, a batch padded
+    // with copies, a small padded batch and a program alone
+    let counts = [9, 11, 2, 1];
+    let mut kinds: Vec<usize> = Vec::new();
+    for round in 0..11 {
+        for (shape, &count) in counts.iter().enumerate() {
+            if round < count {
+                kinds.push(shape);
+            }
+        }
+    }
     let mut progs = Vec::new();
-    for k in 0..23 {
-        let n = [3, 2, 4][k % 3];
-        let mut p = random_program(&mut rng, n, &shapes[k % 3]);
+    for (k, &shape) in kinds.iter().enumerate() {
+        let (n, blocks) = &shapes[shape];
+        let mut p = random_program(&mut rng, *n, blocks);
         match k {
             // h far outside the cone: infeasible, or at least a long way from the others
             4 | 9 => p.h.iter_mut().for_each(|v| *v = -10.0 - v.abs()),

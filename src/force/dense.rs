@@ -266,10 +266,18 @@ pub struct DenseSolution {
 #[derive(Debug, Default)]
 pub struct DenseWorkspace {
     one: Work<1>,
+    /// A group's last two to four programs.
+    few: Work<FEW>,
     many: Work<LANES>,
     /// Programs of [`solve_many`] by shape, reused.
     order: Vec<usize>,
+    /// Solutions of the lanes (the callers' lent in, those of padding lanes kept here).
+    lanes_few: [DenseSolution; FEW],
+    lanes_many: [DenseSolution; LANES],
 }
+
+/// The lanes of a small batch: what is left of a shape after its batches of [`LANES`].
+const FEW: usize = 4;
 
 /// The buffers of L programs solved in lockstep, lane l holding program l.
 #[derive(Debug, Default)]
@@ -902,7 +910,6 @@ pub fn solve_many(
             .cmp(&(pb.n, pb.m(), &pb.blocks))
             .then(a.cmp(&b))
     });
-    let mut sols: [DenseSolution; LANES] = Default::default();
     let mut start = 0;
     while start < ws.order.len() {
         let first = progs[ws.order[start]];
@@ -912,25 +919,48 @@ pub fn solve_many(
             end += 1;
         }
         let chunk = &ws.order[start..end];
-        if chunk.len() == LANES {
-            let group: [&DenseProgram; LANES] = std::array::from_fn(|k| progs[chunk[k]]);
-            // the callers' buffers are lent to the lanes and handed back filled
-            for (k, &i) in chunk.iter().enumerate() {
-                std::mem::swap(&mut sols[k], &mut outs[i]);
-            }
-            ws.many.load(&group);
-            run_fastest(&first.blocks, first.n, &mut ws.many, settings, &mut sols);
-            for (k, &i) in chunk.iter().enumerate() {
-                std::mem::swap(&mut sols[k], &mut outs[i]);
-            }
-        } else {
-            for &i in chunk {
+        // a full batch; what is left of a shape in a batch padded with copies of its last
+        // program (lanes are independent, so the copies change nothing), or alone
+        match chunk.len() {
+            1 => {
+                let i = chunk[0];
                 ws.one.load(&[progs[i]]);
                 let out = std::slice::from_mut(&mut outs[i]);
-                run_fastest(&progs[i].blocks, progs[i].n, &mut ws.one, settings, out);
+                run_fastest(&first.blocks, first.n, &mut ws.one, settings, out);
             }
+            2..=FEW => batch(&mut ws.few, progs, chunk, settings, outs, &mut ws.lanes_few),
+            _ => batch(
+                &mut ws.many,
+                progs,
+                chunk,
+                settings,
+                outs,
+                &mut ws.lanes_many,
+            ),
         }
         start = end;
+    }
+}
+
+/// Programs `chunk` (indices into `progs`, at most L, of one shape) in one lockstep batch, the
+/// lanes beyond them padded with the last one; answers into `outs`.
+fn batch<const L: usize>(
+    work: &mut Work<L>,
+    progs: &[&DenseProgram],
+    chunk: &[usize],
+    settings: &DenseSettings,
+    outs: &mut [DenseSolution],
+    lanes: &mut [DenseSolution; L],
+) {
+    let group: [&DenseProgram; L] = std::array::from_fn(|k| progs[chunk[k.min(chunk.len() - 1)]]);
+    // the callers' buffers are lent to the lanes and handed back filled
+    for (k, &i) in chunk.iter().enumerate() {
+        std::mem::swap(&mut lanes[k], &mut outs[i]);
+    }
+    work.load(&group);
+    run_fastest(&group[0].blocks, group[0].n, work, settings, lanes);
+    for (k, &i) in chunk.iter().enumerate() {
+        std::mem::swap(&mut lanes[k], &mut outs[i]);
     }
 }
 
