@@ -104,11 +104,13 @@ pub struct SweepSettings {
 /// Runs the chosen `masks` for one grasp (its matrices at one stiffness point), with the full
 /// synergy matrix `s_full` (n × n). Results come back in `masks` order.
 ///
-/// With shortcuts the subsets go level by level, largest first, each level in parallel: a
-/// subset whose superset one synergy larger (among `masks`) is certified not force-closure
-/// inherits the certificate (see [`solve_subset`]), so a result can depend on which other
-/// subsets are visited, but only in `iterations` and in a margin that is exactly 0 instead
-/// of the solver's value within its tolerance of 0.
+/// With shortcuts the subsets go level by level, largest first, each level in parallel in
+/// chunks of `CHUNK` whose programs are solved together (see `solve_subsets`): a subset
+/// whose superset one synergy larger (among `masks`) is certified not force-closure inherits
+/// the certificate, so a result can depend on which other subsets are visited, but only in
+/// `iterations` and in a margin that is exactly 0 instead of the solver's value within its
+/// tolerance of 0. How the subsets are chunked changes nothing: each program's answer is its
+/// own solve's, bit for bit.
 pub fn sweep_grasp(
     m: &GraspMatrices,
     cones: &[ContactCone],
