@@ -18,9 +18,11 @@
 //! at a time, one per SIMD lane. Every operation is lane by lane and one generic code serves
 //! every lane count, so a program's iterates, status and iteration count are exactly, bit for
 //! bit, those of solving it alone with [`solve`]; a lane that has finished keeps its answer and
-//! stops moving while the others go on. The workspace's buffers are owned by the caller and
-//! reused from problem to problem: a solve allocates nothing once they have grown. Checked
-//! against clarabel on every problem type in `tests/dense_solver.rs`.
+//! stops moving while the others go on; a shape's last few programs fill a batch padded with
+//! copies of the last one (lanes being independent, the copies change nothing). The lockstep
+//! code is compiled a second time for AVX2 and chosen at run time. The workspace's buffers are
+//! owned by the caller and reused from problem to problem: a solve allocates nothing once they
+//! have grown. Checked against clarabel on every problem type in `tests/dense_solver.rs`.
 
 // index loops are deliberate here: they vectorise where iterator adaptors were not inlined
 #![allow(clippy::needless_range_loop)]
@@ -29,7 +31,8 @@ use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 use super::program::Status;
 
-/// Programs solved side by side by [`solve_many`] (four f64 fill a 256-bit vector register).
+/// Programs solved side by side by [`solve_many`]: two 256-bit vector registers of four f64
+/// (eight lanes measured 4 % faster than four on the sweep: two independent chains per step).
 pub const LANES: usize = 8;
 
 /// One f64 per lane; arithmetic lane by lane.
