@@ -401,13 +401,13 @@ pub fn force_closure_many(
 ) -> Vec<ForceClosure> {
     let c: usize = cones.iter().map(|k| k.dims()).sum();
     let solved: Vec<usize> = (0..bases.len()).filter(|&i| bases[i].ncols() > 0).collect();
-    let progs: Vec<ConeProgram> = solved
+    let (problems, progs): (Vec<ForceProblem>, Vec<ConeProgram>) = solved
         .iter()
         .map(|&i| force_closure_program(cones, bases[i]))
-        .collect();
+        .unzip();
     let mut sols = ConeProgram::solve_many(&progs, solver)
         .into_iter()
-        .zip(progs);
+        .zip(progs.iter().zip(&problems));
     let mut out = Vec::with_capacity(bases.len());
     for basis in bases {
         if basis.ncols() == 0 {
@@ -422,14 +422,15 @@ pub fn force_closure_many(
             });
             continue;
         }
-        let (sol, prog) = sols.next().expect("one solution per program");
-        out.push(force_closure_answer(cones, basis, rank_g, &prog, sol));
+        let (sol, (prog, problem)) = sols.next().expect("one solution per program");
+        out.push(force_closure_answer(problem, rank_g, prog, sol));
     }
     out
 }
 
-/// max t: every cone margin ≥ t, every f_n ≥ t, Σ f_n ≤ 1, over f = V y (variables y, t).
-fn force_closure_program(cones: &[ContactCone], basis: &Mat<f64>) -> ConeProgram {
+/// max t: every cone margin ≥ t, every f_n ≥ t, Σ f_n ≤ 1, over f = V y (variables y, t); with
+/// the internal forces it ranges over.
+fn force_closure_program(cones: &[ContactCone], basis: &Mat<f64>) -> (ForceProblem, ConeProgram) {
     let c: usize = cones.iter().map(|k| k.dims()).sum();
     let m = basis.ncols();
     let problem = internal_forces(cones, basis, c);
@@ -449,7 +450,7 @@ fn force_closure_program(cones: &[ContactCone], basis: &Mat<f64>) -> ConeProgram
     normals.push(sum);
     prog.nonneg(normals);
     prog.q[m] = -1.0;
-    prog
+    (problem, prog)
 }
 
 /// The pure internal forces f = V y in the cones, as a [`ForceProblem`].
@@ -466,13 +467,12 @@ fn internal_forces(cones: &[ContactCone], basis: &Mat<f64>, c: usize) -> ForcePr
 
 /// The verdict, margin and certificate of a solution of [`force_closure_program`].
 fn force_closure_answer(
-    cones: &[ContactCone],
-    basis: &Mat<f64>,
+    problem: &ForceProblem,
     rank_g: usize,
     prog: &ConeProgram,
     sol: ConeSolution,
 ) -> ForceClosure {
-    let m = basis.ncols();
+    let m = problem.basis.ncols();
     if !sol.status.solved() {
         return ForceClosure {
             force_closure: false,
@@ -483,15 +483,14 @@ fn force_closure_answer(
             normal_forces_infeasible: false,
         };
     }
-    let c: usize = cones.iter().map(|k| k.dims()).sum();
     let y = &sol.x[..m];
-    let fv = internal_forces(cones, basis, c).f_of(y);
+    let fv = problem.f_of(y);
     let t_star = sol.x[m];
     // rows: every cone's margin rows, then the k normal rows f_n − t ≥ 0, then Σ f_n ≤ 1; the
     // first two groups with their multipliers are a Farkas certificate for "f_n ≥ f_min" when
     // their combination vanishes on the basis coefficients
     let rows = sol.z.len();
-    let k = cones.len();
+    let k = problem.cones.len();
     let w: f64 = sol.z[rows - 1 - k..rows - 1].iter().sum();
     let combination = prog.dual_combination(&sol.z, 0..rows - 1);
     let residual = combination[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
