@@ -27,7 +27,7 @@ fn main() {
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let grasps =
-        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     let all = sweep::subsets(15, &[SubsetFamily::All]);
     // every 331st subset: ~99 per object, all sizes
     let sample: Vec<u32> = all.iter().copied().step_by(331).collect();
@@ -43,7 +43,7 @@ fn main() {
         (r, t.elapsed().as_secs_f64())
     };
     for g in grasps.iter().filter(|_| !sweep_only) {
-        let cones: Vec<ContactCone> = stages::sweep::cones_of(g);
+        let cones: Vec<ContactCone> = stages::sweep_work::cones_of(g);
         for &mask in &sample {
             let cols: Vec<usize> = (0..15).filter(|k| mask & (1 << k) != 0).collect();
             let sm = faer::Mat::from_fn(15, cols.len(), |i, j| s[(i, cols[j])]);
@@ -142,7 +142,7 @@ fn main() {
         let t_g = Instant::now();
         let r = sweep::sweep_grasp(
             &g.matrices,
-            &stages::sweep::cones_of(g),
+            &stages::sweep_work::cones_of(g),
             &s,
             &all,
             &settings,

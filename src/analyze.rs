@@ -10,6 +10,7 @@ use serde::Deserialize;
 
 use crate::error::{read_toml, Error, Result};
 use crate::force::{
+    check_friction,
     force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver,
 };
 use crate::grasp::{contact_frame, frame_with_tangent, grasp_matrix, Contact, ContactModel};
@@ -132,61 +133,12 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     if file.contacts.is_empty() {
         return Err(err("contacts".into(), "no contacts".into()));
     }
-    let mut contacts = Vec::with_capacity(file.contacts.len());
-    for (i, c) in file.contacts.iter().enumerate() {
-        let field = |f: &str| format!("contacts[{i}].{f}");
-        let all_finite = c
-            .point
-            .iter()
-            .chain(&c.normal)
-            .chain(c.tangent.iter().flatten())
-            .all(|v| v.is_finite());
-        if !all_finite {
-            return Err(err(
-                field("point"),
-                "point, normal and tangent must be finite".into(),
-            ));
-        }
-        let n = Vector3::from(c.normal);
-        if n.norm() == 0.0 {
-            return Err(err(field("normal"), "the normal is zero".into()));
-        }
-        let frame = match c.tangent {
-            Some(t) => frame_with_tangent(&n, &Vector3::from(t)).ok_or_else(|| {
-                err(
-                    field("tangent"),
-                    "the tangent is zero or parallel to the normal".into(),
-                )
-            })?,
-            None => contact_frame(&n).expect("non-zero normal"),
-        };
-        if !(c.mu > 0.0 && c.mu.is_finite()) {
-            return Err(err(field("mu"), format!("μ must be > 0, got {}", c.mu)));
-        }
-        let soft = matches!(c.model, ContactModel::Sfce | ContactModel::Sfcl);
-        let mu_torsion = match (soft, c.mu_torsion) {
-            (true, None) => {
-                return Err(err(
-                    field("mu_torsion"),
-                    format!("{} contacts need mu_torsion (mm)", c.model.as_str()),
-                ))
-            }
-            (true, Some(m)) if !(m > 0.0 && m.is_finite()) => {
-                return Err(err(
-                    field("mu_torsion"),
-                    format!("μ_t must be > 0, got {m}"),
-                ))
-            }
-            (_, m) => m.unwrap_or(1.0),
-        };
-        contacts.push(Contact {
-            point: Vector3::from(c.point),
-            frame,
-            model: c.model,
-            mu: c.mu,
-            mu_torsion,
-        });
-    }
+    let contacts = file
+        .contacts
+        .iter()
+        .enumerate()
+        .map(|(i, c)| contact_of(i, c, &err))
+        .collect::<Result<Vec<_>>>()?;
     let center = Vector3::from(file.object.center);
     let g = grasp_matrix(&contacts, &center);
     let c = g.ncols();
@@ -198,7 +150,116 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     let w = Mat::from_fn(6, 1, |i, _| resultant[i]);
     let f0m = pinv(&g, RANK_RTOL) * &w;
     let f0: Vec<f64> = (0..c).map(|i| f0m[(i, 0)]).collect();
-    let basis = match &file.constraints.internal_basis {
+    let basis = internal_basis(&file, &g, &err)?;
+    if let Some([lo, hi]) = file.constraints.bounds {
+        if !(lo < hi) {
+            return Err(err(
+                "constraints.bounds".into(),
+                format!("needs lo < hi, got [{lo}, {hi}]"),
+            ));
+        }
+    }
+    let joints = joint_limits(&file, c, &err)?;
+    let weights = weights(&file, contacts.len(), &err)?;
+    let kind = file.objective.kind;
+    let objective = match kind {
+        ObjectiveKind::Feasibility => Objective::Feasibility,
+        ObjectiveKind::NormalSum => Objective::NormalSum(weights),
+        ObjectiveKind::ForceNorm => Objective::Norm(Mat::identity(c, c)),
+        ObjectiveKind::MaxMargin => Objective::MaxMargin,
+        ObjectiveKind::Maxdet1 => Objective::MaxDet1(weights),
+        ObjectiveKind::Maxdet2 => Objective::MaxDet2(weights),
+    };
+    let cones: Vec<ContactCone> = contacts.iter().map(ContactCone::from).collect();
+    let problem = ForceProblem {
+        cones: cones.clone(),
+        f0,
+        basis: basis.clone(),
+        f_min: file.constraints.f_min,
+        bounds: file.constraints.bounds,
+        joints,
+    };
+    let solution = problem.solve(&objective);
+    let fc = force_closure(&cones, &basis, rank_g, Solver::Clarabel);
+    Ok(Analysis {
+        h: c - rank_g,
+        contacts,
+        rank_g,
+        c,
+        kind,
+        solution,
+        force_closure: fc.force_closure,
+        margin: fc.margin,
+        force_closure_status: fc.status.as_str(),
+    })
+}
+
+
+/// A file error at `field`.
+type FieldError<'a> = dyn Fn(String, String) -> Error + 'a;
+
+/// Contact `i` of the file, checked: finite point, normal and tangent; a frame; μ > 0; μ_t > 0
+/// for soft fingers.
+fn contact_of(i: usize, c: &ContactSpec, err: &FieldError) -> Result<Contact> {
+    let field = |f: &str| format!("contacts[{i}].{f}");
+    let all_finite = c
+        .point
+        .iter()
+        .chain(&c.normal)
+        .chain(c.tangent.iter().flatten())
+        .all(|v| v.is_finite());
+    if !all_finite {
+        return Err(err(
+            field("point"),
+            "point, normal and tangent must be finite".into(),
+        ));
+    }
+    let n = Vector3::from(c.normal);
+    if n.norm() == 0.0 {
+        return Err(err(field("normal"), "the normal is zero".into()));
+    }
+    let frame = match c.tangent {
+        Some(t) => frame_with_tangent(&n, &Vector3::from(t)).ok_or_else(|| {
+            err(
+                field("tangent"),
+                "the tangent is zero or parallel to the normal".into(),
+            )
+        })?,
+        None => contact_frame(&n).ok_or_else(|| {
+            err(
+                field("normal"),
+                "the normal's length is not a finite number (too large)".into(),
+            )
+        })?,
+    };
+    check_friction("μ", c.mu).map_err(|e| err(field("mu"), e.to_string()))?;
+    let soft = matches!(c.model, ContactModel::Sfce | ContactModel::Sfcl);
+    let mu_torsion = match (soft, c.mu_torsion) {
+        (true, None) => {
+            return Err(err(
+                field("mu_torsion"),
+                format!("{} contacts need mu_torsion (mm)", c.model.as_str()),
+            ))
+        }
+        (true, Some(m)) => {
+            check_friction("μ_t", m).map_err(|e| err(field("mu_torsion"), e.to_string()))?;
+            m
+        }
+        (_, m) => m.unwrap_or(1.0),
+    };
+    Ok(Contact {
+        point: Vector3::from(c.point),
+        frame,
+        model: c.model,
+        mu: c.mu,
+        mu_torsion,
+    })
+}
+
+/// The admissible internal forces: the file's basis (each vector of c entries), else N(G).
+fn internal_basis(file: &GraspFile, g: &Mat<f64>, err: &FieldError) -> Result<Mat<f64>> {
+    let c = g.ncols();
+    Ok(match &file.constraints.internal_basis {
         Some(vs) => {
             for (k, v) in vs.iter().enumerate() {
                 if v.len() != c {
@@ -214,16 +275,12 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
             Mat::from_fn(c, vs.len(), |i, k| vs[k][i])
         }
         None => null_space(&g, RANK_RTOL),
-    };
-    if let Some([lo, hi]) = file.constraints.bounds {
-        if !(lo < hi) {
-            return Err(err(
-                "constraints.bounds".into(),
-                format!("needs lo < hi, got [{lo}, {hi}]"),
-            ));
-        }
-    }
-    let joints = match &file.joints {
+    })
+}
+
+/// The joint effort limits, each list of the right length.
+fn joint_limits(file: &GraspFile, c: usize, err: &FieldError) -> Result<Option<JointLimits>> {
+    Ok(match &file.joints {
         None => None,
         Some(j) => {
             let n = j.jacobian_transpose.len();
@@ -255,54 +312,27 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
                 upper: j.upper.clone(),
             })
         }
-    };
-    let weights = match &file.objective.weight {
-        None => vec![1.0; contacts.len()],
-        Some(Weight::One(x)) => vec![*x; contacts.len()],
+    })
+}
+
+/// The objective's weights: one per contact (1 by default).
+fn weights(file: &GraspFile, n_contacts: usize, err: &FieldError) -> Result<Vec<f64>> {
+    Ok(match &file.objective.weight {
+        None => vec![1.0; n_contacts],
+        Some(Weight::One(x)) => vec![*x; n_contacts],
         Some(Weight::PerContact(v)) => {
-            if v.len() != contacts.len() {
+            if v.len() != n_contacts {
                 return Err(err(
                     "objective.weight".into(),
                     format!(
                         "has {} entries, expected one per contact ({})",
                         v.len(),
-                        contacts.len()
+                        n_contacts
                     ),
                 ));
             }
             v.clone()
         }
-    };
-    let kind = file.objective.kind;
-    let objective = match kind {
-        ObjectiveKind::Feasibility => Objective::Feasibility,
-        ObjectiveKind::NormalSum => Objective::NormalSum(weights),
-        ObjectiveKind::ForceNorm => Objective::Norm(Mat::identity(c, c)),
-        ObjectiveKind::MaxMargin => Objective::MaxMargin,
-        ObjectiveKind::Maxdet1 => Objective::MaxDet1(weights),
-        ObjectiveKind::Maxdet2 => Objective::MaxDet2(weights),
-    };
-    let cones: Vec<ContactCone> = contacts.iter().map(ContactCone::from).collect();
-    let problem = ForceProblem {
-        cones: cones.clone(),
-        f0,
-        basis: basis.clone(),
-        f_min: file.constraints.f_min,
-        bounds: file.constraints.bounds,
-        joints,
-    };
-    let solution = problem.solve(&objective);
-    let fc = force_closure(&cones, &basis, rank_g, Solver::Clarabel);
-    Ok(Analysis {
-        h: c - rank_g,
-        contacts,
-        rank_g,
-        c,
-        kind,
-        solution,
-        force_closure: fc.force_closure,
-        margin: fc.margin,
-        force_closure_status: fc.status.as_str(),
     })
 }
 

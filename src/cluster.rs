@@ -10,7 +10,9 @@ use std::process::Command;
 
 use serde::{Deserialize, Serialize};
 
+use crate::dataset::Dataset;
 use crate::error::{Error, Result};
+use crate::pipeline::Pipeline;
 
 /// Folder of the scripts, logs and submission record, under the dataset's reports folder.
 pub const SLURM_DIR: &str = "slurm";
@@ -56,6 +58,69 @@ pub struct Submission {
     pub resubmitted: Vec<(usize, String)>,
 }
 
+/// A submission's target as the command line gave it (paths as typed; made absolute here).
+#[derive(Debug, Clone)]
+pub struct SlurmTarget {
+    pub pipeline: PathBuf,
+    pub dataset: Option<PathBuf>,
+    pub reports: Option<PathBuf>,
+    pub synergies: Option<PathBuf>,
+}
+
+/// The jobs' shape: shard count and the resources of each job.
+#[derive(Debug, Clone)]
+pub struct SlurmJobs {
+    pub shards: usize,
+    pub partition: Option<String>,
+    pub time: Option<String>,
+    pub cpus: usize,
+}
+
+fn absolute(p: &Path) -> Result<PathBuf> {
+    std::path::absolute(p).map_err(|e| Error::io(p, "cannot make absolute", e))
+}
+
+impl SlurmSpec {
+    /// The spec of a submission from the folder this process runs in: the pipeline and the
+    /// dataset loaded (so a broken one fails here, before any script), every path absolute, the
+    /// scripts calling this very binary.
+    pub fn for_target(target: &SlurmTarget, jobs: SlurmJobs) -> Result<SlurmSpec> {
+        if jobs.shards == 0 {
+            return Err(Error::data("--shards", "need at least one shard"));
+        }
+        if jobs.cpus == 0 {
+            return Err(Error::data("--cpus", "need at least one CPU per job"));
+        }
+        let mut args = vec![absolute(&target.pipeline)?.display().to_string()];
+        for (flag, v) in [
+            ("--dataset", &target.dataset),
+            ("--reports", &target.reports),
+            ("--synergies", &target.synergies),
+        ] {
+            if let Some(v) = v {
+                args.push(flag.into());
+                args.push(absolute(v)?.display().to_string());
+            }
+        }
+        let p = Pipeline::load(&target.pipeline)?;
+        let dataset = Dataset::load(target.dataset.as_deref().unwrap_or(&p.dataset))?;
+        let reports_dir = absolute(target.reports.as_deref().unwrap_or(&p.reports))?.join(&dataset.name);
+        let handsyn = std::env::current_exe()
+            .map_err(|e| Error::io(Path::new("handsyn"), "cannot find its own binary", e))?;
+        Ok(SlurmSpec {
+            handsyn,
+            workdir: absolute(Path::new("."))?,
+            target_args: args,
+            dataset: dataset.name.clone(),
+            reports_dir,
+            shards: jobs.shards,
+            partition: jobs.partition,
+            time: jobs.time,
+            cpus: jobs.cpus,
+        })
+    }
+}
+
 fn quote(s: &str) -> String {
     if !s.is_empty()
         && s.chars()
@@ -98,6 +163,30 @@ impl SlurmSpec {
             quote(&self.handsyn.display().to_string()),
             args.join(" ")
         )
+    }
+
+    /// What `submit slurm --dry-run` prints: each script under the path it would be written
+    /// to, then the sbatch chain.
+    pub fn dry_run_text(&self) -> String {
+        let s = self.scripts();
+        let mut out = String::new();
+        for (name, text) in [
+            ("prepare.sbatch", &s.prepare),
+            ("shards.sbatch", &s.shards),
+            ("merge.sbatch", &s.merge),
+        ] {
+            out += &format!("# {}\n{text}\n", self.dir().join(name).display());
+        }
+        out += "# submitted as:\n";
+        out += "P=$(sbatch --parsable prepare.sbatch)\n";
+        out += "A=$(sbatch --parsable --dependency=afterok:$P shards.sbatch)\n";
+        out += "sbatch --parsable --dependency=afterok:$A merge.sbatch\n";
+        out
+    }
+
+    /// Where scripts, logs and job ids go: `reports/<dataset>/slurm/`.
+    pub fn slurm_dir(&self) -> PathBuf {
+        self.dir()
     }
 
     /// The scripts: `prepare` runs the stages before the sweep, `shards` is an array job

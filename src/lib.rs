@@ -1,13 +1,19 @@
 //! handsyn: postural-synergy models of the human hand from data-glove recordings, and
 //! grasp-quality reports (Gabiccini & Bicchi; Han, Trinkle & Li; conventions in SPEC).
 //!
-//! Layout:
-//! - [`hand`]: the hand model as data (fingers, D-H rows, limits, limbs);
+//! Layout (ARCHITECTURE.md has the layers and the rule at each boundary):
+//! - [`force`]: the conic core: contact models and cones, programs, the dense and clarabel
+//!   solvers, force closure and grasp-force optimization; imports nothing of the crate;
+//! - [`linalg`]: ranks, null spaces, pseudo-inverses;
+//! - [`hand`]: the hand model as data (fingers, D-H rows, limits, limbs) and its kinematics;
+//! - [`grasp`]: contacts, layouts, G, J, K, F and the internal-force subspaces;
+//! - [`sweep`]: synergy subsets and the sweep over them;
+//! - [`synergy`]: PCA → the full synergy matrix S̃, and published matrices from CSV;
 //! - [`dataset`]: `dataset.toml`, glove profiles, streaming ingest and posture rules;
-//! - [`synergy`]: PCA → the full synergy matrix S̃;
-//! - [`stages`]: thin layers from core results to report tables;
-//! - [`report`]: atomic Parquet writing;
-//! - [`pipeline`]: pipeline files and runs;
+//! - [`report`]: atomic writing of Parquet tables and files, the plots;
+//! - [`stages`]: the `Stage` trait, one implementation per stage, the report tables;
+//! - [`pipeline`]: pipeline files and make-style runs, shards and their merge;
+//! - [`cluster`]: Slurm submission; [`analyze`]: `handsyn analyze`;
 //! - [`synth`]: the generator of the embedded synthetic dataset.
 //!
 //! Units everywhere: mm, N, N·mm, rad (SPEC §1).

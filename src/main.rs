@@ -79,19 +79,24 @@ fn parse_stage(p: &Pipeline, name: &str) -> handsyn::Result<StageKind> {
         })
 }
 
-fn print_report(r: &pipeline::RunReport, dry: bool) {
+/// The run summary for a person (warnings go to stderr).
+fn report_text(r: &pipeline::RunReport, dry: bool) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
     let mut ran = 0;
     for s in &r.stages {
         match &s.action {
-            StageAction::Skipped => println!("{}: up to date, skipped", s.stage.name()),
+            StageAction::Skipped => {
+                let _ = writeln!(out, "{}: up to date, skipped", s.stage.name());
+            }
             StageAction::Ran(why) => {
                 ran += 1;
-                println!("{}: ran ({why})", s.stage.name());
+                let _ = writeln!(out, "{}: ran ({why})", s.stage.name());
                 for n in &s.notes {
-                    println!("  {n}");
+                    let _ = writeln!(out, "  {n}");
                 }
                 // files beside the reports one by one; a folder of many (the plots) as a count
                 let mut folders: Vec<(PathBuf, usize)> = Vec::new();
@@ -108,16 +113,16 @@ fn print_report(r: &pipeline::RunReport, dry: bool) {
                             None => folders.push((dir, 1)),
                         }
                     } else {
-                        println!("  wrote {}", p.display());
+                        let _ = writeln!(out, "  wrote {}", p.display());
                     }
                 }
                 for (dir, n) in folders {
-                    println!("  wrote {n} files in {}", dir.display());
+                    let _ = writeln!(out, "  wrote {n} files in {}", dir.display());
                 }
             }
             StageAction::Stale(why) => {
                 ran += 1;
-                println!(
+                let _ = writeln!(out, 
                     "{}: {} ({why})",
                     s.stage.name(),
                     if dry { "would run" } else { "stale" }
@@ -126,12 +131,13 @@ fn print_report(r: &pipeline::RunReport, dry: bool) {
         }
     }
     if ran == 0 {
-        println!(
+        let _ = writeln!(out, 
             "{}: nothing to do, all {} stages up to date",
             r.dataset,
             r.stages.len()
         );
     }
+    out
 }
 
 #[derive(Subcommand)]
@@ -295,26 +301,48 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-fn absolute(p: &Path) -> handsyn::Result<PathBuf> {
-    std::path::absolute(p).map_err(|e| handsyn::Error::Io {
-        path: p.to_path_buf(),
-        action: "cannot make absolute",
-        source: e,
-    })
+/// Why a command stopped: an error to report, or stdout closed by its reader (`| head`),
+/// which ends the command quietly and successfully.
+enum Stop {
+    Failed(handsyn::Error),
+    ClosedPipe,
+}
+
+impl From<handsyn::Error> for Stop {
+    fn from(e: handsyn::Error) -> Stop {
+        Stop::Failed(e)
+    }
+}
+
+type Outcome = Result<(), Stop>;
+
+/// Writes `text` to stdout; a reader that went away ends the command quietly.
+fn say(text: &str) -> Outcome {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Stop::ClosedPipe),
+        Err(e) => Err(Stop::Failed(handsyn::Error::Io {
+            path: "stdout".into(),
+            action: "cannot write",
+            source: e,
+        })),
+    }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match execute(cli.command) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Ok(()) | Err(Stop::ClosedPipe) => ExitCode::SUCCESS,
+        Err(Stop::Failed(e)) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
     }
 }
 
-fn execute(command: Command) -> handsyn::Result<()> {
+fn execute(command: Command) -> Outcome {
     match command {
         Command::Run {
             target,
@@ -322,66 +350,14 @@ fn execute(command: Command) -> handsyn::Result<()> {
             dry_run,
             wait,
             quiet,
-        } => {
-            let (p, mut options) = target.load()?;
-            options.dry_run = dry_run;
-            options.wait = wait;
-            options.force = match force.as_deref() {
-                None => None,
-                Some("") => Some(vec![]),
-                Some(name) => Some(vec![parse_stage(&p, name)?]),
-            };
-            let bar = progress_bar(quiet || dry_run);
-            let report = pipeline::run(&p, &options, &mut |done, total| {
-                bar.set_length(total);
-                bar.set_position(done);
-            });
-            bar.finish_and_clear();
-            print_report(&report?, dry_run);
-            Ok(())
-        }
+        } => run(target, force, dry_run, wait, quiet),
         Command::Sweep {
             target,
             shard,
             prepare,
             merge,
             quiet,
-        } => {
-            let (p, mut options) = target.load()?;
-            let bar = progress_bar(quiet);
-            let mut progress = |done, total| {
-                bar.set_length(total);
-                bar.set_position(done);
-            };
-            if let Some((k, n)) = shard {
-                let r = pipeline::run_shard(&p, &options, k, n, &mut progress);
-                bar.finish_and_clear();
-                let r = r?;
-                println!(
-                    "sweep shard {}/{} of {}: {} work units, {} rows",
-                    r.shard, r.shards, r.dataset, r.units, r.rows
-                );
-                for w in &r.written {
-                    println!("  wrote {}", w.display());
-                }
-                return Ok(());
-            }
-            if !prepare && !merge {
-                return Err(handsyn::Error::data(
-                    "handsyn sweep",
-                    "say what to do: --prepare, --shard K/N or --merge (or `handsyn run` for the whole pipeline here)",
-                ));
-            }
-            options.sweep = if prepare {
-                pipeline::SweepMode::Prepare
-            } else {
-                pipeline::SweepMode::Merge
-            };
-            let report = pipeline::run(&p, &options, &mut progress);
-            bar.finish_and_clear();
-            print_report(&report?, false);
-            Ok(())
-        }
+        } => sweep(target, shard, prepare, merge, quiet),
         Command::Submit {
             scheduler:
                 Scheduler::Slurm {
@@ -394,96 +370,29 @@ fn execute(command: Command) -> handsyn::Result<()> {
                     resubmit,
                 },
         } => {
-            if shards == 0 {
-                return Err(handsyn::Error::data("--shards", "need at least one shard"));
-            }
-            let mut args = vec![absolute(&target.pipeline)?.display().to_string()];
-            for (flag, v) in [
-                ("--dataset", &target.dataset),
-                ("--reports", &target.reports),
-                ("--synergies", &target.synergies),
-            ] {
-                if let Some(v) = v {
-                    args.push(flag.into());
-                    args.push(absolute(v)?.display().to_string());
-                }
-            }
-            let (p, options) = target.load()?;
-            let dataset =
-                handsyn::dataset::Dataset::load(options.dataset.as_deref().unwrap_or(&p.dataset))?;
-            let reports_dir = absolute(&options.reports.clone().unwrap_or(p.reports.clone()))?
-                .join(&dataset.name);
-            let handsyn_bin = std::env::current_exe().map_err(|e| handsyn::Error::Io {
-                path: "handsyn".into(),
-                action: "cannot find its own binary",
-                source: e,
-            })?;
-            let spec = handsyn::cluster::SlurmSpec {
-                handsyn: handsyn_bin,
-                workdir: absolute(Path::new("."))?,
-                target_args: args,
-                dataset: dataset.name.clone(),
-                reports_dir,
+            let jobs = handsyn::cluster::SlurmJobs {
                 shards,
                 partition,
                 time,
-                cpus: cpus.max(1),
+                cpus,
             };
-            if dry_run {
-                let s = spec.scripts();
-                for (name, text) in [
-                    ("prepare.sbatch", &s.prepare),
-                    ("shards.sbatch", &s.shards),
-                    ("merge.sbatch", &s.merge),
-                ] {
-                    println!("# {}", spec.reports_dir.join("slurm").join(name).display());
-                    println!("{text}");
-                }
-                println!("# submitted as:");
-                println!("P=$(sbatch --parsable prepare.sbatch)");
-                println!("A=$(sbatch --parsable --dependency=afterok:$P shards.sbatch)");
-                println!("sbatch --parsable --dependency=afterok:$A merge.sbatch");
-                return Ok(());
-            }
-            let sub = match resubmit {
-                Some(k) => spec.resubmit(k)?,
-                None => spec.submit()?,
-            };
-            match resubmit {
-                Some(k) => println!(
-                    "resubmitted shard {k} as job {}; merge is now job {}",
-                    sub.resubmitted.last().map(|x| x.1.as_str()).unwrap_or("?"),
-                    sub.merge
-                ),
-                None => println!(
-                    "submitted: prepare job {}, shards array job {} (1-{}), merge job {} (afterok)",
-                    sub.prepare, sub.array, sub.shards, sub.merge
-                ),
-            }
-            println!(
-                "  scripts, logs and job ids in {}",
-                spec.reports_dir.join("slurm").display()
-            );
-            Ok(())
+            submit_slurm(target, jobs, dry_run, resubmit)
         }
         Command::Status { target } => {
             let (p, options) = target.load()?;
-            print_report(&pipeline::status(&p, &options)?, false);
-            Ok(())
+            say(&report_text(&pipeline::status(&p, &options)?, false))
         }
         Command::Dag { target } => {
             let (p, options) = target.load()?;
-            print!("{}", pipeline::dag(&p, &options)?);
-            Ok(())
+            say(&pipeline::dag(&p, &options)?)
         }
         Command::Analyze { grasp, json } => {
             let a = handsyn::analyze::analyze(&grasp)?;
             if json {
-                println!("{}", a.to_json());
+                say(&format!("{}\n", a.to_json()))
             } else {
-                print!("{}", a.summary());
+                say(&a.summary())
             }
-            Ok(())
         }
         Command::Inspect {
             dataset,
@@ -491,29 +400,138 @@ fn execute(command: Command) -> handsyn::Result<()> {
             k_stru,
             k_ss,
         } => {
-            let (joints, grasps) = pipeline::inspect(&dataset, object.as_deref(), k_stru, k_ss)?;
-            for g in &grasps {
-                print!("{}", handsyn::stages::grasps::describe(g, &joints));
-            }
-            Ok(())
-        }
-        Command::Synth { out, hand, seed } => {
-            let hand = Hand::load(&hand)?;
-            std::fs::create_dir_all(&out).map_err(|e| handsyn::Error::Io {
-                path: out.clone(),
-                action: "cannot create folder",
-                source: e,
+            let stiffness = handsyn::grasp::Stiffness::new(k_stru, k_ss).map_err(|e| {
+                handsyn::Error::data(format!("--{}", e.name.replace('_', "-")), e.to_string())
             })?;
-            for (name, text) in [
-                ("recordings.csv", synth::recordings_csv(&hand, seed)),
-                ("catalogue.csv", synth::catalogue_csv()),
-                ("objects.toml", synth::objects_toml()),
-            ] {
-                let path = out.join(name);
-                handsyn::report::write_text_atomic(&path, &text)?;
-                println!("wrote {}", path.display());
+            let (joints, grasps) = pipeline::inspect(&dataset, object.as_deref(), stiffness)?;
+            for g in &grasps {
+                say(&handsyn::stages::grasps::describe(g, &joints))?;
             }
             Ok(())
         }
+        Command::Synth { out, hand, seed } => synth_dataset(&out, &hand, seed),
     }
+}
+
+/// `handsyn run`.
+fn run(target: Target, force: Option<String>, dry_run: bool, wait: bool, quiet: bool) -> Outcome {
+    let (p, mut options) = target.load()?;
+    options.dry_run = dry_run;
+    options.wait = wait;
+    options.force = match force.as_deref() {
+        None => None,
+        Some("") => Some(vec![]),
+        Some(name) => Some(vec![parse_stage(&p, name)?]),
+    };
+    let bar = progress_bar(quiet || dry_run);
+    let report = pipeline::run(&p, &options, &mut |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    });
+    bar.finish_and_clear();
+    say(&report_text(&report?, dry_run))
+}
+
+/// `handsyn sweep --prepare | --shard K/N | --merge`.
+fn sweep(
+    target: Target,
+    shard: Option<(usize, usize)>,
+    prepare: bool,
+    merge: bool,
+    quiet: bool,
+) -> Outcome {
+    let (p, mut options) = target.load()?;
+    let bar = progress_bar(quiet);
+    let mut progress = |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    if let Some((k, n)) = shard {
+        let r = pipeline::run_shard(&p, &options, k, n, &mut progress);
+        bar.finish_and_clear();
+        let r = r?;
+        let mut text = format!(
+            "sweep shard {}/{} of {}: {} work units, {} rows; {} solves settled by clarabel\n",
+            r.shard, r.shards, r.dataset, r.units, r.rows, r.fallbacks
+        );
+        for w in &r.written {
+            text += &format!("  wrote {}\n", w.display());
+        }
+        return say(&text);
+    }
+    if !prepare && !merge {
+        return Err(handsyn::Error::data(
+            "handsyn sweep",
+            "say what to do: --prepare, --shard K/N or --merge (or `handsyn run` for the whole pipeline here)",
+        )
+        .into());
+    }
+    options.sweep = if prepare {
+        pipeline::SweepMode::Prepare
+    } else {
+        pipeline::SweepMode::Merge
+    };
+    let report = pipeline::run(&p, &options, &mut progress);
+    bar.finish_and_clear();
+    say(&report_text(&report?, false))
+}
+
+/// `handsyn submit slurm`: the scripts (printed with --dry-run), or submitted.
+fn submit_slurm(
+    target: Target,
+    jobs: handsyn::cluster::SlurmJobs,
+    dry_run: bool,
+    resubmit: Option<usize>,
+) -> Outcome {
+    let target = handsyn::cluster::SlurmTarget {
+        pipeline: target.pipeline,
+        dataset: target.dataset,
+        reports: target.reports,
+        synergies: target.synergies,
+    };
+    let spec = handsyn::cluster::SlurmSpec::for_target(&target, jobs)?;
+    if dry_run {
+        return say(&spec.dry_run_text());
+    }
+    let text = match resubmit {
+        Some(k) => {
+            let sub = spec.resubmit(k)?;
+            format!(
+                "resubmitted shard {k} as job {}; merge is now job {}\n",
+                sub.resubmitted.last().map(|x| x.1.as_str()).unwrap_or("?"),
+                sub.merge
+            )
+        }
+        None => {
+            let sub = spec.submit()?;
+            format!(
+                "submitted: prepare job {}, shards array job {} (1-{}), merge job {} (afterok)\n",
+                sub.prepare, sub.array, sub.shards, sub.merge
+            )
+        }
+    };
+    say(&format!(
+        "{text}  scripts, logs and job ids in {}\n",
+        spec.slurm_dir().display()
+    ))
+}
+
+/// `handsyn synth`: the synthetic dataset's files into `out`.
+fn synth_dataset(out: &Path, hand: &Path, seed: u64) -> Outcome {
+    let hand = Hand::load(hand)?;
+    std::fs::create_dir_all(out).map_err(|e| handsyn::Error::Io {
+        path: out.to_path_buf(),
+        action: "cannot create folder",
+        source: e,
+    })?;
+    for (name, text) in [
+        ("recordings.csv", synth::recordings_csv(&hand, seed)),
+        ("catalogue.csv", synth::catalogue_csv()),
+        ("objects.toml", synth::objects_toml()),
+    ] {
+        let path = out.join(name);
+        handsyn::report::write_text_atomic(&path, &text)?;
+        say(&format!("wrote {}\n", path.display()))?;
+    }
+    Ok(())
 }

@@ -87,6 +87,10 @@ pub struct SubsetResult {
     /// from the full set, from e_s = 0 or from a certified superset): the deterministic
     /// measure of its cost.
     pub iterations: u32,
+    /// How many of this subset's own solves the dense solver handed to clarabel (it did not
+    /// end them as optimal, infeasible or unbounded); 0 with the clarabel backend.
+    #[serde(default)]
+    pub fallbacks: u32,
 }
 
 /// Sweep settings.
@@ -246,6 +250,7 @@ fn solve_subsets(
             fc_status: Status::Optimal,
             costs: [None; 3],
             iterations: 0,
+            fallbacks: 0,
         };
         if trivial[i] {
             r.costs = Cost::ALL.map(|c| if wanted(c) { infeasible } else { None });
@@ -255,6 +260,7 @@ fn solve_subsets(
         } else {
             let fc = fcs.next().expect("one answer per solved subset");
             r.iterations += fc.iterations;
+            r.fallbacks += (fc.backend != settings.solver) as u32;
             // the force-closure dual proves every cost program infeasible (f_n ≥ f_min > 0
             // cannot hold): the status a solve would end with, without the solve
             certified_infeasible[i] = settings.shortcuts
@@ -287,6 +293,7 @@ fn solve_subsets(
         let optima = optimal_costs(m, &subsets, cones, cost, settings.f_min, settings.solver);
         for (&i, o) in solve.iter().zip(optima) {
             out[i].iterations += o.iterations;
+            out[i].fallbacks += (o.backend != settings.solver) as u32;
             out[i].costs[ci] = Some(CostOutcome {
                 value: o.objective,
                 status: o.status,

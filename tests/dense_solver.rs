@@ -36,12 +36,12 @@ fn sweep_problems_agree_with_clarabel() {
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let grasps =
-        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     let mut rng = Rng(7);
-    let (mut checked, mut infeasible) = (0, 0);
+    let (mut checked, mut infeasible, mut by_dense) = (0, 0, 0);
     // every 3rd object (precision and power grasps, 3 to 11 contacts), 15 random subsets each
     for g in grasps.iter().step_by(3) {
-        let cones = stages::sweep::cones_of(g);
+        let cones = stages::sweep_work::cones_of(g);
         for _ in 0..15 {
             let mask = 1 + (rng.uniform() * 32_766.0) as u32;
             let cols: Vec<usize> = (0..15).filter(|k| mask & (1 << k) != 0).collect();
@@ -60,6 +60,8 @@ fn sweep_problems_agree_with_clarabel() {
                 b.status
             );
             assert_eq!(a.force_closure, b.force_closure, "{what}");
+            assert_eq!(b.backend, Solver::Clarabel);
+            by_dense += (a.backend == Solver::Dense) as usize;
             assert!(
                 agree(a.margin, b.margin),
                 "{what} FC margin {:?} vs {:?}",
@@ -85,6 +87,7 @@ fn sweep_problems_agree_with_clarabel() {
                     b.value
                 );
                 infeasible += (a.status == Status::Infeasible) as usize;
+                by_dense += (a.backend == Solver::Dense) as usize;
                 checked += 1;
             }
         }
@@ -92,6 +95,12 @@ fn sweep_problems_agree_with_clarabel() {
     assert!(
         checked > 400 && infeasible > 20,
         "{checked} problems, {infeasible} infeasible"
+    );
+    // the comparison is of the two solvers, not of clarabel with itself: the dense solver
+    // answered (nearly) every problem on its own
+    assert!(
+        by_dense * 100 >= checked * 95,
+        "the dense solver answered only {by_dense} of {checked}"
     );
 }
 

@@ -443,7 +443,7 @@ fn growing_the_internal_force_subspace_helps_monotonically() {
     let placed = grasp::place(&layout, &pose).unwrap();
     let g = grasp_matrix(&placed.contacts, &placed.center);
     let j = grasp::hand_jacobian(&pose, &placed.contacts, &placed.limbs);
-    let m = grasp::GraspMatrices::new(g, j, 1.0, 100.0, RANK_RTOL);
+    let m = grasp::GraspMatrices::new(g, j, grasp::Stiffness::new(1.0, 100.0).unwrap(), RANK_RTOL).unwrap();
     let cones: Vec<ContactCone> = placed.contacts.iter().map(ContactCone::from).collect();
     let mut prev_psi = f64::INFINITY;
     let mut prev_fc = false;
@@ -518,4 +518,58 @@ fn growing_the_internal_force_subspace_helps_monotonically() {
     // with S square orthonormal ‖Sᵀ τ‖ = ‖τ‖: Ψ_η = Ψ_τ
     let (pt, pe) = (opt[1].value.unwrap(), opt[2].value.unwrap());
     assert!((pt - pe).abs() < 1e-6 * pt, "Ψ_τ {pt} vs Ψ_η {pe}");
+}
+
+/// min x subject to x ≥ 1.
+fn at_least_one() -> handsyn::force::ConeProgram {
+    use handsyn::force::{Affine, ConeProgram};
+    let mut p = ConeProgram::new(1);
+    p.q[0] = 1.0;
+    p.nonneg(vec![Affine::var(1, 0).plus(-1.0, &Affine::constant(1, 1.0))]);
+    p
+}
+
+#[test]
+fn every_answer_names_its_backend_and_what_the_dense_solver_cannot_settle_goes_to_clarabel() {
+    let p = at_least_one();
+    let d = p.solve_with(Solver::Dense);
+    assert_eq!((d.status, d.backend), (Status::Optimal, Solver::Dense));
+    assert!((d.x[0] - 1.0).abs() < 1e-9, "{:?}", d.x);
+    let c = p.solve_with(Solver::Clarabel);
+    assert_eq!((c.status, c.backend), (Status::Optimal, Solver::Clarabel));
+    assert!((c.x[0] - 1.0).abs() < 1e-7, "{:?}", c.x);
+    // a NaN in the data: the dense solver refuses it (setup error), clarabel has the last word
+    let mut bad = at_least_one();
+    bad.q[0] = f64::NAN;
+    let b = bad.solve_with(Solver::Dense);
+    assert_eq!(b.backend, Solver::Clarabel, "{:?}", b.status);
+    // the same through the force layer: a force problem's answer carries its backend
+    let cones = [ContactCone {
+        model: ContactModel::Pcwf,
+        mu: 0.5,
+        mu_torsion: 1.0,
+    }];
+    // f = (0, 0, 1) + z (0, 0, 1): feasible (any z ≥ −1)
+    let problem = ForceProblem {
+        cones: cones.to_vec(),
+        f0: vec![0.0, 0.0, 1.0],
+        basis: Mat::from_fn(3, 1, |i, _| (i == 2) as u8 as f64),
+        f_min: None,
+        bounds: None,
+        joints: None,
+    };
+    for solver in [Solver::Dense, Solver::Clarabel] {
+        let s = problem.solve_with(&Objective::Feasibility, solver);
+        assert_eq!((s.status, s.backend), (Status::Optimal, solver));
+    }
+    // no internal forces at all (a program without variables): the dense solver does not take
+    // it, clarabel answers; no panic either way (f = f₀ is inside the cone)
+    let fixed = ForceProblem {
+        basis: Mat::zeros(3, 0),
+        ..problem
+    };
+    for solver in [Solver::Dense, Solver::Clarabel] {
+        let s = fixed.solve_with(&Objective::Feasibility, solver);
+        assert_eq!(s.backend, Solver::Clarabel, "{:?}", s.status);
+    }
 }

@@ -43,7 +43,7 @@ fn matrices(hand: &Hand, q: &[f64], l: &Layout) -> GraspMatrices {
     let placed = grasp::place(l, &pose).unwrap();
     let g = grasp_matrix(&placed.contacts, &placed.center);
     let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
-    GraspMatrices::new(g, j, grasp::NOMINAL_K_STRU, grasp::NOMINAL_K_SS, RANK_RTOL)
+    GraspMatrices::new(g, j, grasp::Stiffness::NOMINAL, RANK_RTOL).unwrap()
 }
 
 const CHERRY: [&str; 3] = ["thumb.distal", "index.distal", "middle.distal"];

@@ -47,7 +47,7 @@ fn study(contacts: ContactRule) -> (GraspMatrices, Vec<SubsetResult>) {
     let placed = grasp::place(&layout, &pose).unwrap();
     let g = grasp_matrix(&placed.contacts, &placed.center);
     let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
-    let m = GraspMatrices::new(g, j, grasp::NOMINAL_K_STRU, grasp::NOMINAL_K_SS, RANK_RTOL);
+    let m = GraspMatrices::new(g, j, grasp::Stiffness::NOMINAL, RANK_RTOL).unwrap();
     let cones: Vec<ContactCone> = placed.contacts.iter().map(ContactCone::from).collect();
     let masks: Vec<u32> = (1..=15).map(forward_mask).collect();
     let settings = SweepSettings {

@@ -133,14 +133,26 @@ fn touching_a_file_without_changing_it_reruns_nothing() {
     assert!(out.contains("nothing to do"), "{out}");
 }
 
+/// A column of a report table, as f64.
+fn f64_column(path: &Path, column: &str) -> Vec<Option<f64>> {
+    let df = handsyn::report::read_parquet(path).unwrap();
+    let values = df.column(column).unwrap().f64().unwrap().clone();
+    (0..values.len()).map(|i| values.get(i)).collect()
+}
+
 #[test]
-fn changing_mu_reruns_grasps_only() {
+fn changing_mu_reruns_grasps_and_sweep_with_the_new_mu() {
     let p = Project::new();
     p.run(&[]);
+    let grasps = p.reports().join("grasps.parquet");
+    let subsets = p.reports().join("subsets.parquet");
+    assert!(f64_column(&grasps, "mu").iter().all(|m| *m == Some(1.5)));
+    let before = f64_column(&subsets, "fc_margin_N");
+    // the [defaults] value, not the comment above it that also says "mu = 1.5"
     p.edit(
         "datasets/santello-synthetic/objects.toml",
-        "mu = 1.5",
-        "mu = 1.2",
+        "\nmu = 1.5",
+        "\nmu = 1.2",
     );
     let status = p.handsyn(&["status"]).1;
     assert!(
@@ -157,6 +169,23 @@ fn changing_mu_reruns_grasps_only() {
         out.contains("sweep: ran (input `objects.toml` changed)"),
         "{out}"
     );
+    // the new μ reached the grasps table
+    let mu = f64_column(&grasps, "mu");
+    assert!(!mu.is_empty() && mu.iter().all(|m| *m == Some(1.2)), "{mu:?}");
+    // and the sweep: a narrower friction cone never enlarges the force-closure margin t*
+    // (every admissible force of μ = 1.2 is admissible for μ = 1.5), and here shrinks some
+    let after = f64_column(&subsets, "fc_margin_N");
+    assert_eq!(before.len(), after.len());
+    let mut smaller = 0;
+    for (b, a) in before.iter().zip(&after) {
+        if let (Some(b), Some(a)) = (b, a) {
+            assert!(*a <= b + 1e-7, "margin grew from {b} to {a} with a smaller μ");
+            if *a < b - 1e-6 {
+                smaller += 1;
+            }
+        }
+    }
+    assert!(smaller > 0, "no margin changed with μ 1.5 → 1.2");
 }
 
 #[test]
@@ -487,7 +516,7 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let g =
-        &handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0)
+        &handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL)
             .unwrap()[0];
     let masks = handsyn::sweep::subsets(
         15,
@@ -505,7 +534,7 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
     };
     let mut r = handsyn::sweep::sweep_grasp(
         &g.matrices,
-        &handsyn::stages::sweep::cones_of(g),
+        &handsyn::stages::sweep_work::cones_of(g),
         &s,
         &masks,
         &settings,

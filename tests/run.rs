@@ -82,6 +82,15 @@ fn run_default(reports: &Path) {
         stdout.contains("285 rows, 285 trials, 57 objects"),
         "{stdout}"
     );
+    // the run summary says which solver answered and how many solves fell back to clarabel
+    let fallbacks: u64 = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("solver: dense; "))
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no solver line in the run summary:\n{stdout}"));
+    // at most every solve of the 2,394 subset rows (force closure and three costs each)
+    assert!(fallbacks <= 4 * 2394, "{fallbacks}");
 }
 
 #[test]
@@ -289,4 +298,37 @@ fn every_sample_rule_writes_documented_samples() {
         var.column("n_postures").unwrap().u64().unwrap().get(0),
         Some(285)
     );
+}
+
+#[test]
+fn a_reader_that_closes_the_pipe_ends_the_command_quietly() {
+    use std::process::{Command, Stdio};
+    // `handsyn inspect … | head -c 0`: stdout closed before handsyn (which ingests first)
+    // writes a byte
+    let mut child = Command::new(env!("CARGO_BIN_EXE_handsyn"))
+        .args(["inspect", "datasets/santello-synthetic"])
+        .current_dir(common::root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_stiffness_out_of_range_is_an_error_naming_the_flag_not_a_panic() {
+    for flag in ["--k-stru=0", "--k-ss=-5", "--k-ss=inf", "--k-stru=NaN", "--k-stru=1e300"] {
+        let out = common::handsyn(
+            &common::root(),
+            &["inspect", "datasets/santello-synthetic", "cherry", flag],
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{flag}: {err}");
+        let name = flag.split('=').next().unwrap();
+        assert!(err.contains(name) && err.contains("not a finite number in"), "{flag}: {err}");
+    }
 }

@@ -15,7 +15,7 @@ fn setup() -> (Dataset, Vec<stages::grasps::ObjectGrasp>, faer::Mat<f64>) {
     let p = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| p.synergies[k][i]);
     let grasps =
-        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), 1.0, 100.0).unwrap();
+        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     (ds, grasps, s)
 }
 
@@ -55,7 +55,7 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
     let (mut total_certified, mut total_inherited) = (0, 0);
     for name in ["cherry", "ashtray", "scissors", "hammer", "golf_ball"] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
-        let cones = stages::sweep::cones_of(g);
+        let cones = stages::sweep_work::cones_of(g);
         let a = sweep::sweep_grasp(&g.matrices, &cones, &s, &masks, &fast);
         let b = sweep::sweep_grasp(&g.matrices, &cones, &s, &masks, &plain);
         let mut shortcut_rows = 0;
@@ -135,7 +135,7 @@ fn results_have_the_structure_of_the_theory() {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
         let r = sweep::sweep_grasp(
             &g.matrices,
-            &stages::sweep::cones_of(g),
+            &stages::sweep_work::cones_of(g),
             &s,
             &few,
             &settings,
@@ -221,4 +221,71 @@ fn reports_are_byte_identical_for_one_and_two_threads() {
         bytes[0] == bytes[1],
         "reports differ between 1 and 2 threads"
     );
+}
+
+/// The subsets table written from results and read back (the shard merge's route) gives the
+/// same results, exactly: every status, null and value, for every column both sides share.
+#[test]
+fn subsets_table_reads_back_what_was_written() {
+    use handsyn::force::Status;
+    use handsyn::stages::sweep_tables::{read_results, subsets_table, GraspSweep, ResultRow};
+    use handsyn::sweep::{CostOutcome, SubsetResult};
+    let cost = |value: Option<f64>, status| Some(CostOutcome { value, status });
+    let results = vec![
+        SubsetResult {
+            mask: 1,
+            e_s: 3,
+            force_closure: true,
+            margin: Some(0.125),
+            fc_status: Status::Optimal,
+            costs: [cost(Some(1.5), Status::Optimal), None, cost(None, Status::Infeasible)],
+            iterations: 17,
+            fallbacks: 0,
+        },
+        SubsetResult {
+            mask: 0b101,
+            e_s: 0,
+            force_closure: false,
+            margin: None,
+            fc_status: Status::NumericalError,
+            costs: [
+                cost(Some(2.0f64.sqrt()), Status::AlmostOptimal),
+                cost(Some(-0.0), Status::Optimal),
+                None,
+            ],
+            iterations: 0,
+            fallbacks: 0,
+        },
+    ];
+    let sweeps = vec![
+        GraspSweep {
+            object: "cherry".into(),
+            k_ss: 100.0,
+            k_stru: 0.316,
+            results: results.clone(),
+        },
+        GraspSweep {
+            object: "two words".into(),
+            k_ss: 10.0,
+            k_stru: 1.0,
+            results: results[..1].to_vec(),
+        },
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("subsets.parquet");
+    let mut out = handsyn::report::Output::table(path.clone(), subsets_table(&sweeps, 15));
+    let tmp = handsyn::report::write_temp(&mut out).unwrap();
+    handsyn::report::commit(&[(tmp, path.clone())]).unwrap();
+    let expected: Vec<ResultRow> = sweeps
+        .iter()
+        .flat_map(|s| {
+            s.results.iter().map(|r| ResultRow {
+                object: s.object.clone(),
+                k_ss: s.k_ss,
+                k_stru: s.k_stru,
+                result: r.clone(),
+            })
+        })
+        .collect();
+    assert_eq!(read_results(&path).unwrap(), expected);
 }

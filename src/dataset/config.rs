@@ -1,3 +1,6 @@
+//! `dataset.toml`: a dataset's name, hand, glove profile, recordings, key columns, declared
+//! objects, angle unit and posture rule, loaded with every path resolved against its folder.
+
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
@@ -68,9 +71,7 @@ pub struct Dataset {
     pub config_path: PathBuf,
     pub name: String,
     pub description: String,
-    pub hand_path: PathBuf,
     pub hand: Hand,
-    pub profile_path: PathBuf,
     pub profile: Profile,
     /// Unit of the recorded angle columns (the profile's unless `units` overrides it).
     pub units: AngleUnit,
@@ -152,8 +153,8 @@ impl Dataset {
         let label = |role: &str, rel: &Path| format!("{role} {}", rel.display());
         let files = DatasetFiles {
             config: ("dataset.toml".into(), config_path.clone()),
-            hand: (label("hand", &file.hand), hand_path.clone()),
-            profile: (label("profile", &file.profile), profile_path.clone()),
+            hand: (label("hand", &file.hand), hand_path),
+            profile: (label("profile", &file.profile), profile_path),
             recordings: file
                 .recordings
                 .iter()
@@ -168,9 +169,7 @@ impl Dataset {
             config_path,
             name: file.name,
             description: file.description,
-            hand_path,
             hand,
-            profile_path,
             profile,
             units,
             recordings: file

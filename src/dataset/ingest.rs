@@ -126,29 +126,20 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
             "no recording files listed",
         ));
     }
-    let profile = &dataset.profile;
-    let joint_names: Vec<String> = dataset
-        .hand
-        .joint_names()
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let joint_names = dataset.hand.joint_names_owned();
     let n = joint_names.len();
     let rule = dataset.posture;
-    // recorded unit → profile unit, then profile unit → rad
-    let unit_factor = dataset.units.to_rad() / profile.units.to_rad();
-    let to_rad = profile.units.to_rad();
-
-    let mut keys: HashMap<(Option<String>, String, String), usize> = HashMap::new();
-    let mut trial_keys: Vec<(Option<String>, String, String)> = Vec::new();
-    let mut trial_file: Vec<usize> = Vec::new();
-    let mut accs: Vec<TrialAccumulator> = Vec::new();
-    let mut object_order: Vec<String> = Vec::new();
-    let mut samples: Option<Vec<f64>> = matches!(rule, PostureRule::EverySample {}).then(Vec::new);
-    let mut warnings: Vec<Option<LimitWarning>> = vec![None; n];
-    let mut n_rows = 0u64;
+    let mut st = Trials {
+        keys: HashMap::new(),
+        trial_keys: Vec::new(),
+        trial_file: Vec::new(),
+        accs: Vec::new(),
+        object_order: Vec::new(),
+        samples: matches!(rule, PostureRule::EverySample {}).then(Vec::new),
+        warnings: vec![None; n],
+        n_rows: 0,
+    };
     let mut bytes_before = 0u64;
-
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
         let file = File::open(path).map_err(|e| Error::io(path, "cannot open recording", e))?;
         let file_len = file.metadata().map(|m| m.len()).unwrap_or(0);
@@ -156,6 +147,74 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
             .trim(csv::Trim::All)
             .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
         let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
+        let layout = FileLayout::new(dataset, path, &header, &joint_names)?;
+        let mut reading = Reading {
+            dataset,
+            path,
+            file_idx,
+            layout: &layout,
+            joint_names: &joint_names,
+            last_key: None,
+        };
+        let mut record = csv::ByteRecord::new();
+        let mut values = vec![0.0; layout.sensor_cols.len()];
+        let mut q = vec![0.0; n];
+        loop {
+            match rdr.read_byte_record(&mut record) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => return Err(csv_error(path, e)),
+            }
+            st.n_rows += 1;
+            if st.n_rows % 65_536 == 0 {
+                progress(bytes_before + record.position().map(|p| p.byte()).unwrap_or(0));
+            }
+            reading.row(&record, &mut values, &mut q, &mut st)?;
+        }
+        bytes_before += file_len;
+        progress(bytes_before);
+    }
+    st.finish(dataset, joint_names)
+}
+
+/// The trials found so far, over every recording file.
+struct Trials {
+    keys: HashMap<(Option<String>, String, String), usize>,
+    /// (subject, object, trial) per trial, in order of first appearance.
+    trial_keys: Vec<(Option<String>, String, String)>,
+    /// The recording file of each trial.
+    trial_file: Vec<usize>,
+    accs: Vec<TrialAccumulator>,
+    object_order: Vec<String>,
+    /// Every sample's posture under the every-sample rule, row-major.
+    samples: Option<Vec<f64>>,
+    /// The first out-of-limit sample per joint and the count (profiles with on_limit = "warn").
+    warnings: Vec<Option<LimitWarning>>,
+    n_rows: u64,
+}
+
+/// Where one recording file keeps what: its header, key columns, and the profile's joints
+/// resolved to its sensor columns.
+struct FileLayout {
+    names: Vec<String>,
+    subject_col: Option<usize>,
+    object_col: usize,
+    trial_col: usize,
+    time_col: Option<usize>,
+    /// Sensor columns the profile uses, each parsed once per row.
+    sensor_cols: Vec<usize>,
+    resolved: Vec<ResolvedJoint>,
+}
+
+impl FileLayout {
+    /// Checks the header (no empty or repeated names; the key columns the dataset and the
+    /// posture rule need) and resolves the profile's terms to its columns.
+    fn new(
+        dataset: &Dataset,
+        path: &Path,
+        header: &csv::ByteRecord,
+        joint_names: &[String],
+    ) -> Result<FileLayout> {
         let names: Vec<String> = header
             .iter()
             .map(|h| String::from_utf8_lossy(h).into_owned())
@@ -200,12 +259,15 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                 None => Ok(None),
             }
         };
+        let required = |c: Option<usize>, what: &str| {
+            c.ok_or_else(|| Error::csv(path, 1, Some(what), "column missing"))
+        };
         let c = &dataset.columns;
         let subject_col = key_col(&c.subject, KeyColumns::DEFAULT_SUBJECT, false, "subject")?;
-        let object_col = key_col(&c.object, KeyColumns::DEFAULT_OBJECT, true, "object")?.unwrap();
-        let trial_col = key_col(&c.trial, KeyColumns::DEFAULT_TRIAL, true, "trial")?.unwrap();
+        let object_col = required(key_col(&c.object, KeyColumns::DEFAULT_OBJECT, true, "object")?, "object")?;
+        let trial_col = required(key_col(&c.trial, KeyColumns::DEFAULT_TRIAL, true, "trial")?, "trial")?;
         let time_col = key_col(&c.time, KeyColumns::DEFAULT_TIME, false, "time")?;
-        if time_col.is_none() && matches!(rule, PostureRule::FinalWindow { .. }) {
+        if time_col.is_none() && matches!(dataset.posture, PostureRule::FinalWindow { .. }) {
             return Err(Error::csv(
                 path,
                 1,
@@ -213,239 +275,296 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                 "the final-window posture rule needs a time column, and this file has none",
             ));
         }
+        let (sensor_cols, resolved) = resolve_profile(dataset, path, &names, &index, joint_names)?;
+        Ok(FileLayout {
+            names,
+            subject_col,
+            object_col,
+            trial_col,
+            time_col,
+            sensor_cols,
+            resolved,
+        })
+    }
+}
 
-        // sensor columns the profile uses, each parsed once per row
-        let mut sensor_cols: Vec<usize> = Vec::new();
-        let mut resolved: Vec<ResolvedJoint> = Vec::with_capacity(n);
-        for (j, map) in profile.joints.iter().enumerate() {
-            let mut terms = Vec::with_capacity(map.terms.len());
-            for (k, t) in map.terms.iter().enumerate() {
-                let Some(&col) = index.get(t.column.as_str()) else {
-                    return Err(Error::config(
-                        &profile.path,
-                        format!("joint.{}.terms[{k}].column", joint_names[j]),
-                        format!(
-                            "column `{}` is not in {} (its columns: {})",
-                            t.column,
-                            path.display(),
-                            names.join(" ")
-                        ),
-                    ));
-                };
-                let slot = match sensor_cols.iter().position(|&s| s == col) {
-                    Some(s) => s,
-                    None => {
-                        sensor_cols.push(col);
-                        sensor_cols.len() - 1
-                    }
-                };
-                terms.push((slot, t.factor * unit_factor));
-            }
-            resolved.push(ResolvedJoint {
-                terms,
-                offset: map.offset,
-                limits: map.limits,
-            });
+/// The profile's joints as sums of terms over sensor slots (each sensor column parsed once per
+/// row), with the factor from the recorded unit to the profile's unit folded in.
+fn resolve_profile(
+    dataset: &Dataset,
+    path: &Path,
+    names: &[String],
+    index: &HashMap<&str, usize>,
+    joint_names: &[String],
+) -> Result<(Vec<usize>, Vec<ResolvedJoint>)> {
+    let profile = &dataset.profile;
+    // recorded unit → profile unit, then profile unit → rad
+    let unit_factor = dataset.units.to_rad() / profile.units.to_rad();
+    let mut sensor_cols: Vec<usize> = Vec::new();
+    let mut resolved: Vec<ResolvedJoint> = Vec::with_capacity(joint_names.len());
+    for (j, map) in profile.joints.iter().enumerate() {
+        let mut terms = Vec::with_capacity(map.terms.len());
+        for (k, t) in map.terms.iter().enumerate() {
+            let Some(&col) = index.get(t.column.as_str()) else {
+                return Err(Error::config(
+                    &profile.path,
+                    format!("joint.{}.terms[{k}].column", joint_names[j]),
+                    format!(
+                        "column `{}` is not in {} (its columns: {})",
+                        t.column,
+                        path.display(),
+                        names.join(" ")
+                    ),
+                ));
+            };
+            let slot = match sensor_cols.iter().position(|&s| s == col) {
+                Some(s) => s,
+                None => {
+                    sensor_cols.push(col);
+                    sensor_cols.len() - 1
+                }
+            };
+            terms.push((slot, t.factor * unit_factor));
         }
+        resolved.push(ResolvedJoint {
+            terms,
+            offset: map.offset,
+            limits: map.limits,
+        });
+    }
+    Ok((sensor_cols, resolved))
+}
 
-        let mut record = csv::ByteRecord::new();
-        let mut values = vec![0.0; sensor_cols.len()];
-        let mut q = vec![0.0; n];
-        let mut last_key: Option<(Vec<u8>, Vec<u8>, Vec<u8>, usize)> = None;
-        loop {
-            match rdr.read_byte_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(csv_error(path, e)),
+/// Reading the rows of one recording file.
+struct Reading<'a> {
+    dataset: &'a Dataset,
+    path: &'a PathBuf,
+    file_idx: usize,
+    layout: &'a FileLayout,
+    joint_names: &'a [String],
+    /// The last row's (subject, object, trial) and trial index: consecutive rows of one trial
+    /// skip the hash lookup.
+    last_key: Option<(Vec<u8>, Vec<u8>, Vec<u8>, usize)>,
+}
+
+impl Reading<'_> {
+    /// One data row: its joint angles (checked against the profile's limits) into its trial.
+    #[inline]
+    fn row(
+        &mut self,
+        record: &csv::ByteRecord,
+        values: &mut [f64],
+        q: &mut [f64],
+        st: &mut Trials,
+    ) -> Result<()> {
+        let (path, layout) = (self.path, self.layout);
+        let names = &layout.names;
+        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        for (v, &col) in values.iter_mut().zip(&layout.sensor_cols) {
+            *v = parse_number(path, line, &names[col], &record[col])?;
+        }
+        let t = match layout.time_col {
+            Some(col) => parse_number(path, line, &names[col], &record[col])?,
+            None => f64::NAN,
+        };
+        self.joint_angles(values, q, line, &mut st.warnings)?;
+        let idx = self.trial_of(record, line, st)?;
+        let acc = &mut st.accs[idx];
+        if let (Some(prev), false) = (acc.t_last(), t.is_nan()) {
+            if t < prev {
+                let time_name = layout.time_col.map(|c| names[c].as_str());
+                return Err(Error::csv(
+                    path,
+                    line,
+                    time_name,
+                    format!(
+                        "time goes backwards within trial {}: {t} after {prev}",
+                        describe_key(&st.trial_keys[idx])
+                    ),
+                ));
             }
-            n_rows += 1;
-            let line = record.position().map(|p| p.line()).unwrap_or(0);
-            if n_rows % 65_536 == 0 {
-                progress(bytes_before + record.position().map(|p| p.byte()).unwrap_or(0));
-            }
-            for (v, &col) in values.iter_mut().zip(&sensor_cols) {
-                *v = parse_number(path, line, &names[col], &record[col])?;
-            }
-            let t = match time_col {
-                Some(col) => parse_number(path, line, &names[col], &record[col])?,
-                None => f64::NAN,
-            };
-            for (j, r) in resolved.iter().enumerate() {
-                let v = r.offset + r.terms.iter().map(|&(s, f)| f * values[s]).sum::<f64>();
-                q[j] = v * to_rad;
-                let [lo, hi] = r.limits;
-                if !(lo..=hi).contains(&v) {
-                    match profile.on_limit {
-                        OnLimit::Error => {
-                            return Err(Error::csv(
-                                path,
-                                line,
-                                None,
-                                format!(
-                                    "joint {} = {v} {} is outside the limits [{lo}, {hi}] of profile {} (set on_limit = \"warn\" there to accept it)",
-                                    joint_names[j],
-                                    profile.units.as_str(),
-                                    profile.path.display()
-                                ),
-                            ))
-                        }
-                        OnLimit::Warn => match &mut warnings[j] {
-                            Some(w) => w.count += 1,
-                            slot @ None => {
-                                *slot = Some(LimitWarning {
-                                    joint: joint_names[j].clone(),
-                                    count: 1,
-                                    first_path: path.clone(),
-                                    first_line: line,
-                                    first_value: v,
-                                    limits: [lo, hi],
-                                })
-                            }
-                        },
+        }
+        acc.push(t, q);
+        if let Some(s) = &mut st.samples {
+            s.extend_from_slice(q);
+        }
+        Ok(())
+    }
+
+    /// The row's joint angles q (rad) from its sensor values; a value outside the profile's
+    /// limits is an error or, under on_limit = "warn", counted per joint.
+    #[inline]
+    fn joint_angles(
+        &self,
+        values: &[f64],
+        q: &mut [f64],
+        line: u64,
+        warnings: &mut [Option<LimitWarning>],
+    ) -> Result<()> {
+        let profile = &self.dataset.profile;
+        let to_rad = profile.units.to_rad();
+        for (j, r) in self.layout.resolved.iter().enumerate() {
+            let v = r.offset + r.terms.iter().map(|&(s, f)| f * values[s]).sum::<f64>();
+            q[j] = v * to_rad;
+            let [lo, hi] = r.limits;
+            if !(lo..=hi).contains(&v) {
+                match profile.on_limit {
+                    OnLimit::Error => {
+                        return Err(Error::csv(
+                            self.path,
+                            line,
+                            None,
+                            format!(
+                                "joint {} = {v} {} is outside the limits [{lo}, {hi}] of profile {} (set on_limit = \"warn\" there to accept it)",
+                                self.joint_names[j],
+                                profile.units.as_str(),
+                                profile.path.display()
+                            ),
+                        ))
                     }
+                    OnLimit::Warn => match &mut warnings[j] {
+                        Some(w) => w.count += 1,
+                        slot @ None => {
+                            *slot = Some(LimitWarning {
+                                joint: self.joint_names[j].clone(),
+                                count: 1,
+                                first_path: self.path.clone(),
+                                first_line: line,
+                                first_value: v,
+                                limits: [lo, hi],
+                            })
+                        }
+                    },
                 }
             }
+        }
+        Ok(())
+    }
 
-            // find the trial; consecutive rows of one trial skip the hash lookup
-            let subj = subject_col.map(|c| &record[c]);
-            let obj = &record[object_col];
-            let tri = &record[trial_col];
-            let idx = match &last_key {
-                Some((s, o, tr, i))
-                    if subj.unwrap_or(b"") == s.as_slice()
-                        && obj == o.as_slice()
-                        && tri == tr.as_slice() =>
-                {
-                    *i
-                }
-                _ => {
-                    let text = |c: usize, b: &[u8]| -> Result<String> {
-                        let s = std::str::from_utf8(b).map_err(|_| {
-                            Error::csv(path, line, Some(&names[c]), "not valid UTF-8")
-                        })?;
-                        if s.is_empty() {
-                            return Err(Error::csv(path, line, Some(&names[c]), "empty value"));
-                        }
-                        Ok(s.to_owned())
-                    };
-                    let key = (
-                        subject_col.map(|c| text(c, &record[c])).transpose()?,
-                        text(object_col, obj)?,
-                        text(trial_col, tri)?,
-                    );
-                    let i = match keys.get(&key) {
-                        Some(&i) => {
-                            if trial_file[i] != file_idx {
-                                return Err(Error::csv(
-                                    path,
-                                    line,
-                                    None,
-                                    format!(
-                                        "trial {} also appears in {}",
-                                        describe_key(&key),
-                                        dataset.recordings[trial_file[i]].display()
-                                    ),
-                                ));
-                            }
-                            i
-                        }
-                        None => {
-                            if let Some(declared) = &dataset.objects {
-                                if !declared.contains(&key.1) {
-                                    return Err(Error::csv(
-                                        path,
-                                        line,
-                                        Some(&names[object_col]),
-                                        format!(
-                                            "object `{}` is not among the objects declared in {}",
-                                            key.1,
-                                            dataset.config_path.display()
-                                        ),
-                                    ));
-                                }
-                            }
-                            if !object_order.contains(&key.1) {
-                                object_order.push(key.1.clone());
-                            }
-                            let i = accs.len();
-                            keys.insert(key.clone(), i);
-                            trial_keys.push(key);
-                            trial_file.push(file_idx);
-                            accs.push(TrialAccumulator::new(rule, n));
-                            i
-                        }
-                    };
-                    last_key = Some((subj.unwrap_or(b"").to_vec(), obj.to_vec(), tri.to_vec(), i));
-                    i
-                }
-            };
-            let acc = &mut accs[idx];
-            if let (Some(prev), false) = (acc.t_last(), t.is_nan()) {
-                if t < prev {
+    /// The index of the row's trial, a new trial on its first row; a trial split across files
+    /// or an undeclared object is an error.
+    #[inline]
+    fn trial_of(&mut self, record: &csv::ByteRecord, line: u64, st: &mut Trials) -> Result<usize> {
+        let (path, layout, dataset) = (self.path, self.layout, self.dataset);
+        let names = &layout.names;
+        let subj = layout.subject_col.map(|c| &record[c]);
+        let obj = &record[layout.object_col];
+        let tri = &record[layout.trial_col];
+        if let Some((s, o, tr, i)) = &self.last_key {
+            if subj.unwrap_or(b"") == s.as_slice() && obj == o.as_slice() && tri == tr.as_slice() {
+                return Ok(*i);
+            }
+        }
+        let text = |c: usize, b: &[u8]| -> Result<String> {
+            let s = std::str::from_utf8(b)
+                .map_err(|_| Error::csv(path, line, Some(&names[c]), "not valid UTF-8"))?;
+            if s.is_empty() {
+                return Err(Error::csv(path, line, Some(&names[c]), "empty value"));
+            }
+            Ok(s.to_owned())
+        };
+        let key = (
+            layout.subject_col.map(|c| text(c, &record[c])).transpose()?,
+            text(layout.object_col, obj)?,
+            text(layout.trial_col, tri)?,
+        );
+        let i = match st.keys.get(&key) {
+            Some(&i) => {
+                if st.trial_file[i] != self.file_idx {
                     return Err(Error::csv(
                         path,
                         line,
-                        Some(&names[time_col.unwrap()]),
+                        None,
                         format!(
-                            "time goes backwards within trial {}: {t} after {prev}",
-                            describe_key(&trial_keys[idx])
+                            "trial {} also appears in {}",
+                            describe_key(&key),
+                            dataset.recordings[st.trial_file[i]].display()
                         ),
                     ));
                 }
+                i
             }
-            acc.push(t, &q);
-            if let Some(s) = &mut samples {
-                s.extend_from_slice(&q);
-            }
-        }
-        bytes_before += file_len;
-        progress(bytes_before);
-    }
-
-    let objects = match &dataset.objects {
-        Some(declared) => {
-            for o in declared {
-                if !object_order.contains(o) {
-                    return Err(Error::data(
-                        dataset.config_path.display().to_string(),
-                        format!("object `{o}` is declared but has no trials in the recordings"),
-                    ));
+            None => {
+                if let Some(declared) = &dataset.objects {
+                    if !declared.contains(&key.1) {
+                        return Err(Error::csv(
+                            path,
+                            line,
+                            Some(&names[layout.object_col]),
+                            format!(
+                                "object `{}` is not among the objects declared in {}",
+                                key.1,
+                                dataset.config_path.display()
+                            ),
+                        ));
+                    }
                 }
+                if !st.object_order.contains(&key.1) {
+                    st.object_order.push(key.1.clone());
+                }
+                let i = st.accs.len();
+                st.keys.insert(key.clone(), i);
+                st.trial_keys.push(key);
+                st.trial_file.push(self.file_idx);
+                st.accs.push(TrialAccumulator::new(dataset.posture, self.joint_names.len()));
+                i
             }
-            declared.clone()
-        }
-        None => object_order,
-    };
-    if accs.is_empty() {
-        return Err(Error::data(
-            dataset.config_path.display().to_string(),
-            "the recordings hold no data rows",
-        ));
+        };
+        self.last_key = Some((subj.unwrap_or(b"").to_vec(), obj.to_vec(), tri.to_vec(), i));
+        Ok(i)
     }
-    let mut trials: Vec<Trial> = Vec::with_capacity(accs.len());
-    for o in &objects {
-        for (i, key) in trial_keys.iter().enumerate().filter(|(_, k)| &k.1 == o) {
-            let acc = &accs[i];
-            trials.push(Trial {
-                subject: key.0.clone(),
-                object: key.1.clone(),
-                trial: key.2.clone(),
-                file: dataset.recordings[trial_file[i]].clone(),
-                n_samples: acc.n_samples,
-                t_start: acc.t_start,
-                t_end: acc.t_last(),
-                posture: acc.posture(),
-            });
+}
+
+impl Trials {
+    /// The trials in report order (declared objects first, else order of appearance), each
+    /// with its posture by the rule; declared objects without trials and empty recordings
+    /// are errors.
+    fn finish(self, dataset: &Dataset, joint_names: Vec<String>) -> Result<Ingested> {
+        let objects = match &dataset.objects {
+            Some(declared) => {
+                for o in declared {
+                    if !self.object_order.contains(o) {
+                        return Err(Error::data(
+                            dataset.config_path.display().to_string(),
+                            format!("object `{o}` is declared but has no trials in the recordings"),
+                        ));
+                    }
+                }
+                declared.clone()
+            }
+            None => self.object_order,
+        };
+        if self.accs.is_empty() {
+            return Err(Error::data(
+                dataset.config_path.display().to_string(),
+                "the recordings hold no data rows",
+            ));
         }
+        let mut trials: Vec<Trial> = Vec::with_capacity(self.accs.len());
+        for o in &objects {
+            for (i, key) in self.trial_keys.iter().enumerate().filter(|(_, k)| &k.1 == o) {
+                let acc = &self.accs[i];
+                trials.push(Trial {
+                    subject: key.0.clone(),
+                    object: key.1.clone(),
+                    trial: key.2.clone(),
+                    file: dataset.recordings[self.trial_file[i]].clone(),
+                    n_samples: acc.n_samples,
+                    t_start: acc.t_start,
+                    t_end: acc.t_last(),
+                    posture: acc.posture(),
+                });
+            }
+        }
+        Ok(Ingested {
+            joint_names,
+            objects,
+            trials,
+            samples: self.samples,
+            n_rows: self.n_rows,
+            warnings: self.warnings.into_iter().flatten().collect(),
+        })
     }
-    Ok(Ingested {
-        joint_names,
-        objects,
-        trials,
-        samples,
-        n_rows,
-        warnings: warnings.into_iter().flatten().collect(),
-    })
 }
 
 fn describe_key(key: &(Option<String>, String, String)) -> String {

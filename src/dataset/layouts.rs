@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::error::{read_toml, Error, Result};
+use crate::force::check_friction;
 use crate::grasp::{place, CenterRule, ContactModel, ContactRule, Layout, PlacedGrasp};
 use crate::hand::HandPose;
 
@@ -51,22 +52,13 @@ impl Layouts {
         let file: LayoutFile = read_toml(path)?;
         let check = |field: String, spec: &LayoutSpec| -> Result<()> {
             if let Some(mu) = spec.mu {
-                if !(mu > 0.0 && mu.is_finite()) {
-                    return Err(Error::config(
-                        path,
-                        format!("{field}.mu"),
-                        format!("μ must be > 0, got {mu}"),
-                    ));
-                }
+                check_friction("μ", mu)
+                    .map_err(|e| Error::config(path, format!("{field}.mu"), e.to_string()))?;
             }
             if let Some(mt) = spec.mu_torsion {
-                if !(mt > 0.0 && mt.is_finite()) {
-                    return Err(Error::config(
-                        path,
-                        format!("{field}.mu_torsion"),
-                        format!("μ_t must be > 0, got {mt}"),
-                    ));
-                }
+                check_friction("μ_t", mt).map_err(|e| {
+                    Error::config(path, format!("{field}.mu_torsion"), e.to_string())
+                })?;
             }
             if let Some(ContactRule::Within { within_mm }) = spec.contacts {
                 if !(within_mm > 0.0 && within_mm.is_finite()) {

@@ -1,3 +1,7 @@
+//! Glove profiles: how a glove's sensor columns map onto the hand model's joints (each joint
+//! a sum of factor × column plus an offset, in the profile's angle unit), the profile's limits
+//! per joint and what a sample beyond them does (error or warning).
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,31 @@
 //! and their log-det barriers through exponential cones.
 
 use super::program::{Affine, ConeProgram};
-use crate::grasp::{Contact, ContactModel};
+use super::contact_model::ContactModel;
+
+/// The largest friction coefficient μ, and torsional coefficient μ_t (mm), a contact may have:
+/// far above any real material, and low enough that the cones stay well scaled for the solvers
+/// (μ = 1e300 leaves them nothing but rounding).
+pub const MAX_FRICTION: f64 = 1e3;
+
+/// A friction coefficient out of (0, [`MAX_FRICTION`]].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{symbol} must be > 0 and at most {max}, got {value}", max = MAX_FRICTION)]
+pub struct FrictionError {
+    /// "μ" or "μ_t".
+    pub symbol: &'static str,
+    pub value: f64,
+}
+
+/// The one rule for friction coefficients: μ (and μ_t, mm) finite, > 0, at most
+/// [`MAX_FRICTION`].
+pub fn check_friction(symbol: &'static str, value: f64) -> Result<(), FrictionError> {
+    if value > 0.0 && value <= MAX_FRICTION {
+        Ok(())
+    } else {
+        Err(FrictionError { symbol, value })
+    }
+}
 
 /// The friction cone of one contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -12,16 +36,6 @@ pub struct ContactCone {
     pub mu: f64,
     /// μ_t, mm (soft fingers).
     pub mu_torsion: f64,
-}
-
-impl From<&Contact> for ContactCone {
-    fn from(c: &Contact) -> Self {
-        ContactCone {
-            model: c.model,
-            mu: c.mu,
-            mu_torsion: c.mu_torsion,
-        }
-    }
 }
 
 impl ContactCone {

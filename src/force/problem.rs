@@ -5,8 +5,10 @@
 use faer::Mat;
 
 use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
-use super::program::{Affine, ConeProgram, ConeSolution, Solver, Status};
-use crate::grasp::ContactModel;
+use super::program::{Affine, ConeProgram, ConeSolution};
+use super::backend::Solver;
+use super::status::Status;
+use super::contact_model::ContactModel;
 
 /// Force-closure margin tolerance: force closure iff t* > `FORCE_CLOSURE_TOL` (N, with the
 /// normal forces normalised to Σ f_n ≤ 1 N).
@@ -69,6 +71,8 @@ pub struct ForceSolution {
     /// Smallest cone margin of f (N).
     pub margin: Option<f64>,
     pub iterations: u32,
+    /// The backend whose answer this is.
+    pub backend: Solver,
 }
 
 impl ForceProblem {
@@ -317,6 +321,7 @@ impl ForceProblem {
                 z: None,
                 margin: None,
                 iterations: sol.iterations,
+                backend: sol.backend,
             };
         }
         let z: Vec<f64> = sol.x[..m].to_vec();
@@ -350,6 +355,7 @@ impl ForceProblem {
             f: Some(fv),
             z: Some(z),
             iterations: sol.iterations,
+            backend: sol.backend,
         }
     }
 }
@@ -366,6 +372,8 @@ pub struct ForceClosure {
     pub f: Option<Vec<f64>>,
     pub status: Status,
     pub iterations: u32,
+    /// The backend whose answer this is.
+    pub backend: Solver,
     /// The solution's dual certifies that no admissible force has every normal component
     /// positive, so every program asking f_n ≥ f_min > 0 of these forces is infeasible: cone
     /// and normal-row multipliers z with Σ zᵢ aᵢ = 0 over the basis coefficients and weight
@@ -418,6 +426,8 @@ pub fn force_closure_many(
                 f: Some(vec![0.0; c]),
                 status: Status::Optimal,
                 iterations: 0,
+                // nothing to solve: no backend ran, none fell back
+                backend: solver,
                 normal_forces_infeasible: true,
             });
             continue;
@@ -480,6 +490,7 @@ fn force_closure_answer(
             f: None,
             status: sol.status,
             iterations: sol.iterations,
+            backend: sol.backend,
             normal_forces_infeasible: false,
         };
     }
@@ -501,6 +512,7 @@ fn force_closure_answer(
         f: Some(fv),
         status: sol.status,
         iterations: sol.iterations,
+        backend: sol.backend,
         normal_forces_infeasible,
     }
 }

@@ -108,48 +108,10 @@ pub const COINCIDENT_MM: f64 = 1e-6;
 /// Places `layout` on `pose`.
 pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutError> {
     let nonzero = |i: &usize| pose.limbs[*i].length() > 0.0;
-    let tips: Vec<usize> = (0..pose.limbs.len())
-        .filter(|&i| {
-            pose.limbs
-                .get(i + 1)
-                .is_none_or(|n| n.finger != pose.limbs[i].finger)
-        })
-        .collect();
-    let named_limbs = |names: &[String]| -> Result<Vec<usize>, LayoutError> {
-        let mut out = Vec::new();
-        for (k, name) in names.iter().enumerate() {
-            let Some(i) = pose.limb_index(name) else {
-                let all: Vec<&str> = pose.limbs.iter().map(|l| l.name.as_str()).collect();
-                return Err(lerr(
-                    format!("contacts[{k}]"),
-                    format!(
-                        "no limb `{name}` in the hand (its limbs: {})",
-                        all.join(" ")
-                    ),
-                ));
-            };
-            if !nonzero(&i) {
-                return Err(lerr(
-                    format!("contacts[{k}]"),
-                    format!("limb `{name}` has zero length and carries no contact"),
-                ));
-            }
-            if out.contains(&i) {
-                return Err(lerr(
-                    format!("contacts[{k}]"),
-                    format!("limb `{name}` is listed twice"),
-                ));
-            }
-            out.push(i);
-        }
-        if out.is_empty() {
-            return Err(lerr("contacts", "no contacts"));
-        }
-        Ok(out)
-    };
+    let tips = pose.fingertip_limbs();
     // limbs that do not depend on the centre
     let fixed_limbs = match &layout.contacts {
-        ContactRule::Limbs(names) => Some(named_limbs(names)?),
+        ContactRule::Limbs(names) => Some(named_limbs(pose, names)?),
         ContactRule::Rule(ContactKind::Fingertips) => Some(tips.clone()),
         ContactRule::Rule(ContactKind::All) => {
             Some((0..pose.limbs.len()).filter(nonzero).collect())
@@ -190,10 +152,62 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
             }
             l
         }
-        (None, _) => unreachable!(),
+        (None, _) => return Err(lerr("contacts", "no contact rule")),
     };
+    let contacts = contacts_on(layout, pose, &limbs, &center)?;
+    Ok(PlacedGrasp {
+        center,
+        contacts,
+        limbs,
+    })
+}
+
+/// The limbs named in a layout, each in the hand, of non-zero length and listed once.
+fn named_limbs(pose: &HandPose, names: &[String]) -> Result<Vec<usize>, LayoutError> {
+    let nonzero = |i: &usize| pose.limbs[*i].length() > 0.0;
+    let mut out = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let Some(i) = pose.limb_index(name) else {
+            let all: Vec<&str> = pose.limbs.iter().map(|l| l.name.as_str()).collect();
+            return Err(lerr(
+                format!("contacts[{k}]"),
+                format!(
+                    "no limb `{name}` in the hand (its limbs: {})",
+                    all.join(" ")
+                ),
+            ));
+        };
+        if !nonzero(&i) {
+            return Err(lerr(
+                format!("contacts[{k}]"),
+                format!("limb `{name}` has zero length and carries no contact"),
+            ));
+        }
+        if out.contains(&i) {
+            return Err(lerr(
+                format!("contacts[{k}]"),
+                format!("limb `{name}` is listed twice"),
+            ));
+        }
+        out.push(i);
+    }
+    if out.is_empty() {
+        return Err(lerr("contacts", "no contacts"));
+    }
+    Ok(out)
+}
+
+/// One contact per limb, at the limb's point nearest the centre, its normal toward the centre;
+/// a centre on a limb, or two limbs touching at one point, is an error.
+fn contacts_on(
+    layout: &Layout,
+    pose: &HandPose,
+    limbs: &[usize],
+    center: &Vector3<f64>,
+) -> Result<Vec<Contact>, LayoutError> {
+    let center = *center;
     let mut contacts: Vec<Contact> = Vec::with_capacity(limbs.len());
-    for &i in &limbs {
+    for &i in limbs {
         let limb = &pose.limbs[i];
         let p = limb.nearest_point(&center);
         let to_center = center - p;
@@ -219,17 +233,22 @@ pub fn place(layout: &Layout, pose: &HandPose) -> Result<PlacedGrasp, LayoutErro
                 ),
             ));
         }
+        let Some(frame) = contact_frame(&to_center) else {
+            return Err(lerr(
+                "center",
+                format!(
+                    "no inward normal at limb `{}` (the centre or the limb is not finite)",
+                    limb.name
+                ),
+            ));
+        };
         contacts.push(Contact {
             point: p,
-            frame: contact_frame(&to_center).expect("non-zero normal"),
+            frame,
             model: layout.model,
             mu: layout.mu,
             mu_torsion: layout.mu_torsion,
         });
     }
-    Ok(PlacedGrasp {
-        center,
-        contacts,
-        limbs,
-    })
+    Ok(contacts)
 }

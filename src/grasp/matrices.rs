@@ -6,13 +6,9 @@ use faer::Mat;
 use nalgebra::Vector3;
 
 use super::contact::Contact;
+use super::stiffness::Stiffness;
 use crate::hand::HandPose;
 use crate::linalg::{column_basis, null_space, pinv, rank};
-
-/// Nominal structural stiffness k_stru, N/mm (SPEC §3).
-pub const NOMINAL_K_STRU: f64 = 1.0;
-/// Nominal joint stiffness k_ss, N·mm/rad (SPEC §3).
-pub const NOMINAL_K_SS: f64 = 100.0;
 
 /// Grasp matrix G (6 × c): `G_i = [R_i B_f ; [p_i − o]× R_i B_f + R_i B_m]`, wrench = (force; moment
 /// about the centre `o`), N and N·mm per unit contact component.
@@ -61,6 +57,17 @@ pub fn hand_jacobian(pose: &HandPose, contacts: &[Contact], limbs: &[usize]) -> 
     j
 }
 
+/// Why a grasp's matrices could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GraspMatricesError {
+    #[error("J has {j_rows} rows, G has {g_cols} columns: one per contact force component each")]
+    Shape { g_cols: usize, j_rows: usize },
+    #[error("G or J holds a NaN or an infinity (a contact point or limb not finite)")]
+    NotFinite,
+    #[error("C_s + J C_q Jᵀ is not positive definite in double precision")]
+    Compliance,
+}
+
 /// The grasp's matrices at one stiffness point: the immutable model of a grasp, shared by every
 /// synergy subset.
 #[derive(Debug, Clone)]
@@ -95,10 +102,24 @@ pub struct GraspMatrices {
 }
 
 impl GraspMatrices {
-    /// Builds K, F and the subspaces from G, J and the stiffnesses (SPEC §3–§4).
-    pub fn new(g: Mat<f64>, j: Mat<f64>, k_stru: f64, k_ss: f64, rtol: f64) -> GraspMatrices {
+    /// Builds K, F and the subspaces from G, J and the stiffness point (SPEC §3–§4). An error
+    /// when J does not have G's c rows, or when G or J hold a NaN or an infinity, or when
+    /// C_s + J C_q Jᵀ cannot be factored.
+    pub fn new(
+        g: Mat<f64>,
+        j: Mat<f64>,
+        stiffness: Stiffness,
+        rtol: f64,
+    ) -> Result<GraspMatrices, GraspMatricesError> {
         let c = g.ncols();
-        assert_eq!(j.nrows(), c);
+        if j.nrows() != c {
+            return Err(GraspMatricesError::Shape { g_cols: c, j_rows: j.nrows() });
+        }
+        let finite = |m: &Mat<f64>| (0..m.nrows()).all(|r| (0..m.ncols()).all(|k| m[(r, k)].is_finite()));
+        if !(finite(&g) && finite(&j)) {
+            return Err(GraspMatricesError::NotFinite);
+        }
+        let (k_stru, k_ss) = (stiffness.k_stru(), stiffness.k_ss());
         // C_s + J C_q Jᵀ is symmetric positive definite (C_s = I/k_stru > 0)
         let mut comp = &j * j.transpose() * (1.0 / k_ss);
         for i in 0..c {
@@ -106,7 +127,7 @@ impl GraspMatrices {
         }
         let k = comp
             .llt(faer::Side::Lower)
-            .expect("C_s + J C_q Jᵀ is positive definite")
+            .map_err(|_| GraspMatricesError::Compliance)?
             .inverse();
         // symmetrise against rounding
         let k = Mat::from_fn(c, c, |a, b| 0.5 * (k[(a, b)] + k[(b, a)]));
@@ -120,7 +141,7 @@ impl GraspMatrices {
         let range_f = column_basis(&f, rtol);
         let e = range_f.ncols();
         let coords_f = range_f.transpose() * &f;
-        GraspMatrices {
+        Ok(GraspMatrices {
             g,
             j,
             k_stru,
@@ -135,7 +156,7 @@ impl GraspMatrices {
             range_f,
             coords_f,
             rtol,
-        }
+        })
     }
 
     /// c, the number of contact force components.

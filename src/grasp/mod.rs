@@ -6,6 +6,7 @@ mod contact;
 mod layout;
 mod matrices;
 mod optimal;
+mod stiffness;
 
 pub use contact::{contact_frame, frame_with_tangent, Contact, ContactModel};
 pub use layout::{
@@ -13,7 +14,8 @@ pub use layout::{
     COINCIDENT_MM, DEFAULT_MU, DEFAULT_MU_TORSION,
 };
 pub use matrices::{
-    grasp_matrix, hand_jacobian, DerivedMotions, GraspMatrices, SynergySubspace, NOMINAL_K_SS,
-    NOMINAL_K_STRU,
+    grasp_matrix, hand_jacobian, DerivedMotions, GraspMatrices, GraspMatricesError,
+    SynergySubspace,
 };
+pub use stiffness::{Stiffness, StiffnessError, NOMINAL_K_SS, NOMINAL_K_STRU, STIFFNESS_RANGE};
 pub use optimal::{optimal_cost, optimal_costs, optimal_grasp_force, Cost, SynergyOptimum};

@@ -34,6 +34,8 @@ pub struct SynergyOptimum {
     pub cost: Cost,
     pub status: Status,
     pub iterations: u32,
+    /// The backend whose answer this is.
+    pub backend: Solver,
     /// Optimal Ψ (None unless solved).
     pub value: Option<f64>,
     /// f = E_s y (N), y, τ = Jᵀ f (N·mm), η = Sᵀ τ, and the motions δf = f implies (SPEC §4).
@@ -110,6 +112,7 @@ pub fn optimal_grasp_force(
         cost,
         status: sol.status,
         iterations: sol.iterations,
+        backend: sol.backend,
         value: sol.objective,
         f: None,
         y: None,

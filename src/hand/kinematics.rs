@@ -137,18 +137,23 @@ impl HandPose {
         cols
     }
 
+    /// Index of each finger's last limb (the one whose distal end is the fingertip), in
+    /// limb order.
+    pub fn fingertip_limbs(&self) -> Vec<usize> {
+        (0..self.limbs.len())
+            .filter(|&i| {
+                self.limbs
+                    .get(i + 1)
+                    .is_none_or(|next| next.finger != self.limbs[i].finger)
+            })
+            .collect()
+    }
+
     /// Distal end of each finger's last limb (the fingertips), mm.
     pub fn fingertips(&self) -> Vec<Vector3<f64>> {
-        let mut tips = Vec::new();
-        for (i, l) in self.limbs.iter().enumerate() {
-            if self
-                .limbs
-                .get(i + 1)
-                .is_none_or(|next| next.finger != l.finger)
-            {
-                tips.push(l.end);
-            }
-        }
-        tips
+        self.fingertip_limbs()
+            .into_iter()
+            .map(|i| self.limbs[i].end)
+            .collect()
     }
 }

@@ -1,3 +1,7 @@
+//! The hand model as data (SPEC §7): fingers of revolute joints, each a standard D-H row
+//! (lengths in mm, angles in rad) with its limits, the base transform of each finger and the
+//! limbs that can carry contacts; loaded from a hand file and checked.
+
 use std::collections::HashSet;
 use std::path::Path;
 
@@ -144,6 +148,11 @@ impl Hand {
     /// Joint names in the hand's joint order.
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints().map(|j| j.name.as_str()).collect()
+    }
+
+    /// The joint names, owned (report columns, synergy rows).
+    pub fn joint_names_owned(&self) -> Vec<String> {
+        self.joints().map(|j| j.name.clone()).collect()
     }
 
     /// All joints in the hand's joint order.

@@ -1,3 +1,7 @@
+//! Report files written atomically: each output staged in a temporary file beside its place
+//! (Parquet, zstd, for tables; bytes for plots and the page), renamed into place only when a
+//! whole run has succeeded; Parquet read back for the stages downstream.
+
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -3,10 +3,12 @@
 
 use polars::prelude::*;
 
-use super::joint_column;
+use super::columns::joint_column;
+use super::ingest::read_postures;
+use super::stage::{Computed, Stage, StageIo};
 use crate::dataset::Layouts;
 use crate::error::{Error, Result};
-use crate::grasp::{grasp_matrix, hand_jacobian, GraspMatrices, PlacedGrasp};
+use crate::grasp::{grasp_matrix, hand_jacobian, GraspMatrices, PlacedGrasp, Stiffness};
 use crate::hand::{Hand, HandPose};
 use crate::linalg::RANK_RTOL;
 
@@ -25,14 +27,13 @@ pub struct ObjectGrasp {
     pub status: String,
 }
 
-/// Places every object's layout on its mean posture and builds its matrices at
-/// (k_stru N/mm, k_ss N·mm/rad). Layouts naming objects the dataset lacks are an error.
+/// Places every object's layout on its mean posture and builds its matrices at the stiffness
+/// point. Layouts naming objects the dataset lacks are an error.
 pub fn analyse(
     hand: &Hand,
     layouts: &Layouts,
     object_means: &[(String, usize, Vec<f64>)],
-    k_stru: f64,
-    k_ss: f64,
+    stiffness: Stiffness,
 ) -> Result<Vec<ObjectGrasp>> {
     if let Some(path) = &layouts.path {
         for o in layouts.named_objects() {
@@ -51,7 +52,8 @@ pub fn analyse(
         let placed = layouts.place(&object, &pose)?;
         let g = grasp_matrix(&placed.contacts, &placed.center);
         let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
-        let matrices = GraspMatrices::new(g, j, k_stru, k_ss, RANK_RTOL);
+        let matrices = GraspMatrices::new(g, j, stiffness, RANK_RTOL)
+            .map_err(|e| Error::data(format!("grasp of object `{object}`"), e.to_string()))?;
         let mut notes = Vec::new();
         if matrices.rank_g < 6 {
             notes.push(format!(
@@ -158,8 +160,8 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> DataFrame
         Column::new("h".into(), h),
         Column::new("e".into(), e),
         Column::new("p".into(), p),
-        Column::new("k_stru_N_per_mm".into(), k_stru),
-        Column::new("k_ss_Nmm_per_rad".into(), k_ss),
+        Column::new(super::columns::sweep::K_STRU.into(), k_stru),
+        Column::new(super::columns::sweep::K_SS.into(), k_ss),
         Column::new("status".into(), status),
     ]);
     for (name, a) in joint_names.iter().zip(angles) {
@@ -213,4 +215,23 @@ pub fn describe(g: &ObjectGrasp, joint_names: &[String]) -> String {
     .unwrap();
     writeln!(s, "  status: {}", g.status).unwrap();
     s
+}
+
+/// Stage `grasps`: every object's grasp at its mean posture, at the stage's stiffness point.
+pub struct GraspsStage;
+
+impl Stage for GraspsStage {
+    fn compute(&self, io: &mut StageIo) -> Result<Computed> {
+        let ds = io.ds;
+        let joints = ds.hand.joint_names_owned();
+        let set = read_postures(&io.input("postures")?, None, &joints)?;
+        let g = analyse(&ds.hand, &ds.layouts, &set.object_means, io.config.stiffness())?;
+        let full = g.iter().filter(|x| x.matrices.rank_g == 6).count();
+        let notes = vec![format!(
+            "grasps of {} objects; rank G = 6 for {full}",
+            g.len()
+        )];
+        let outputs = vec![io.table("grasps", grasps_table(&g, &joints))];
+        Ok(Computed::new(outputs, notes))
+    }
 }

@@ -2,8 +2,10 @@
 
 use polars::prelude::*;
 
-use super::joint_column;
-use crate::dataset::Ingested;
+use super::columns::joint_column;
+use super::stage::{Computed, Stage, StageIo};
+use crate::dataset::{self, Ingested};
+use crate::error::Result;
 
 /// One row of `postures.parquet`.
 pub struct PostureRow {
@@ -224,4 +226,37 @@ pub fn read_postures(
         pca_postures,
         object_means,
     })
+}
+
+/// Stage `ingest`: the dataset's recordings through its glove profile and posture rule.
+pub struct IngestStage;
+
+impl Stage for IngestStage {
+    fn compute(&self, io: &mut StageIo) -> Result<Computed> {
+        let ds = io.ds;
+        let total: u64 = ds
+            .recordings
+            .iter()
+            .filter_map(|p| std::fs::metadata(p).ok())
+            .map(|m| m.len())
+            .sum();
+        let progress = &mut *io.progress;
+        let ing = dataset::ingest(ds, &mut |done| progress(done, total))?;
+        let joints = ds.hand.joint_names_owned();
+        let mut outputs = vec![io.table("postures", postures_table(&ing))];
+        if let Some(s) = &ing.samples {
+            outputs.push(io.table("samples", samples_table(s, &joints)));
+        }
+        let notes = vec![format!(
+            "{} rows, {} trials, {} objects",
+            ing.n_rows,
+            ing.trials.len(),
+            ing.objects.len()
+        )];
+        Ok(Computed {
+            outputs,
+            notes,
+            warnings: ing.warnings,
+        })
+    }
 }

@@ -1,14 +1,23 @@
-//! Stages: thin layers that turn core results into report tables. No science here.
+//! Stages: thin layers between the files of a run and the science. Each implements
+//! [`Stage`]: it computes its outputs (report tables, plots, the page) from resolved inputs
+//! alone; [`crate::pipeline`] decides when it runs and where its outputs go. No science here.
 //!
-//! Each stage is a pure function of its inputs; [`crate::pipeline`] decides where tables go.
+//! Files: `stage` (the trait and what a stage computes from), one file per stage (`ingest`,
+//! `import`, `pca`, `grasps`, `sweep`, `report`), the tables they write and read back
+//! (`ingest`'s postures, `pca`'s synergies, `grasps`, `sweep_tables`), the sweep's shared model
+//! (`sweep_work`), the page (`page`) and shared column names (`columns`).
 
+pub mod columns;
 pub mod grasps;
+pub mod import;
 pub mod ingest;
+pub mod page;
 pub mod pca;
 pub mod report;
+pub mod stage;
 pub mod sweep;
+pub mod sweep_tables;
+pub mod sweep_work;
 
-/// Column name of a joint angle in reports: `<joint>_rad`.
-pub fn joint_column(joint: &str) -> String {
-    format!("{joint}_rad")
-}
+pub use columns::joint_column;
+pub use stage::{Computed, Stage, StageIo};

@@ -2,7 +2,11 @@
 
 use polars::prelude::*;
 
-use crate::synergy::Pca;
+use super::ingest::read_postures;
+use super::stage::{Computed, Stage, StageIo};
+use crate::dataset::PostureRule;
+use crate::error::{Error, Result};
+use crate::synergy::{self, Pca};
 
 /// Name of synergy k (0-based): `S{k+1}`.
 pub fn synergy_name(k: usize) -> String {
@@ -44,4 +48,42 @@ pub fn variance_table(pca: &Pca) -> DataFrame {
         Column::new("n_postures".into(), vec![pca.n_postures as u64; n]),
     ];
     DataFrame::new(n, cols).expect("columns have equal length")
+}
+
+/// Stage `pca`: the postures (every sample under the every-sample rule) → S̃ and variances.
+pub struct PcaStage;
+
+impl Stage for PcaStage {
+    fn compute(&self, io: &mut StageIo) -> Result<Computed> {
+        let ds = io.ds;
+        let joints = ds.hand.joint_names_owned();
+        let samples = match ds.posture {
+            PostureRule::EverySample {} => Some(io.input("samples")?),
+            _ => None,
+        };
+        let set = read_postures(&io.input("postures")?, samples.as_deref(), &joints)?;
+        let p = synergy::pca(&set.pca_postures, joints.len()).map_err(|e| {
+            Error::data(
+                format!("{}: stage pca", ds.config_path.display()),
+                e.to_string(),
+            )
+        })?;
+        let show: Vec<String> = p
+            .cumulative()
+            .iter()
+            .take(5)
+            .enumerate()
+            .map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c))
+            .collect();
+        let notes = vec![format!(
+            "PCA of {} postures; cumulative variance {}",
+            p.n_postures,
+            show.join(", ")
+        )];
+        let outputs = vec![
+            io.table("synergies", synergies_table(&p.mean, &p.synergies, &joints)),
+            io.table("variance", variance_table(&p)),
+        ];
+        Ok(Computed::new(outputs, notes))
+    }
 }

@@ -1,538 +1,65 @@
-//! Stage `report`: the reports of a run → plots (SVG and PNG, `plots/`) and one offline page
-//! (`index.html`) that shows them and summarises the tables. No science here: every number
-//! shown is read from the Parquet reports.
+//! Stage `report`: every report table read back → the plots and `index.html` (built by
+//! [`super::page`]), the page where the pipeline puts it and the plots beside it.
 
-use std::fmt::Write;
+use std::path::Path;
 
-use polars::prelude::*;
+use super::page::{report_files, ReportInputs};
+use super::stage::{Computed, Stage, StageIo};
+use crate::error::Result;
+use crate::report::{read_parquet, Output};
 
-use crate::hand::{Hand, HandPose};
-use crate::report::plots::{render, BarChart, Grid, LineChart, Panel, Plot, Series, Sticks};
+/// Stage `report`.
+pub struct ReportStage;
 
-/// The tables the page is made from (as read back from the reports folder).
-pub struct ReportInputs<'a> {
-    pub dataset: &'a str,
-    pub description: &'a str,
-    pub hand: &'a Hand,
-    pub postures: &'a DataFrame,
-    pub synergies: &'a DataFrame,
-    /// None when the synergies were imported rather than computed by PCA.
-    pub variance: Option<&'a DataFrame>,
-    pub grasps: &'a DataFrame,
-    pub subsets: &'a DataFrame,
-    pub summary: &'a DataFrame,
-}
-
-/// A file of the report: its path relative to the reports folder, and its bytes.
-pub type ReportFile = (String, Vec<u8>);
-
-fn bad(what: &str, e: impl std::fmt::Display) -> crate::Error {
-    crate::Error::data("stage report", format!("{what}: {e}"))
-}
-
-fn f64s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<f64>>> {
-    let ca = df.column(c).and_then(|c| c.f64()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
-}
-fn strs(df: &DataFrame, c: &str) -> crate::Result<Vec<String>> {
-    let ca = df.column(c).and_then(|c| c.str()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len())
-        .map(|i| ca.get(i).unwrap_or_default().to_string())
-        .collect())
-}
-fn bools(df: &DataFrame, c: &str) -> crate::Result<Vec<bool>> {
-    let ca = df.column(c).and_then(|c| c.bool()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
-}
-fn u32s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u32>>> {
-    let ca = df.column(c).and_then(|c| c.u32()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
-}
-
-/// A file name from an object name: letters, digits, `-` and `_` kept, anything else `_`.
-fn file_stem(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// One stiffness point's label.
-fn point_label(k_ss: f64, k_stru: f64) -> String {
-    format!("k_ss = {k_ss} N·mm/rad, k_stru = {k_stru} N/mm")
-}
-
-/// Marks `<body data-check="ok">` once every image has loaded and nothing was reported as an
-/// error, or `"failed"` with the reasons in `data-errors`: what the CI browser check reads.
-const LOAD_CHECK: &str = r#"<script>
-(function () {
-  var errors = [];
-  window.addEventListener('error', function (e) {
-    var t = e.target;
-    errors.push(t && t.tagName ? 'cannot load ' + (t.getAttribute('src') || t.getAttribute('href')) : String(e.message));
-  }, true);
-  var logError = console.error;
-  console.error = function () { errors.push(Array.prototype.join.call(arguments, ' ')); logError.apply(console, arguments); };
-  window.addEventListener('load', function () {
-    for (var i = 0; i < document.images.length; i++) {
-      var im = document.images[i];
-      if (!im.complete || im.naturalWidth === 0) errors.push('image not loaded: ' + im.getAttribute('src'));
-    }
-    document.body.setAttribute('data-check', errors.length ? 'failed' : 'ok');
-    document.body.setAttribute('data-errors', errors.join(' | '));
-  });
-})();
-</script>
-"#;
-
-struct Figures {
-    files: Vec<ReportFile>,
-}
-
-impl Figures {
-    /// Renders `plot` as plots/<stem>.svg and .png; returns the SVG's relative path.
-    fn add(&mut self, stem: &str, plot: &impl Plot) -> crate::Result<String> {
-        let (svg, png) = render(plot).map_err(|e| bad(stem, e))?;
-        let rel = format!("plots/{stem}.svg");
-        self.files.push((rel.clone(), svg.into_bytes()));
-        self.files.push((format!("plots/{stem}.png"), png));
-        Ok(rel)
-    }
-}
-
-/// The report's files: every plot (SVG + PNG) and `index.html`, in a fixed order.
-pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
-    let mut figs = Figures { files: Vec::new() };
-    let mut page = String::new();
-    let joints: Vec<String> = r.hand.joint_names().iter().map(|s| s.to_string()).collect();
-
-    // --- data
-    let level = strs(r.postures, "level")?;
-    let trials = level.iter().filter(|l| *l == "trial").count();
-    let objects: Vec<String> = strs(r.postures, "object")?
-        .into_iter()
-        .zip(&level)
-        .filter(|(_, l)| *l == "object")
-        .map(|(o, _)| o)
-        .collect();
-
-    // --- synergies
-    let syn_cols: Vec<String> = (1..=joints.len())
-        .map(|k| format!("S{k}"))
-        .take_while(|c| r.synergies.column(c).is_ok())
-        .collect();
-    let mean: Vec<f64> = f64s(r.synergies, "mean_rad")?
-        .into_iter()
-        .map(|v| v.unwrap_or(f64::NAN))
-        .collect();
-    let mut s_cols: Vec<Vec<f64>> = Vec::new();
-    for c in &syn_cols {
-        s_cols.push(
-            f64s(r.synergies, c)?
-                .into_iter()
-                .map(|v| v.unwrap_or(f64::NAN))
-                .collect(),
+impl Stage for ReportStage {
+    fn compute(&self, io: &mut StageIo) -> Result<Computed> {
+        let ds = io.ds;
+        let read = |key: &str| read_parquet(&io.input(key)?);
+        // variance only when a PCA wrote it (an import does not)
+        let variance = match (io.input)("variance") {
+            Some(p) => Some(read_parquet(&p)?),
+            None => None,
+        };
+        let (postures, synergies, grasps, subsets, summary) = (
+            read("postures")?,
+            read("synergies")?,
+            read("grasps")?,
+            read("subsets")?,
+            read("summary")?,
         );
-    }
-    let (explained, cumulative, std_rad) = match r.variance {
-        Some(v) => (
-            f64s(v, "explained_fraction")?
-                .into_iter()
-                .map(|x| x.unwrap_or(f64::NAN))
-                .collect::<Vec<_>>(),
-            f64s(v, "cumulative_fraction")?
-                .into_iter()
-                .map(|x| x.unwrap_or(f64::NAN))
-                .collect::<Vec<_>>(),
-            Some(
-                f64s(v, "std_rad")?
-                    .into_iter()
-                    .map(|x| x.unwrap_or(f64::NAN))
-                    .collect::<Vec<_>>(),
-            ),
-        ),
-        None => (vec![], vec![], None),
-    };
-    let mut synergy_figs = Vec::new();
-    if !explained.is_empty() {
-        let scree = BarChart {
-            title: format!("{}: variance explained per synergy", r.dataset),
-            x_label: "synergy".into(),
-            y_label: "variance explained (%)".into(),
-            categories: syn_cols.clone(),
-            values: explained.iter().map(|v| 100.0 * v).collect(),
-            line: Some((
-                "cumulative (%)".into(),
-                cumulative.iter().map(|v| 100.0 * v).collect(),
-            )),
-            bar_name: "explained (%)".into(),
-        };
-        synergy_figs.push(("scree plot", figs.add("scree", &scree)?));
-    }
-    for (k, col) in s_cols.iter().enumerate().take(3) {
-        let share = explained
-            .get(k)
-            .map(|v| format!(" ({:.1} % of variance)", 100.0 * v))
-            .unwrap_or_default();
-        let bars = BarChart {
-            title: format!("synergy {}{share}", syn_cols[k]),
-            x_label: "joint".into(),
-            y_label: "component (rad per unit amplitude)".into(),
-            categories: joints.clone(),
-            values: col.clone(),
-            line: None,
-            bar_name: syn_cols[k].clone(),
-        };
-        synergy_figs.push((
-            "synergy as joint angles",
-            figs.add(&format!("synergy-{}", syn_cols[k]), &bars)?,
-        ));
-    }
-    // the hand at the mean posture and at mean ± σ_k along each of the first synergies
-    for (k, col) in s_cols.iter().enumerate().take(2) {
-        let (amp, amp_label) = match &std_rad {
-            Some(sd) => (sd[k], format!("σ = {:.3} rad", sd[k])),
-            None => (0.5, "amplitude 0.5 rad (no PCA variance)".to_string()),
-        };
-        let postures: Vec<(String, Vec<f64>)> =
-            [(-1.0, "mean − σ"), (0.0, "mean"), (1.0, "mean + σ")]
-                .iter()
-                .map(|(sign, name)| {
-                    (
-                        name.to_string(),
-                        mean.iter()
-                            .zip(col)
-                            .map(|(m, s)| m + sign * amp * s)
-                            .collect(),
-                    )
-                })
-                .collect();
-        let mut panels = vec![
-            Panel {
-                title: "palm plane".into(),
-                x_label: "x (mm)".into(),
-                y_label: "y (mm)".into(),
-                segments: vec![],
-            },
-            Panel {
-                title: "side view".into(),
-                x_label: "y (mm)".into(),
-                y_label: "z (mm)".into(),
-                segments: vec![],
-            },
-        ];
-        for (f, (_, q)) in postures.iter().enumerate() {
-            if q.iter().any(|v| !v.is_finite()) {
-                continue;
-            }
-            let pose = HandPose::new(r.hand, q);
-            for l in pose.limbs.iter().filter(|l| l.length() > 0.0) {
-                panels[0]
-                    .segments
-                    .push(([l.start.x, l.start.y], [l.end.x, l.end.y], f));
-                panels[1]
-                    .segments
-                    .push(([l.start.y, l.start.z], [l.end.y, l.end.z], f));
-            }
-        }
-        let sticks = Sticks {
-            title: format!("the hand along {} ({amp_label})", syn_cols[k]),
-            figures: postures.into_iter().map(|p| p.0).collect(),
-            panels,
-        };
-        synergy_figs.push((
-            "hand postures",
-            figs.add(&format!("hand-{}", syn_cols[k]), &sticks)?,
-        ));
-    }
-
-    // --- sweep
-    let obj = strs(r.subsets, "object")?;
-    let kss = f64s(r.subsets, "k_ss_Nmm_per_rad")?;
-    let kst = f64s(r.subsets, "k_stru_N_per_mm")?;
-    let size = u32s(r.subsets, "size")?;
-    let fwd = bools(r.subsets, "nested_forward")?;
-    let single = bools(r.subsets, "single")?;
-    let fc = bools(r.subsets, "force_closure")?;
-    let name = strs(r.subsets, "synergies")?;
-    let psi_f = f64s(r.subsets, "psi_f_N")?;
-    let psi_eta = f64s(r.subsets, "psi_eta_Nmm")?;
-    let iters = u32s(r.subsets, "iterations")?;
-    let statuses: Vec<(&str, Vec<String>)> = vec![
-        ("force closure", strs(r.subsets, "fc_status")?),
-        ("Ψ_f", strs(r.subsets, "psi_f_status")?),
-        ("Ψ_τ", strs(r.subsets, "psi_tau_status")?),
-        ("Ψ_η", strs(r.subsets, "psi_eta_status")?),
-    ];
-    let mut points: Vec<(f64, f64)> = Vec::new();
-    for (a, b) in kss.iter().zip(&kst) {
-        let p = (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN));
-        if !points.contains(&p) {
-            points.push(p);
-        }
-    }
-    let first_point = points.first().copied();
-    let mut rows_by_object: std::collections::BTreeMap<&str, Vec<usize>> = Default::default();
-    for (i, o) in obj.iter().enumerate() {
-        rows_by_object.entry(o.as_str()).or_default().push(i);
-    }
-    let no_rows: Vec<usize> = Vec::new();
-    let rows_of = |o: &str| rows_by_object.get(o).unwrap_or(&no_rows).iter().copied();
-
-    // Ψ against the number of synergies, nested-forward, one curve per stiffness point
-    let mut cost_figs: Vec<(String, String, String)> = Vec::new();
-    for o in &objects {
-        let mut charts = Vec::new();
-        for (cost, values, unit) in [("Ψ_f", &psi_f, "N"), ("Ψ_η", &psi_eta, "N·mm")] {
-            let series: Vec<Series> = points
-                .iter()
-                .map(|&(a, b)| Series {
-                    name: point_label(a, b),
-                    points: rows_of(o)
-                        .filter(|&i| fwd[i] && kss[i] == Some(a) && kst[i] == Some(b))
-                        .map(|i| (size[i].unwrap_or(0) as f64, values[i]))
-                        .collect(),
-                })
-                .filter(|s| !s.points.is_empty())
-                .collect();
-            if series.is_empty() {
-                continue;
-            }
-            let chart = LineChart {
-                title: format!("{o}: optimal {cost}, nested-forward subsets"),
-                x_label: "number of synergies s (S1…Ss)".into(),
-                y_label: format!("optimal {cost} ({unit})"),
-                series,
-            };
-            let stem = format!(
-                "{}-{}",
-                if cost == "Ψ_f" { "psi_f" } else { "psi_eta" },
-                file_stem(o)
-            );
-            charts.push(figs.add(&stem, &chart)?);
-        }
-        if charts.len() == 2 {
-            cost_figs.push((o.clone(), charts[0].clone(), charts[1].clone()));
-        }
-    }
-
-    // force closure per object and single synergy, first stiffness point
-    let mut fc_map = None;
-    let mut min_fc_hist = None;
-    let min_size = u32s(r.summary, "min_force_closure_size")?;
-    let sum_obj = strs(r.summary, "object")?;
-    let sum_kss = f64s(r.summary, "k_ss_Nmm_per_rad")?;
-    let sum_kst = f64s(r.summary, "k_stru_N_per_mm")?;
-    let mut min_fc_of: Vec<(String, f64, f64, Option<u32>)> = Vec::new();
-    for i in 0..sum_obj.len() {
-        let key = (
-            sum_obj[i].clone(),
-            sum_kss[i].unwrap_or(f64::NAN),
-            sum_kst[i].unwrap_or(f64::NAN),
-        );
-        if !min_fc_of
-            .iter()
-            .any(|m| (m.0.as_str(), m.1, m.2) == (key.0.as_str(), key.1, key.2))
-        {
-            min_fc_of.push((key.0, key.1, key.2, min_size[i]));
-        }
-    }
-    if let Some((a, b)) = first_point {
-        let cells: Vec<Vec<Option<bool>>> = objects
-            .iter()
-            .map(|o| {
-                syn_cols
-                    .iter()
-                    .enumerate()
-                    .map(|(k, _)| {
-                        rows_of(o)
-                            .find(|&i| {
-                                single[i]
-                                    && kss[i] == Some(a)
-                                    && kst[i] == Some(b)
-                                    && name[i] == syn_cols[k]
-                            })
-                            .map(|i| fc[i])
-                    })
-                    .collect()
+        let files = report_files(&ReportInputs {
+            dataset: &ds.name,
+            description: &ds.description,
+            hand: &ds.hand,
+            postures: &postures,
+            synergies: &synergies,
+            variance: variance.as_ref(),
+            grasps: &grasps,
+            subsets: &subsets,
+            summary: &summary,
+        })?;
+        let index_rel = io.config.outputs["index"].clone();
+        let base = index_rel.parent().map(Path::to_path_buf).unwrap_or_default();
+        let notes = vec![format!(
+            "{} plots (SVG + PNG) and {}",
+            (files.len() - 1) / 2,
+            index_rel.display()
+        )];
+        let outputs = files
+            .into_iter()
+            .map(|(rel, bytes)| {
+                // the page goes where the pipeline says; plots beside it, as it links them
+                let rel_path = if rel == "index.html" {
+                    index_rel.clone()
+                } else {
+                    base.join(&rel)
+                };
+                (
+                    rel_path.display().to_string(),
+                    Output::file(io.dir.join(&rel_path), bytes),
+                )
             })
             .collect();
-        if cells.iter().flatten().any(Option::is_some) {
-            let grid = Grid {
-                title: format!("force closure with one synergy ({})", point_label(a, b)),
-                x_label: "synergy".into(),
-                y_label: "object".into(),
-                rows: objects.clone(),
-                cols: syn_cols.clone(),
-                cells,
-                yes: "force-closure".into(),
-                no: "not force-closure".into(),
-            };
-            fc_map = Some(figs.add("fc-map", &grid)?);
-        }
-        let n = syn_cols.len();
-        let mut counts = vec![0.0; n + 1];
-        for m in min_fc_of.iter().filter(|m| m.1 == a && m.2 == b) {
-            match m.3 {
-                Some(k) if (1..=n as u32).contains(&k) => counts[k as usize - 1] += 1.0,
-                _ => counts[n] += 1.0,
-            }
-        }
-        let mut cats: Vec<String> = (1..=n).map(|k| k.to_string()).collect();
-        cats.push("none".into());
-        let hist = BarChart {
-            title: format!("smallest force-closure subset size ({})", point_label(a, b)),
-            x_label: "smallest number of synergies giving force closure".into(),
-            y_label: "objects".into(),
-            categories: cats,
-            values: counts,
-            line: None,
-            bar_name: "objects".into(),
-        };
-        min_fc_hist = Some(figs.add("min-fc-size", &hist)?);
+        Ok(Computed::new(outputs, notes))
     }
-
-    // --- the page
-    let esc = html_escape;
-    write!(
-        page,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>handsyn: {ds}</title>\n<style>\nbody {{ font-family: sans-serif; margin: 2em auto; max-width: 1100px; color: #222; }}\ntable {{ border-collapse: collapse; margin: 0.5em 0 1.5em; }}\ntd, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: right; }}\nth {{ background: #eee; }}\ntd.l, th.l {{ text-align: left; }}\nimg {{ max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }}\n.grid {{ display: grid; grid-template-columns: 1fr 1fr; gap: 0.5em; }}\n</style>\n{CHECK}</head>\n<body>\n<h1>handsyn report: {ds}</h1>\n<p>{desc}</p>\n",
-        ds = esc(r.dataset),
-        desc = esc(r.description),
-        CHECK = LOAD_CHECK
-    )
-    .unwrap();
-    writeln!(page, "<h2>Data</h2>\n<table>\n<tr><th class=\"l\">trials</th><td>{trials}</td></tr>\n<tr><th class=\"l\">objects</th><td>{}</td></tr>\n<tr><th class=\"l\">joints</th><td>{}</td></tr>\n<tr><th class=\"l\">synergies</th><td>{}</td></tr>\n</table>", objects.len(), joints.len(), syn_cols.len()).unwrap();
-    writeln!(page, "<h2>Synergies</h2>").unwrap();
-    if explained.is_empty() {
-        writeln!(
-            page,
-            "<p>Synergies imported from a file (no PCA variances).</p>"
-        )
-        .unwrap();
-    } else {
-        writeln!(page, "<table>\n<tr><th class=\"l\">synergy</th><th>explained (%)</th><th>cumulative (%)</th></tr>").unwrap();
-        for k in 0..explained.len().min(5) {
-            writeln!(
-                page,
-                "<tr><td class=\"l\">{}</td><td>{:.1}</td><td>{:.1}</td></tr>",
-                syn_cols[k],
-                100.0 * explained[k],
-                100.0 * cumulative[k]
-            )
-            .unwrap();
-        }
-        writeln!(page, "</table>").unwrap();
-    }
-    for (alt, src) in &synergy_figs {
-        writeln!(page, "<img src=\"{src}\" alt=\"{alt}\">").unwrap();
-    }
-
-    writeln!(page, "<h2>Force closure</h2>").unwrap();
-    writeln!(page, "<p>Objects whose smallest force-closure subset has at most s synergies (so that some subset of s synergies is force-closure), per stiffness point.</p>").unwrap();
-    write!(page, "<table>\n<tr><th class=\"l\">stiffness point</th>").unwrap();
-    for s in 1..=syn_cols.len() {
-        write!(page, "<th>s ≤ {s}</th>").unwrap();
-    }
-    writeln!(page, "<th>never</th></tr>").unwrap();
-    for &(a, b) in &points {
-        write!(page, "<tr><td class=\"l\">{}</td>", esc(&point_label(a, b))).unwrap();
-        let here: Vec<Option<u32>> = min_fc_of
-            .iter()
-            .filter(|m| m.1 == a && m.2 == b)
-            .map(|m| m.3)
-            .collect();
-        for s in 1..=syn_cols.len() as u32 {
-            write!(
-                page,
-                "<td>{}</td>",
-                here.iter().filter(|m| m.is_some_and(|k| k <= s)).count()
-            )
-            .unwrap();
-        }
-        writeln!(
-            page,
-            "<td>{}</td></tr>",
-            here.iter().filter(|m| m.is_none()).count()
-        )
-        .unwrap();
-    }
-    writeln!(page, "</table>").unwrap();
-    for (alt, src) in [
-        ("force-closure map", &fc_map),
-        ("smallest force-closure size", &min_fc_hist),
-    ] {
-        if let Some(src) = src {
-            writeln!(page, "<img src=\"{src}\" alt=\"{alt}\">").unwrap();
-        }
-    }
-
-    writeln!(page, "<h2>Optimal forces per object</h2>\n<p>Ψ_f = ‖f‖ and Ψ_η = ‖Sᵀ Jᵀ f‖ along the nested-forward subsets S1…Ss; a gap is an infeasible subset (not force-closure).</p>\n<div class=\"grid\">").unwrap();
-    for (o, a, b) in &cost_figs {
-        writeln!(
-            page,
-            "<img src=\"{a}\" alt=\"{} Ψ_f\">\n<img src=\"{b}\" alt=\"{} Ψ_η\">",
-            esc(o),
-            esc(o)
-        )
-        .unwrap();
-    }
-    writeln!(page, "</div>").unwrap();
-
-    writeln!(page, "<h2>Solves</h2>").unwrap();
-    let mut failed = Vec::new();
-    for i in 0..obj.len() {
-        for (what, st) in &statuses {
-            if !matches!(st[i].as_str(), "optimal" | "infeasible" | "not-computed") {
-                failed.push((i, *what, st[i].clone()));
-            }
-        }
-    }
-    writeln!(
-        page,
-        "<p>{} of {} subset rows have a solve that ended other than optimal or infeasible.</p>",
-        failed
-            .iter()
-            .map(|f| f.0)
-            .collect::<std::collections::BTreeSet<_>>()
-            .len(),
-        obj.len()
-    )
-    .unwrap();
-    if !failed.is_empty() {
-        writeln!(page, "<table>\n<tr><th class=\"l\">object</th><th class=\"l\">stiffness point</th><th class=\"l\">subset</th><th class=\"l\">problem</th><th class=\"l\">status</th></tr>").unwrap();
-        for (i, what, st) in failed.iter().take(50) {
-            writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{what}</td><td class=\"l\">{}</td></tr>", esc(&obj[*i]), esc(&point_label(kss[*i].unwrap_or(f64::NAN), kst[*i].unwrap_or(f64::NAN))), name[*i], esc(st)).unwrap();
-        }
-        writeln!(page, "</table>").unwrap();
-    }
-    let mut slow: Vec<usize> = (0..obj.len()).collect();
-    // most interior-point iterations first; ties in table order (stable sort)
-    slow.sort_by_key(|&i| std::cmp::Reverse(iters[i].unwrap_or(0)));
-    writeln!(page, "<p>The slowest subsets (interior-point iterations of their own solves: force closure and the costs):</p>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">stiffness point</th><th class=\"l\">subset</th><th>iterations</th></tr>").unwrap();
-    for &i in slow.iter().take(10) {
-        writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td></tr>", esc(&obj[i]), esc(&point_label(kss[i].unwrap_or(f64::NAN), kst[i].unwrap_or(f64::NAN))), name[i], iters[i].unwrap_or(0)).unwrap();
-    }
-    writeln!(page, "</table>").unwrap();
-    let n_grasps = strs(r.grasps, "object")?
-        .iter()
-        .collect::<std::collections::BTreeSet<_>>()
-        .len();
-    writeln!(page, "<p>Grasps analysed: {n_grasps}. Every number on this page is read from the Parquet reports beside it (columns in reports/README.md).</p>\n</body>\n</html>").unwrap();
-
-    let mut files = figs.files;
-    files.push(("index.html".into(), page.into_bytes()));
-    Ok(files)
 }

@@ -1,287 +1,149 @@
 //! Stage `sweep`: every chosen synergy subset of every object at every stiffness point →
-//! `subsets.parquet` and `summary.parquet`.
+//! `subsets.parquet` and `summary.parquet`. Computed here with checkpoints per grasp (an
+//! interrupted sweep resumes), or merged from the parts of a sharded sweep.
 
-use faer::Mat;
-use polars::prelude::*;
+use std::path::Path;
 
-use crate::force::ContactCone;
-use crate::sweep::{minimal_force_closure, subset_name, SubsetResult};
+use rayon::prelude::*;
 
-/// Results of one (object, stiffness point).
-#[derive(Debug, Clone)]
-pub struct GraspSweep {
-    pub object: String,
-    pub k_ss: f64,
-    pub k_stru: f64,
-    pub results: Vec<SubsetResult>,
+use super::stage::{Computed, Stage, StageIo};
+use super::sweep_tables::{count_fallbacks, subsets_table, summary_table, GraspSweep, Merged};
+use super::sweep_work::SweepWork;
+use crate::error::{Error, Result};
+use crate::force::Solver;
+use crate::pipeline::SweepMode;
+use crate::sweep::SubsetResult;
+
+/// The merge of a sharded sweep's parts.
+pub type MergeParts<'a> = dyn Fn(&SweepWork) -> Result<Merged> + 'a;
+
+/// Folder under the reports folder that holds a sweep's checkpoints.
+pub const CHECKPOINTS_DIR: &str = ".checkpoints";
+
+/// Stage `sweep`; `merge` gathers a sharded sweep's parts (needed in `SweepMode::Merge`).
+pub struct SweepStage<'a> {
+    pub merge: Option<&'a MergeParts<'a>>,
 }
 
-/// The synergy matrix S̃ read back from `synergies.parquet` (n × k, columns S1…Sk: all n from
-/// a PCA, possibly fewer from an import; rows in the hand's joint order).
-pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<Mat<f64>> {
-    let df = crate::report::read_parquet(path)?;
-    let bad = |m: String| crate::Error::Parquet {
-        path: path.to_path_buf(),
-        message: m,
-    };
-    let joints = df
-        .column("joint")
-        .and_then(|c| c.str())
-        .map_err(|e| bad(e.to_string()))?;
-    let names: Vec<&str> = (0..df.height())
-        .map(|i| joints.get(i).unwrap_or(""))
+impl Stage for SweepStage<'_> {
+    fn compute(&self, io: &mut StageIo) -> Result<Computed> {
+        let work = SweepWork::new(
+            io.ds,
+            io.config,
+            &io.input("postures")?,
+            &io.input("synergies")?,
+        )?;
+        let total = (work.points.len() * work.objects.len()) as u64;
+        let mut notes = Vec::new();
+        let (sweeps, fallbacks) = match (io.mode, self.merge) {
+            (SweepMode::Merge, Some(merge)) => {
+                let m = merge(&work)?;
+                notes.push(format!("merged {} parts from {}", m.parts, crate::pipeline::SHARDS_DIR));
+                (io.progress)(total, total);
+                (m.sweeps, m.fallbacks)
+            }
+            _ => {
+                let parts = checkpoint_dir(io.dir, io.fingerprint);
+                let (sweeps, resumed) = solve_with_checkpoints(&work, &parts, io.progress)?;
+                if resumed > 0 {
+                    notes.push(format!(
+                        "resumed {resumed} of {total} grasps from checkpoints"
+                    ));
+                }
+                let fallbacks = count_fallbacks(&sweeps);
+                (sweeps, fallbacks)
+            }
+        };
+        notes.push(fallback_note(fallbacks, work.settings.solver));
+        let n_fc = sweeps
+            .iter()
+            .filter(|s| s.results.iter().any(|r| r.force_closure))
+            .count();
+        notes.insert(0, format!(
+            "{} subsets × {} objects × {} stiffness points; force closure with some subset in {n_fc} of {} grasps",
+            work.masks.len(),
+            work.objects.len(),
+            work.points.len(),
+            sweeps.len()
+        ));
+        let n = work.s_full.ncols();
+        let outputs = vec![
+            io.table("subsets", subsets_table(&sweeps, n)),
+            io.table("summary", summary_table(&sweeps, n)),
+        ];
+        Ok(Computed::new(outputs, notes))
+    }
+}
+
+/// The run summary's line on the solvers: which backend, and how many solves fell back.
+fn fallback_note(fallbacks: u64, solver: Solver) -> String {
+    match solver {
+        Solver::Dense => format!(
+            "solver: dense; {fallbacks} solves not ended cleanly by it were settled by clarabel"
+        ),
+        Solver::Clarabel => "solver: clarabel".to_string(),
+    }
+}
+
+/// Folder of a sweep's checkpoints for one stage fingerprint.
+pub fn checkpoint_dir(dir: &Path, fingerprint: &str) -> std::path::PathBuf {
+    dir.join(CHECKPOINTS_DIR)
+        .join(&fingerprint[..16.min(fingerprint.len())])
+}
+
+/// Every grasp of `work` solved, a few side by side (each parallel inside: a thread idle at
+/// one grasp's small levels helps another), each written as a checkpoint in `parts` when done
+/// and read back from there instead when a checkpoint of the same subsets exists. Returns the
+/// grasps' results in (point, object) order and how many came from checkpoints.
+fn solve_with_checkpoints(
+    work: &SweepWork,
+    parts: &Path,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<(Vec<GraspSweep>, usize)> {
+    let masks = &work.masks;
+    let total = (work.points.len() * work.objects.len()) as u64;
+    let units: Vec<(usize, usize)> = (0..work.points.len())
+        .flat_map(|pi| (0..work.grasps[pi].len()).map(move |oi| (pi, oi)))
         .collect();
-    if names != joint_names.iter().map(String::as_str).collect::<Vec<_>>() {
-        return Err(bad(format!(
-            "joints {names:?} are not the hand's {joint_names:?}"
-        )));
-    }
-    let n = joint_names.len();
-    let k_cols = (1..=n)
-        .take_while(|k| df.column(&format!("S{k}")).is_ok())
-        .count();
-    if k_cols == 0 {
-        return Err(bad("no synergy columns S1…".into()));
-    }
-    let mut s = Mat::<f64>::zeros(n, k_cols);
-    for k in 0..k_cols {
-        let col = df
-            .column(&format!("S{}", k + 1))
-            .and_then(|c| c.f64())
-            .map_err(|e| bad(e.to_string()))?;
-        for i in 0..n {
-            s[(i, k)] = col
-                .get(i)
-                .ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
+    let batch = 2 * rayon::current_num_threads();
+    let mut resumed = 0usize;
+    let mut sweeps = Vec::with_capacity(units.len());
+    for (b, chunk) in units.chunks(batch).enumerate() {
+        let results: Vec<(Vec<SubsetResult>, bool)> = chunk
+            .par_iter()
+            .map(|&(pi, oi)| -> Result<_, Error> {
+                let part = parts.join(format!("{pi}-{oi}.json"));
+                if let Some(r) = read_checkpoint(&part, masks) {
+                    return Ok((r, true));
+                }
+                let r = work.solve(pi, oi, masks);
+                std::fs::create_dir_all(parts)
+                    .map_err(|e| Error::io(parts, "cannot create folder", e))?;
+                let text = serde_json::to_string(&r)
+                    .map_err(|e| Error::data(part.display().to_string(), e.to_string()))?;
+                crate::report::write_text_atomic(&part, &text)?;
+                Ok((r, false))
+            })
+            .collect::<Result<_, Error>>()?;
+        for (&(pi, oi), (results, from_checkpoint)) in chunk.iter().zip(results) {
+            resumed += from_checkpoint as usize;
+            let (k_ss, k_stru) = (work.points[pi].k_ss(), work.points[pi].k_stru());
+            sweeps.push(GraspSweep {
+                object: work.grasps[pi][oi].object.clone(),
+                k_ss,
+                k_stru,
+                results,
+            });
         }
+        progress(((b * batch + chunk.len()) as u64).min(total), total);
     }
-    Ok(s)
+    Ok((sweeps, resumed))
 }
 
-/// Contact cones of a grasp.
-pub fn cones_of(g: &super::grasps::ObjectGrasp) -> Vec<ContactCone> {
-    g.placed.contacts.iter().map(ContactCone::from).collect()
-}
-
-/// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.
-pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
-    let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
-    let mut object = Vec::with_capacity(rows);
-    let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let (mut mask, mut name, mut size, mut e_s) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
-    let (mut fc, mut margin, mut fc_status) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
-    let mut val: [Vec<Option<f64>>; 3] = Default::default();
-    let mut st: [Vec<&'static str>; 3] = Default::default();
-    let (mut fwd, mut bwd, mut single) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
-    let mut iterations: Vec<u32> = Vec::with_capacity(rows);
-    for s in sweeps {
-        for r in &s.results {
-            object.push(s.object.clone());
-            kss.push(s.k_ss);
-            kst.push(s.k_stru);
-            mask.push(r.mask);
-            name.push(subset_name(r.mask));
-            let k = r.mask.count_ones();
-            size.push(k);
-            e_s.push(r.e_s as u32);
-            fc.push(r.force_closure);
-            margin.push(r.margin);
-            fc_status.push(r.fc_status.as_str());
-            for i in 0..3 {
-                val[i].push(r.costs[i].and_then(|c| c.value));
-                st[i].push(
-                    r.costs[i]
-                        .map(|c| c.status.as_str())
-                        .unwrap_or("not-computed"),
-                );
-            }
-            fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
-            bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
-            single.push(k == 1);
-            iterations.push(r.iterations);
-        }
-    }
-    let [v0, v1, v2] = val;
-    let [s0, s1, s2] = st;
-    let cols = vec![
-        Column::new("object".into(), object),
-        Column::new("k_ss_Nmm_per_rad".into(), kss),
-        Column::new("k_stru_N_per_mm".into(), kst),
-        Column::new("mask".into(), mask),
-        Column::new("synergies".into(), name),
-        Column::new("size".into(), size),
-        Column::new("e_s".into(), e_s),
-        Column::new("force_closure".into(), fc),
-        Column::new("fc_margin_N".into(), margin),
-        Column::new("fc_status".into(), fc_status),
-        Column::new("psi_f_N".into(), v0),
-        Column::new("psi_f_status".into(), s0),
-        Column::new("psi_tau_Nmm".into(), v1),
-        Column::new("psi_tau_status".into(), s1),
-        Column::new("psi_eta_Nmm".into(), v2),
-        Column::new("psi_eta_status".into(), s2),
-        Column::new("nested_forward".into(), fwd),
-        Column::new("nested_backward".into(), bwd),
-        Column::new("single".into(), single),
-        Column::new("iterations".into(), iterations),
-    ];
-    DataFrame::new(rows, cols).expect("columns have equal length")
-}
-
-/// `summary.parquet`: per (object, k_ss, k_stru, subset size) over the visited subsets.
-pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
-    let mut object = Vec::new();
-    let (mut kss, mut kst, mut size, mut count, mut nfc) = (vec![], vec![], vec![], vec![], vec![]);
-    let mut best: [Vec<Option<f64>>; 3] = Default::default();
-    let (mut min_size, mut minimal) = (Vec::<Option<u32>>::new(), Vec::<String>::new());
-    for s in sweeps {
-        let anti = minimal_force_closure(&s.results);
-        let smallest = s
-            .results
-            .iter()
-            .filter(|r| r.force_closure)
-            .map(|r| r.mask.count_ones())
-            .min();
-        let anti_names = anti
-            .iter()
-            .map(|&m| subset_name(m))
-            .collect::<Vec<_>>()
-            .join("; ");
-        for k in 1..=n as u32 {
-            let of_size: Vec<&SubsetResult> = s
-                .results
-                .iter()
-                .filter(|r| r.mask.count_ones() == k)
-                .collect();
-            if of_size.is_empty() {
-                continue;
-            }
-            object.push(s.object.clone());
-            kss.push(s.k_ss);
-            kst.push(s.k_stru);
-            size.push(k);
-            count.push(of_size.len() as u32);
-            nfc.push(of_size.iter().filter(|r| r.force_closure).count() as u32);
-            for (i, b) in best.iter_mut().enumerate() {
-                b.push(
-                    of_size
-                        .iter()
-                        .filter_map(|r| r.costs[i].and_then(|c| c.value))
-                        .reduce(f64::min),
-                );
-            }
-            min_size.push(smallest);
-            minimal.push(anti_names.clone());
-        }
-    }
-    let rows = object.len();
-    let [b0, b1, b2] = best;
-    let cols = vec![
-        Column::new("object".into(), object),
-        Column::new("k_ss_Nmm_per_rad".into(), kss),
-        Column::new("k_stru_N_per_mm".into(), kst),
-        Column::new("size".into(), size),
-        Column::new("n_subsets".into(), count),
-        Column::new("n_force_closure".into(), nfc),
-        Column::new("best_psi_f_N".into(), b0),
-        Column::new("best_psi_tau_Nmm".into(), b1),
-        Column::new("best_psi_eta_Nmm".into(), b2),
-        Column::new("min_force_closure_size".into(), min_size),
-        Column::new("minimal_force_closure_subsets".into(), minimal),
-    ];
-    DataFrame::new(rows, cols).expect("columns have equal length")
-}
-
-/// One row of a `subsets.parquet`-shaped table read back: which grasp, and its result.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ResultRow {
-    pub object: String,
-    pub k_ss: f64,
-    pub k_stru: f64,
-    pub result: SubsetResult,
-}
-
-/// Reads a table written by [`subsets_table`] back into results (exactly: every value is
-/// stored as it was computed), for merging the parts of a sharded sweep.
-pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
-    use crate::force::Status;
-    use crate::sweep::CostOutcome;
-    let df = crate::report::read_parquet(path)?;
-    let bad = |m: String| crate::Error::Parquet {
-        path: path.to_path_buf(),
-        message: m,
-    };
-    let col = |name: &str| df.column(name).map_err(|e| bad(e.to_string()));
-    let object = col("object")?.str().map_err(|e| bad(e.to_string()))?;
-    let kss = col("k_ss_Nmm_per_rad")?
-        .f64()
-        .map_err(|e| bad(e.to_string()))?;
-    let kst = col("k_stru_N_per_mm")?
-        .f64()
-        .map_err(|e| bad(e.to_string()))?;
-    let mask = col("mask")?.u32().map_err(|e| bad(e.to_string()))?;
-    let e_s = col("e_s")?.u32().map_err(|e| bad(e.to_string()))?;
-    let fc = col("force_closure")?
-        .bool()
-        .map_err(|e| bad(e.to_string()))?;
-    let margin = col("fc_margin_N")?.f64().map_err(|e| bad(e.to_string()))?;
-    let fc_status = col("fc_status")?.str().map_err(|e| bad(e.to_string()))?;
-    let iterations = col("iterations")?.u32().map_err(|e| bad(e.to_string()))?;
-    let names = [
-        ("psi_f_N", "psi_f_status"),
-        ("psi_tau_Nmm", "psi_tau_status"),
-        ("psi_eta_Nmm", "psi_eta_status"),
-    ];
-    let mut values = Vec::new();
-    let mut statuses = Vec::new();
-    for (v, s) in names {
-        values.push(col(v)?.f64().map_err(|e| bad(e.to_string()))?);
-        statuses.push(col(s)?.str().map_err(|e| bad(e.to_string()))?);
-    }
-    let status = |s: Option<&str>, row: usize, field: &str| -> crate::Result<Status> {
-        let s = s.unwrap_or("");
-        Status::parse(s).ok_or_else(|| bad(format!("row {row}: {field}: unknown status `{s}`")))
-    };
-    let mut rows = Vec::with_capacity(df.height());
-    for i in 0..df.height() {
-        let missing = |field: &str| bad(format!("row {i}: {field} is null"));
-        let mut costs = [None; 3];
-        for k in 0..3 {
-            let st = statuses[k].get(i);
-            if st != Some("not-computed") {
-                costs[k] = Some(CostOutcome {
-                    value: values[k].get(i),
-                    status: status(st, i, names[k].1)?,
-                });
-            }
-        }
-        rows.push(ResultRow {
-            object: object.get(i).ok_or_else(|| missing("object"))?.to_string(),
-            k_ss: kss.get(i).ok_or_else(|| missing("k_ss_Nmm_per_rad"))?,
-            k_stru: kst.get(i).ok_or_else(|| missing("k_stru_N_per_mm"))?,
-            result: SubsetResult {
-                mask: mask.get(i).ok_or_else(|| missing("mask"))?,
-                e_s: e_s.get(i).ok_or_else(|| missing("e_s"))? as usize,
-                force_closure: fc.get(i).ok_or_else(|| missing("force_closure"))?,
-                margin: margin.get(i),
-                fc_status: status(fc_status.get(i), i, "fc_status")?,
-                costs,
-                iterations: iterations.get(i).ok_or_else(|| missing("iterations"))?,
-            },
-        });
-    }
-    Ok(rows)
+/// A grasp's checkpoint, if it exists, parses and holds exactly these subsets.
+fn read_checkpoint(part: &Path, masks: &[u32]) -> Option<Vec<SubsetResult>> {
+    std::fs::read_to_string(part)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Vec<SubsetResult>>(&t).ok())
+        .filter(|r| r.len() == masks.len() && r.iter().zip(masks).all(|(x, m)| x.mask == *m))
 }

@@ -1,3 +1,7 @@
+//! Principal component analysis of postures (SPEC §3): the mean posture, the full synergy
+//! matrix S̃ (orthonormal columns by decreasing variance, deterministic signs), variances and
+//! explained fractions. Angles in rad. No I/O.
+
 use faer::{Mat, Side};
 
 use crate::error::{Error, Result};

@@ -1,0 +1,87 @@
+//! The clarabel backend: a [`ConeProgram`] handed to clarabel (sparse, general; the reference
+//! solver, and the one that settles what the dense solver does not end cleanly).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+use super::backend::Solver;
+use super::program::{ConeProgram, ConeSolution, Kind};
+use super::status::Status;
+
+impl From<SolverStatus> for Status {
+    fn from(s: SolverStatus) -> Status {
+        match s {
+            SolverStatus::Solved => Status::Optimal,
+            SolverStatus::AlmostSolved => Status::AlmostOptimal,
+            SolverStatus::PrimalInfeasible => Status::Infeasible,
+            SolverStatus::AlmostPrimalInfeasible => Status::AlmostInfeasible,
+            SolverStatus::DualInfeasible => Status::Unbounded,
+            SolverStatus::AlmostDualInfeasible => Status::AlmostUnbounded,
+            SolverStatus::MaxIterations => Status::MaxIterations,
+            SolverStatus::MaxTime => Status::MaxTime,
+            SolverStatus::NumericalError => Status::NumericalError,
+            _ => Status::InsufficientProgress,
+        }
+    }
+}
+
+
+impl ConeProgram {
+    pub(super) fn solve_clarabel(&self) -> ConeSolution {
+        let m = self.rows.len();
+        // clarabel: A x + s = b, s ∈ K; our rows are s = aᵀx + c, so A = −a, b = c
+        let mut colptr = Vec::with_capacity(self.n + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..self.n {
+            for (i, r) in self.rows.iter().enumerate() {
+                let v = r.coeffs[j];
+                if v != 0.0 {
+                    rowval.push(i);
+                    nzval.push(-v);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m, self.n, colptr, rowval, nzval);
+        let b: Vec<f64> = self.rows.iter().map(|r| r.constant).collect();
+        let p = CscMatrix::<f64>::zeros((self.n, self.n));
+        let cones: Vec<SupportedConeT<f64>> = self
+            .cones
+            .iter()
+            .map(|&(k, d)| match k {
+                Kind::Zero => SupportedConeT::ZeroConeT(d),
+                Kind::Nonneg => SupportedConeT::NonnegativeConeT(d),
+                Kind::Soc => SupportedConeT::SecondOrderConeT(d),
+                Kind::Exp => SupportedConeT::ExponentialConeT(),
+            })
+            .collect();
+        let settings = DefaultSettings {
+            verbose: false,
+            ..DefaultSettings::default()
+        };
+        match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
+            Ok(mut solver) => {
+                solver.solve();
+                let s = &solver.solution;
+                ConeSolution {
+                    status: s.status.into(),
+                    x: s.x.clone(),
+                    z: s.z.clone(),
+                    objective: s.obj_val,
+                    iterations: s.iterations,
+                    backend: Solver::Clarabel,
+                }
+            }
+            Err(_) => ConeSolution {
+                status: Status::SetupError,
+                x: vec![f64::NAN; self.n],
+                z: vec![f64::NAN; m],
+                objective: f64::NAN,
+                iterations: 0,
+                backend: Solver::Clarabel,
+            },
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! The cone kinds of a dense program: the non-negative orthant and the second-order cone,
+//! each with its step to the boundary, Jordan product and division, minimum eigenvalue and
+//! identity element (per block, lane by lane).
+
+// index loops are deliberate here: they vectorise where iterator adaptors were not inlined
+#![allow(clippy::needless_range_loop)]
+
+use super::lanes::{dot, norm, Lanes};
+use super::program::Block;
+
+pub(super) fn block_rows(blocks: &[Block]) -> impl Iterator<Item = (Block, usize)> + '_ {
+    blocks.iter().scan(0usize, |o, &b| {
+        let start = *o;
+        *o += b.dim();
+        Some((b, start))
+    })
+}
+
+/// Largest α ≥ 0 (capped at `cap`) with u + α d in the cone, per lane.
+#[inline(always)]
+pub(super) fn max_step<const L: usize>(
+    blocks: &[Block],
+    u: &[Lanes<L>],
+    d: &[Lanes<L>],
+    cap: f64,
+) -> Lanes<L> {
+    let mut alpha = Lanes::splat(cap);
+    for (b, o) in block_rows(blocks) {
+        match b {
+            Block::Nonneg(k) => {
+                for i in o..o + k {
+                    let step = -u[i] / d[i];
+                    alpha = Lanes::select(
+                        d[i].test(Lanes::default(), |a, b| a < b),
+                        alpha.min(step),
+                        alpha,
+                    );
+                }
+            }
+            Block::Soc(k) => {
+                let (u0, u1, d0, d1) = (u[o], &u[o + 1..o + k], d[o], &d[o + 1..o + k]);
+                // q(α) = (u0 + α d0)² − ‖u1 + α d1‖² = a α² + b α + c, c > 0 (u interior)
+                // the three sums in one pass (the blocks are short)
+                let (mut dd, mut ud, mut uu) =
+                    (Lanes::default(), Lanes::default(), Lanes::default());
+                for i in 0..k - 1 {
+                    let (x, y) = (u1[i], d1[i]);
+                    dd += y * y;
+                    ud += x * y;
+                    uu += x * x;
+                }
+                let a = d0 * d0 - dd;
+                let bq = (u0 * d0 - ud) * 2.0;
+                let cq = (u0 * u0 - uu).map(|v| v.max(0.0));
+                alpha = alpha.min(soc_root(a, bq, cq, u0, d0));
+            }
+        }
+    }
+    alpha.map(|v| v.max(0.0))
+}
+
+/// Per lane, the smallest positive root of a α² + b α + c (c ≥ 0), and α ≤ −u₀/d₀ where
+/// d₀ < 0. Every case is computed and the right one selected, lane by lane, so that it runs
+/// as vector instructions.
+#[inline(always)]
+pub(super) fn soc_root<const L: usize>(
+    a: Lanes<L>,
+    bq: Lanes<L>,
+    cq: Lanes<L>,
+    u0: Lanes<L>,
+    d0: Lanes<L>,
+) -> Lanes<L> {
+    let zero = Lanes::default();
+    let inf = Lanes::splat(f64::INFINITY);
+    let disc = bq * bq - a * cq * 4.0;
+    // a ≈ 0: the linear root
+    let linear = a
+        .map(f64::abs)
+        .test((bq.map(f64::abs) + cq) * f64::EPSILON, |x, y| x <= y);
+    let root_linear = Lanes::select(bq.test(zero, |x, y| x < y), -cq / bq, inf);
+    // stable roots of the quadratic, when real
+    let sq = disc.map(|v| v.max(0.0)).sqrt();
+    let qq = (bq + bq.map(f64::signum) * sq) * -0.5;
+    let r1 = qq / a;
+    let r2 = Lanes::select(qq.test(zero, |x, y| x != y), cq / qq, inf);
+    let positive_below = |r: Lanes<L>, than: Lanes<L>| {
+        let mut m = [false; L];
+        for l in 0..L {
+            m[l] = r.0[l] > 0.0 && r.0[l] < than.0[l];
+        }
+        m
+    };
+    let root_quad = Lanes::select(positive_below(r1, inf), r1, inf);
+    let root_quad = Lanes::select(positive_below(r2, root_quad), r2, root_quad);
+    let root_quad = Lanes::select(disc.test(zero, |x, y| x >= y), root_quad, inf);
+    let root = Lanes::select(linear, root_linear, root_quad);
+    // the first coordinate must stay non-negative too
+    Lanes::select(d0.test(zero, |x, y| x < y), root.min(-u0 / d0), root)
+}
+
+/// Jordan product u ∘ v, blockwise, into out.
+#[inline(always)]
+pub(super) fn jordan_product<const L: usize>(
+    blocks: &[Block],
+    u: &[Lanes<L>],
+    v: &[Lanes<L>],
+    out: &mut [Lanes<L>],
+) {
+    for (b, o) in block_rows(blocks) {
+        match b {
+            Block::Nonneg(k) => {
+                for i in o..o + k {
+                    out[i] = u[i] * v[i];
+                }
+            }
+            Block::Soc(k) => {
+                out[o] = dot(&u[o..o + k], &v[o..o + k]);
+                for i in o + 1..o + k {
+                    out[i] = u[o] * v[i] + v[o] * u[i];
+                }
+            }
+        }
+    }
+}
+
+/// Jordan division: the w with u ∘ w = v (u interior), blockwise.
+#[inline(always)]
+pub(super) fn jordan_divide<const L: usize>(
+    blocks: &[Block],
+    u: &[Lanes<L>],
+    v: &[Lanes<L>],
+    out: &mut [Lanes<L>],
+) {
+    for (b, o) in block_rows(blocks) {
+        match b {
+            Block::Nonneg(k) => {
+                for i in o..o + k {
+                    out[i] = v[i] / u[i];
+                }
+            }
+            Block::Soc(k) => {
+                let (u0, v0) = (u[o], v[o]);
+                let u1v1 = dot(&u[o + 1..o + k], &v[o + 1..o + k]);
+                let det = u0 * u0 - dot(&u[o + 1..o + k], &u[o + 1..o + k]);
+                let w0 = (u0 * v0 - u1v1) / det;
+                out[o] = w0;
+                for i in o + 1..o + k {
+                    out[i] = (v[i] - w0 * u[i]) / u0;
+                }
+            }
+        }
+    }
+}
+
+/// Smallest "eigenvalue" of u in the cone's Jordan algebra (≥ 0 iff u in the cone).
+#[inline(always)]
+pub(super) fn min_eig<const L: usize>(blocks: &[Block], u: &[Lanes<L>]) -> Lanes<L> {
+    let mut lo = Lanes::splat(f64::INFINITY);
+    for (b, o) in block_rows(blocks) {
+        match b {
+            Block::Nonneg(k) => u[o..o + k].iter().for_each(|&v| lo = lo.min(v)),
+            Block::Soc(k) => lo = lo.min(u[o] - norm(&u[o + 1..o + k])),
+        }
+    }
+    lo
+}
+
+/// u += α e (e the cone's identity).
+#[inline(always)]
+pub(super) fn add_identity<const L: usize>(blocks: &[Block], u: &mut [Lanes<L>], alpha: Lanes<L>) {
+    for (b, o) in block_rows(blocks) {
+        match b {
+            Block::Nonneg(k) => u[o..o + k].iter_mut().for_each(|v| *v += alpha),
+            Block::Soc(_) => u[o] += alpha,
+        }
+    }
+}
+

@@ -1,0 +1,266 @@
+//! Nesterov–Todd scaling and the Newton (KKT) systems, reduced to the normal equations
+//! Gᵀ W⁻² G and factored by a Householder QR of W⁻¹G, with iterative refinement.
+
+// index loops are deliberate here: they vectorise where iterator adaptors were not inlined
+#![allow(clippy::needless_range_loop)]
+
+use super::cones::*;
+use super::lanes::*;
+use super::program::Block;
+use super::work::Work;
+
+impl<const L: usize> Work<L> {
+    /// Nesterov–Todd scaling W of (s, z): W z = W⁻¹ s = λ. Nonneg: W = diag(√(s/z)).
+    /// Second-order: W = η W̄, W̄ = [[w₀, w₁ᵀ], [w₁, I + w₁w₁ᵀ/(1 + w₀)]] with
+    /// w̄ = (s̄ + J z̄)/(2γ), s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ² = (1 + s̄ᵀz̄)/2,
+    /// η = (sᵀJs / zᵀJz)^{1/4}; then W̄² = 2w̄w̄ᵀ − J and W² z = s. False in a lane whose s or
+    /// z has left the cone's interior.
+    #[inline(always)]
+    pub(super) fn nt_scaling(&mut self, blocks: &[Block]) -> Mask<L> {
+        let mut ok = [true; L];
+        self.eta.clear();
+        for (b, o) in block_rows(blocks) {
+            match b {
+                Block::Nonneg(k) => {
+                    for i in o..o + k {
+                        self.w[i] = (self.s[i] / self.z[i]).sqrt();
+                    }
+                }
+                Block::Soc(k) => {
+                    let (s, z) = (&self.s[o..o + k], &self.z[o..o + k]);
+                    // (u₀ − ‖u₁‖)(u₀ + ‖u₁‖): fewer cancellations than u₀² − ‖u₁‖²
+                    let (n1s, n1z) = (norm(&s[1..]), norm(&z[1..]));
+                    let sjs = (s[0] - n1s) * (s[0] + n1s);
+                    let zjz = (z[0] - n1z) * (z[0] + n1z);
+                    for l in 0..L {
+                        ok[l] &= sjs.0[l] > 0.0 && zjz.0[l] > 0.0;
+                    }
+                    let (ns, nz) = (sjs.sqrt(), zjz.sqrt());
+                    let sz = dot(s, z) / (ns * nz);
+                    let two_gamma = ((sz + 1.0) / 2.0).sqrt() * 2.0;
+                    self.w[o] = (s[0] / ns + z[0] / nz) / two_gamma;
+                    for i in 1..k {
+                        self.w[o + i] = (s[i] / ns - z[i] / nz) / two_gamma;
+                    }
+                    self.eta.push((sjs / zjz).sqrt().sqrt());
+                }
+            }
+        }
+        ok
+    }
+
+    /// out = W v (inverse: W⁻¹ v), blockwise.
+    #[inline(always)]
+    pub(super) fn apply_w(&self, blocks: &[Block], v: &[Lanes<L>], out: &mut [Lanes<L>], inverse: bool) {
+        let mut soc = 0;
+        for (b, o) in block_rows(blocks) {
+            match b {
+                Block::Nonneg(k) => {
+                    if inverse {
+                        for i in o..o + k {
+                            out[i] = v[i] / self.w[i];
+                        }
+                    } else {
+                        for i in o..o + k {
+                            out[i] = v[i] * self.w[i];
+                        }
+                    }
+                }
+                Block::Soc(k) => {
+                    let eta = self.eta[soc];
+                    soc += 1;
+                    let w = &self.w[o..o + k];
+                    let scale = if inverse {
+                        Lanes::splat(1.0) / eta
+                    } else {
+                        eta
+                    };
+                    // W̄⁻¹ = J W̄ J: flip the sign of w₁
+                    let w1v1 = dot(&w[1..], &v[o + 1..o + k]);
+                    let v0 = v[o];
+                    let (head, coef) = if inverse {
+                        (w[0] * v0 - w1v1, -v0 + w1v1 / (w[0] + 1.0))
+                    } else {
+                        (w[0] * v0 + w1v1, v0 + w1v1 / (w[0] + 1.0))
+                    };
+                    out[o] = scale * head;
+                    for i in 1..k {
+                        out[o + i] = scale * (v[o + i] + coef * w[i]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// gs = W⁻¹ G for G row-major m × n, whole rows at a time.
+    #[inline(always)]
+    pub(super) fn scale_rows(&mut self, blocks: &[Block], n: usize) {
+        let g = &self.g;
+        let mut soc = 0;
+        for (b, o) in block_rows(blocks) {
+            match b {
+                Block::Nonneg(k) => {
+                    for i in o..o + k {
+                        let inv = Lanes::splat(1.0) / self.w[i];
+                        for j in 0..n {
+                            self.gs[i * n + j] = g[i * n + j] * inv;
+                        }
+                    }
+                }
+                Block::Soc(k) => {
+                    // W⁻¹ = (1/η) J W̄ J: row₀ = (w₀ g₀ − Σ wᵢ gᵢ)/η,
+                    // rowᵢ = (gᵢ + (−g₀ + (Σ wⱼ gⱼ)/(1 + w₀)) wᵢ)/η
+                    let inv_eta = Lanes::splat(1.0) / self.eta[soc];
+                    soc += 1;
+                    let w = &self.w[o..o + k];
+                    let sum = &mut self.tmp_n;
+                    sum.iter_mut().for_each(|v| *v = Lanes::default());
+                    for i in 1..k {
+                        axpy(w[i], &g[(o + i) * n..(o + i + 1) * n], sum);
+                    }
+                    let g0 = &g[o * n..(o + 1) * n];
+                    for j in 0..n {
+                        self.gs[o * n + j] = inv_eta * (w[0] * g0[j] - sum[j]);
+                    }
+                    let d = Lanes::splat(1.0) / (w[0] + 1.0);
+                    for i in 1..k {
+                        let gi = &g[(o + i) * n..(o + i + 1) * n];
+                        for j in 0..n {
+                            self.gs[(o + i) * n + j] =
+                                inv_eta * (gi[j] + (d * sum[j] - g0[j]) * w[i]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Forms W⁻¹G and the factor of Gᵀ W⁻² G. False in a lane with non-finite data.
+    #[inline(always)]
+    pub(super) fn factor(&mut self, blocks: &[Block], n: usize, m: usize) -> Mask<L> {
+        self.scale_rows(blocks, n);
+        // H = Gᵀ W⁻² G = (W⁻¹G)ᵀ (W⁻¹G) = Rᵀ R from a Householder QR of W⁻¹G: the factor of H
+        // without forming H, whose condition number is the square of W⁻¹G's
+        let qr = &mut self.qr;
+        qr.clear();
+        qr.resize(m * n, Lanes::default());
+        let mut scale = Lanes::<L>::default();
+        for (i, row) in self.gs.chunks_exact(n).enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                qr[j * m + i] = v;
+                // not f64::max: its NaN rules cost more than the comparison; a NaN or an
+                // infinity shows in R's diagonal, checked below
+                for l in 0..L {
+                    let a = v.0[l].abs();
+                    if a > scale.0[l] {
+                        scale.0[l] = a;
+                    }
+                }
+            }
+        }
+        let mut ok = [true; L];
+        for l in 0..L {
+            ok[l] = scale.0[l].is_finite() && scale.0[l] != 0.0;
+        }
+        let floor = scale * 1e-14;
+        let r = &mut self.chol;
+        for k in 0..n {
+            let (head, tail) = qr.split_at_mut((k + 1) * m);
+            let col = &mut head[k * m..];
+            let nrm = norm(&col[k..]);
+            let alpha = Lanes::select(col[k].test(Lanes::default(), |a, b| a > b), -nrm, nrm);
+            // R_kk = α; keep H positive definite when W⁻¹G is (numerically) rank deficient
+            let r_kk = Lanes::select(alpha.map(f64::abs).test(floor, |a, b| a < b), floor, alpha);
+            col[k] -= alpha;
+            let vv = dot(&col[k..], &col[k..]);
+            // reflect the other columns, in each lane with a reflector (α ≠ 0, vᵀv > 0)
+            let mut two_over = Lanes::default();
+            for l in 0..L {
+                if alpha.0[l] != 0.0 && vv.0[l] > 0.0 {
+                    two_over.0[l] = 2.0 / vv.0[l];
+                }
+            }
+            let v = &col[k..m];
+            for jj in 0..n - k - 1 {
+                let other = &mut tail[jj * m + k..(jj + 1) * m];
+                let f = dot(v, other) * two_over;
+                axpy(-f, v, other);
+            }
+            // R row-major: the solves then run along contiguous rows
+            for l in 0..L {
+                ok[l] &= r_kk.0[l].is_finite();
+            }
+            r[k * n + k] = r_kk;
+            self.r_inv[k] = Lanes::splat(1.0) / r_kk;
+            for jj in 0..n - k - 1 {
+                r[k * n + k + 1 + jj] = tail[jj * m + k];
+            }
+        }
+        ok
+    }
+
+    /// x ← H⁻¹ x with H = Rᵀ R (R upper triangular, row-major).
+    #[inline(always)]
+    pub(super) fn solve_normal(&self, n: usize, x: &mut [Lanes<L>]) {
+        let (r, inv) = (&self.chol, &self.r_inv);
+        // Rᵀ y = x, by columns of Rᵀ = rows of R
+        for k in 0..n {
+            let row = &r[k * n..(k + 1) * n];
+            let y = x[k] * inv[k];
+            x[k] = y;
+            axpy(-y, &row[k + 1..], &mut x[k + 1..]);
+        }
+        // R x = y, by rows
+        for i in (0..n).rev() {
+            let row = &r[i * n..(i + 1) * n];
+            x[i] = (x[i] - dot(&row[i + 1..], &x[i + 1..])) * inv[i];
+        }
+    }
+
+    /// Solves [[0, Gᵀ], [G, −W²]] [x; z] = [a; b] with the current factorization: in scaled
+    /// form Ĝᵀζ = a, Ĝx − ζ = W⁻¹b (Ĝ = W⁻¹G, ζ = Wz), with `passes` − 1 steps of iterative
+    /// refinement (corrected semi-normal equations) on the first equation (the second holds by
+    /// construction of ζ).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn solve_kkt(
+        &mut self,
+        blocks: &[Block],
+        n: usize,
+        a: &[Lanes<L>],
+        b: &[Lanes<L>],
+        x: &mut [Lanes<L>],
+        z: &mut [Lanes<L>],
+        passes: usize,
+    ) {
+        let m = b.len();
+        let mut t = std::mem::take(&mut self.tmp_m);
+        let mut zeta = std::mem::take(&mut self.tmp_m2);
+        let mut r = std::mem::take(&mut self.tmp_n);
+        self.apply_w(blocks, b, &mut t, true);
+        for xj in x.iter_mut() {
+            *xj = Lanes::default();
+        }
+        for i in 0..m {
+            zeta[i] = -t[i];
+        }
+        for _ in 0..passes {
+            // r = a − Ĝᵀζ; x += H⁻¹ r; ζ = Ĝx − t
+            r.copy_from_slice(a);
+            for i in 0..m {
+                axpy(-zeta[i], &self.gs[i * n..(i + 1) * n], &mut r);
+            }
+            self.solve_normal(n, &mut r);
+            for j in 0..n {
+                x[j] += r[j];
+            }
+            for i in 0..m {
+                zeta[i] = dot(&self.gs[i * n..(i + 1) * n], x) - t[i];
+            }
+        }
+        self.apply_w(blocks, &zeta, z, true);
+        self.tmp_m = t;
+        self.tmp_m2 = zeta;
+        self.tmp_n = r;
+    }
+}

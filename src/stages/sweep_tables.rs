@@ -1,0 +1,300 @@
+//! The sweep's tables: `subsets.parquet` and `summary.parquet` written from the grasps'
+//! results and read back (the shard merge, the report); S̃ read from `synergies.parquet`.
+
+use faer::Mat;
+use polars::prelude::*;
+
+use super::columns::sweep as C;
+
+use crate::sweep::{minimal_force_closure, subset_name, SubsetResult};
+
+/// Results of one (object, stiffness point).
+#[derive(Debug, Clone)]
+pub struct GraspSweep {
+    pub object: String,
+    pub k_ss: f64,
+    pub k_stru: f64,
+    pub results: Vec<SubsetResult>,
+}
+
+/// The synergy matrix S̃ read back from `synergies.parquet` (n × k, columns S1…Sk: all n from
+/// a PCA, possibly fewer from an import; rows in the hand's joint order).
+pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<Mat<f64>> {
+    let df = crate::report::read_parquet(path)?;
+    let bad = |m: String| crate::Error::Parquet {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let joints = df
+        .column("joint")
+        .and_then(|c| c.str())
+        .map_err(|e| bad(e.to_string()))?;
+    let names: Vec<&str> = (0..df.height())
+        .map(|i| joints.get(i).unwrap_or(""))
+        .collect();
+    if names != joint_names.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Err(bad(format!(
+            "joints {names:?} are not the hand's {joint_names:?}"
+        )));
+    }
+    let n = joint_names.len();
+    let k_cols = (1..=n)
+        .take_while(|k| df.column(&format!("S{k}")).is_ok())
+        .count();
+    if k_cols == 0 {
+        return Err(bad("no synergy columns S1…".into()));
+    }
+    let mut s = Mat::<f64>::zeros(n, k_cols);
+    for k in 0..k_cols {
+        let col = df
+            .column(&format!("S{}", k + 1))
+            .and_then(|c| c.f64())
+            .map_err(|e| bad(e.to_string()))?;
+        for i in 0..n {
+            s[(i, k)] = col
+                .get(i)
+                .ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
+        }
+    }
+    Ok(s)
+}
+
+/// A sharded sweep's parts, gathered and checked against the sweep's plan.
+pub struct Merged {
+    /// The grasps' results, in report order.
+    pub sweeps: Vec<GraspSweep>,
+    /// How many parts they came from.
+    pub parts: usize,
+    /// Solves the dense solver handed to clarabel, over every part (their manifests' counts).
+    pub fallbacks: u64,
+}
+
+/// Solves the dense solver handed to clarabel, over every subset of `sweeps`.
+pub fn count_fallbacks(sweeps: &[GraspSweep]) -> u64 {
+    sweeps
+        .iter()
+        .flat_map(|s| &s.results)
+        .map(|r| r.fallbacks as u64)
+        .sum()
+}
+
+/// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.
+pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
+    let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
+    let mut object = Vec::with_capacity(rows);
+    let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut mask, mut name, mut size, mut e_s) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
+    let (mut fc, mut margin, mut fc_status) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
+    let mut val: [Vec<Option<f64>>; 3] = Default::default();
+    let mut st: [Vec<&'static str>; 3] = Default::default();
+    let (mut fwd, mut bwd, mut single) = (
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+        Vec::with_capacity(rows),
+    );
+    let mut iterations: Vec<u32> = Vec::with_capacity(rows);
+    for s in sweeps {
+        for r in &s.results {
+            object.push(s.object.clone());
+            kss.push(s.k_ss);
+            kst.push(s.k_stru);
+            mask.push(r.mask);
+            name.push(subset_name(r.mask));
+            let k = r.mask.count_ones();
+            size.push(k);
+            e_s.push(r.e_s as u32);
+            fc.push(r.force_closure);
+            margin.push(r.margin);
+            fc_status.push(r.fc_status.as_str());
+            for i in 0..3 {
+                val[i].push(r.costs[i].and_then(|c| c.value));
+                st[i].push(
+                    r.costs[i]
+                        .map(|c| c.status.as_str())
+                        .unwrap_or("not-computed"),
+                );
+            }
+            fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
+            bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
+            single.push(k == 1);
+            iterations.push(r.iterations);
+        }
+    }
+    let [v0, v1, v2] = val;
+    let [s0, s1, s2] = st;
+    let cols = vec![
+        Column::new(C::OBJECT.into(), object),
+        Column::new(C::K_SS.into(), kss),
+        Column::new(C::K_STRU.into(), kst),
+        Column::new(C::MASK.into(), mask),
+        Column::new(C::SYNERGIES.into(), name),
+        Column::new(C::SIZE.into(), size),
+        Column::new(C::E_S.into(), e_s),
+        Column::new(C::FORCE_CLOSURE.into(), fc),
+        Column::new(C::FC_MARGIN.into(), margin),
+        Column::new(C::FC_STATUS.into(), fc_status),
+        Column::new(C::COSTS[0].0.into(), v0),
+        Column::new(C::COSTS[0].1.into(), s0),
+        Column::new(C::COSTS[1].0.into(), v1),
+        Column::new(C::COSTS[1].1.into(), s1),
+        Column::new(C::COSTS[2].0.into(), v2),
+        Column::new(C::COSTS[2].1.into(), s2),
+        Column::new(C::NESTED_FORWARD.into(), fwd),
+        Column::new(C::NESTED_BACKWARD.into(), bwd),
+        Column::new(C::SINGLE.into(), single),
+        Column::new(C::ITERATIONS.into(), iterations),
+    ];
+    DataFrame::new(rows, cols).expect("columns have equal length")
+}
+
+/// `summary.parquet`: per (object, k_ss, k_stru, subset size) over the visited subsets.
+pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
+    let mut object = Vec::new();
+    let (mut kss, mut kst, mut size, mut count, mut nfc) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut best: [Vec<Option<f64>>; 3] = Default::default();
+    let (mut min_size, mut minimal) = (Vec::<Option<u32>>::new(), Vec::<String>::new());
+    for s in sweeps {
+        let anti = minimal_force_closure(&s.results);
+        let smallest = s
+            .results
+            .iter()
+            .filter(|r| r.force_closure)
+            .map(|r| r.mask.count_ones())
+            .min();
+        let anti_names = anti
+            .iter()
+            .map(|&m| subset_name(m))
+            .collect::<Vec<_>>()
+            .join("; ");
+        for k in 1..=n as u32 {
+            let of_size: Vec<&SubsetResult> = s
+                .results
+                .iter()
+                .filter(|r| r.mask.count_ones() == k)
+                .collect();
+            if of_size.is_empty() {
+                continue;
+            }
+            object.push(s.object.clone());
+            kss.push(s.k_ss);
+            kst.push(s.k_stru);
+            size.push(k);
+            count.push(of_size.len() as u32);
+            nfc.push(of_size.iter().filter(|r| r.force_closure).count() as u32);
+            for (i, b) in best.iter_mut().enumerate() {
+                b.push(
+                    of_size
+                        .iter()
+                        .filter_map(|r| r.costs[i].and_then(|c| c.value))
+                        .reduce(f64::min),
+                );
+            }
+            min_size.push(smallest);
+            minimal.push(anti_names.clone());
+        }
+    }
+    let rows = object.len();
+    let [b0, b1, b2] = best;
+    let cols = vec![
+        Column::new(C::OBJECT.into(), object),
+        Column::new(C::K_SS.into(), kss),
+        Column::new(C::K_STRU.into(), kst),
+        Column::new(C::SIZE.into(), size),
+        Column::new("n_subsets".into(), count),
+        Column::new("n_force_closure".into(), nfc),
+        Column::new("best_psi_f_N".into(), b0),
+        Column::new("best_psi_tau_Nmm".into(), b1),
+        Column::new("best_psi_eta_Nmm".into(), b2),
+        Column::new(C::MIN_FORCE_CLOSURE_SIZE.into(), min_size),
+        Column::new("minimal_force_closure_subsets".into(), minimal),
+    ];
+    DataFrame::new(rows, cols).expect("columns have equal length")
+}
+
+/// One row of a `subsets.parquet`-shaped table read back: which grasp, and its result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResultRow {
+    pub object: String,
+    pub k_ss: f64,
+    pub k_stru: f64,
+    pub result: SubsetResult,
+}
+
+/// Reads a table written by [`subsets_table`] back into results (exactly: every value is
+/// stored as it was computed), for merging the parts of a sharded sweep.
+pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
+    use crate::force::Status;
+    use crate::sweep::CostOutcome;
+    let df = crate::report::read_parquet(path)?;
+    let bad = |m: String| crate::Error::Parquet {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let col = |name: &str| df.column(name).map_err(|e| bad(e.to_string()));
+    let object = col(C::OBJECT)?.str().map_err(|e| bad(e.to_string()))?;
+    let kss = col(C::K_SS)?
+        .f64()
+        .map_err(|e| bad(e.to_string()))?;
+    let kst = col(C::K_STRU)?
+        .f64()
+        .map_err(|e| bad(e.to_string()))?;
+    let mask = col(C::MASK)?.u32().map_err(|e| bad(e.to_string()))?;
+    let e_s = col(C::E_S)?.u32().map_err(|e| bad(e.to_string()))?;
+    let fc = col(C::FORCE_CLOSURE)?
+        .bool()
+        .map_err(|e| bad(e.to_string()))?;
+    let margin = col(C::FC_MARGIN)?.f64().map_err(|e| bad(e.to_string()))?;
+    let fc_status = col(C::FC_STATUS)?.str().map_err(|e| bad(e.to_string()))?;
+    let iterations = col(C::ITERATIONS)?.u32().map_err(|e| bad(e.to_string()))?;
+    let names = C::COSTS;
+    let mut values = Vec::new();
+    let mut statuses = Vec::new();
+    for (v, s) in names {
+        values.push(col(v)?.f64().map_err(|e| bad(e.to_string()))?);
+        statuses.push(col(s)?.str().map_err(|e| bad(e.to_string()))?);
+    }
+    let status = |s: Option<&str>, row: usize, field: &str| -> crate::Result<Status> {
+        let s = s.unwrap_or("");
+        Status::parse(s).ok_or_else(|| bad(format!("row {row}: {field}: unknown status `{s}`")))
+    };
+    let mut rows = Vec::with_capacity(df.height());
+    for i in 0..df.height() {
+        let missing = |field: &str| bad(format!("row {i}: {field} is null"));
+        let mut costs = [None; 3];
+        for k in 0..3 {
+            let st = statuses[k].get(i);
+            if st != Some("not-computed") {
+                costs[k] = Some(CostOutcome {
+                    value: values[k].get(i),
+                    status: status(st, i, names[k].1)?,
+                });
+            }
+        }
+        rows.push(ResultRow {
+            object: object.get(i).ok_or_else(|| missing(C::OBJECT))?.to_string(),
+            k_ss: kss.get(i).ok_or_else(|| missing(C::K_SS))?,
+            k_stru: kst.get(i).ok_or_else(|| missing(C::K_STRU))?,
+            result: SubsetResult {
+                mask: mask.get(i).ok_or_else(|| missing(C::MASK))?,
+                e_s: e_s.get(i).ok_or_else(|| missing(C::E_S))? as usize,
+                force_closure: fc.get(i).ok_or_else(|| missing(C::FORCE_CLOSURE))?,
+                margin: margin.get(i),
+                fc_status: status(fc_status.get(i), i, C::FC_STATUS)?,
+                costs,
+                iterations: iterations.get(i).ok_or_else(|| missing(C::ITERATIONS))?,
+                // not a column: the part's manifest counts its fallbacks
+                fallbacks: 0,
+            },
+        });
+    }
+    Ok(rows)
+}
