@@ -27,7 +27,7 @@ fn main() {
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let grasps =
-        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
+        stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     let all = sweep::subsets(15, &[SubsetFamily::All]);
     // every 331st subset: ~99 per object, all sizes
     let sample: Vec<u32> = all.iter().copied().step_by(331).collect();

@@ -36,7 +36,7 @@ fn sweep_problems_agree_with_clarabel() {
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let grasps =
-        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
+        stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     let mut rng = Rng(7);
     let (mut checked, mut infeasible, mut by_dense) = (0, 0, 0);
     // every 3rd object (precision and power grasps, 3 to 11 contacts), 15 random subsets each

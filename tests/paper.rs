@@ -29,6 +29,15 @@ fn reference() -> std::path::PathBuf {
 
 /// (matrices, nested-forward results in order S1, S1–S2, …, S1–S15).
 fn study(contacts: ContactRule) -> (GraspMatrices, Vec<SubsetResult>) {
+    study_with(contacts, Solver::Dense, true)
+}
+
+/// [`study`] with a chosen solver, with or without the sweep's shortcuts.
+fn study_with(
+    contacts: ContactRule,
+    solver: Solver,
+    shortcuts: bool,
+) -> (GraspMatrices, Vec<SubsetResult>) {
     let h = hand();
     let names = joints(&h);
     let s = read_synergies_csv(
@@ -53,8 +62,8 @@ fn study(contacts: ContactRule) -> (GraspMatrices, Vec<SubsetResult>) {
     let settings = SweepSettings {
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
-        shortcuts: true,
-        solver: Solver::Dense,
+        shortcuts,
+        solver,
     };
     let r = sweep_grasp(&m, &cones, &s, &masks, &settings);
     (m, r)
@@ -164,6 +173,26 @@ fn ashtray_force_cost_never_increases() {
         rel_eq(value(&r[14], 2).unwrap(), value(&r[14], 1).unwrap()),
         "Ψ_η = Ψ_τ at s = n"
     );
+    // a closed-form floor: 11 contacts, each f_n ≥ f_min = 0.1 N, so ‖f‖ ≥ 0.1 √11 N
+    for v in vals.iter().flatten() {
+        assert!(*v >= 0.1 * 11f64.sqrt() * (1.0 - 1e-9), "Ψ_f = {v} below 0.1·√11");
+    }
+    // the same curve by a second route: clarabel, every subset solved on its own (no
+    // shortcuts); every status and every value agree
+    let (_, again) = study_with(ContactRule::Rule(ContactKind::All), Solver::Clarabel, false);
+    for (k, (a, b)) in r.iter().zip(&again).enumerate() {
+        assert_eq!(a.force_closure, b.force_closure, "s = {}", k + 1);
+        for cost in 0..3 {
+            match (value(a, cost), value(b, cost)) {
+                (Some(x), Some(y)) => assert!(
+                    (x - y).abs() <= 1e-6 * x.abs().max(y.abs()).max(1e-3),
+                    "s = {} cost {cost}: dense {x}, clarabel {y}",
+                    k + 1
+                ),
+                (x, y) => assert_eq!(x.is_some(), y.is_some(), "s = {} cost {cost}", k + 1),
+            }
+        }
+    }
 }
 
 #[test]

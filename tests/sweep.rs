@@ -15,7 +15,7 @@ fn setup() -> (Dataset, Vec<stages::grasps::ObjectGrasp>, faer::Mat<f64>) {
     let p = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
     let s = faer::Mat::from_fn(15, 15, |i, k| p.synergies[k][i]);
     let grasps =
-        stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
+        stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     (ds, grasps, s)
 }
 

@@ -198,7 +198,7 @@ fn a_dataset_without_objects_toml_runs_on_the_automatic_layout() {
     );
     let ing = ingest(&ds, &mut |_| {}).unwrap();
     let grasps =
-        handsyn::stages::grasps::analyse(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL)
+        handsyn::stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL)
             .unwrap();
     assert_eq!(grasps.len(), 5);
     for g in &grasps {

@@ -14,7 +14,7 @@ use crate::dataset::{self, Dataset, LimitWarning};
 use crate::error::{Error, Result};
 use crate::grasp::Stiffness;
 use crate::report::{commit, discard, write_temp};
-use crate::stages::grasps::{analyse, GraspsStage, ObjectGrasp};
+use crate::stages::grasps::{object_grasps, GraspsStage, ObjectGrasp};
 use crate::stages::import::ImportStage;
 use crate::stages::ingest::IngestStage;
 use crate::stages::pca::PcaStage;
@@ -306,7 +306,7 @@ pub fn inspect(
             ));
         }
     }
-    let mut g = analyse(&ds.hand, &ds.layouts, &ing.object_means(), stiffness)?;
+    let mut g = object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), stiffness)?;
     if let Some(o) = object {
         g.retain(|x| x.object == o);
     }

@@ -29,7 +29,7 @@ pub struct ObjectGrasp {
 
 /// Places every object's layout on its mean posture and builds its matrices at the stiffness
 /// point. Layouts naming objects the dataset lacks are an error.
-pub fn analyse(
+pub fn object_grasps(
     hand: &Hand,
     layouts: &Layouts,
     object_means: &[(String, usize, Vec<f64>)],
@@ -225,7 +225,7 @@ impl Stage for GraspsStage {
         let ds = io.ds;
         let joints = ds.hand.joint_names_owned();
         let set = read_postures(&io.input("postures")?, None, &joints)?;
-        let g = analyse(&ds.hand, &ds.layouts, &set.object_means, io.config.stiffness())?;
+        let g = object_grasps(&ds.hand, &ds.layouts, &set.object_means, io.config.stiffness())?;
         let full = g.iter().filter(|x| x.matrices.rank_g == 6).count();
         let notes = vec![format!(
             "grasps of {} objects; rank G = 6 for {full}",

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use faer::Mat;
 
-use super::grasps::{analyse, ObjectGrasp};
+use super::grasps::{object_grasps, ObjectGrasp};
 use super::ingest::read_postures;
 use super::sweep_tables::read_synergies;
 use crate::dataset::Dataset;
@@ -58,7 +58,7 @@ impl SweepWork {
         let points = sp.points();
         let grasps = points
             .iter()
-            .map(|&point| analyse(&ds.hand, &ds.layouts, &set.object_means, point))
+            .map(|&point| object_grasps(&ds.hand, &ds.layouts, &set.object_means, point))
             .collect::<Result<Vec<_>>>()?;
         let objects = grasps
             .first()
