@@ -28,7 +28,7 @@ fn main() {
     let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let grasps =
         stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
-    let all = sweep::subsets(15, &[SubsetFamily::All]);
+    let all = sweep::subsets(15, &[SubsetFamily::All]).expect("15 synergies");
     // every 331st subset: ~99 per object, all sizes
     let sample: Vec<u32> = all.iter().copied().step_by(331).collect();
 

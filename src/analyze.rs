@@ -8,13 +8,15 @@ use faer::Mat;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::error::{read_toml, Error, Result};
+use crate::error::{Error, Result};
+use crate::paths::read_toml;
 use crate::force::{
     check_friction,
-    force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver,
+    force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver, Status,
 };
 use crate::grasp::{contact_frame, frame_with_tangent, grasp_matrix, Contact, ContactModel};
 use crate::linalg::{null_space, pinv, rank, RANK_RTOL};
+use crate::quantity::{Quantity, COEFFICIENT, DIRECTION, FORCE, LENGTH, MOMENT, WEIGHT};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -124,6 +126,24 @@ pub struct Analysis {
     /// Force-closure margin t* (None if that solve did not finish).
     pub margin: Option<f64>,
     pub force_closure_status: &'static str,
+    /// ‖G f − resultant‖ (N and N·mm together) at the solution's f, or at the least-squares
+    /// f₀ = G⁺ resultant when the load is not in range G (then the status is infeasible).
+    pub load_residual: f64,
+}
+
+/// ‖G f − w‖.
+fn load_residual(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
+    let fm = Mat::from_fn(f.len(), 1, |i, _| f[i]);
+    let gf = g * &fm;
+    (0..6).map(|i| (gf[(i, 0)] - w[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// What counts as G f = w in double precision: 1e-9 of the larger of ‖w‖, ‖G‖·‖f‖ and 1.
+fn load_tolerance(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
+    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+    let g_norm = norm(&mut (0..g.nrows()).flat_map(|i| (0..g.ncols()).map(move |k| (i, k))).map(|(i, k)| g[(i, k)]));
+    let scale = norm(&mut w.iter().copied()).max(g_norm * norm(&mut f.iter().copied())).max(1.0);
+    1e-9 * scale
 }
 
 /// Reads, checks and solves a grasp file.
@@ -133,6 +153,7 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     if file.contacts.is_empty() {
         return Err(err("contacts".into(), "no contacts".into()));
     }
+    check_numbers(&file, &err)?;
     let contacts = file
         .contacts
         .iter()
@@ -144,12 +165,12 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     let c = g.ncols();
     let rank_g = rank(&g, RANK_RTOL);
     let resultant = file.load.resultant.unwrap_or([0.0; 6]);
-    if !resultant.iter().all(|v| v.is_finite()) {
-        return Err(err("load.resultant".into(), "must be finite".into()));
-    }
     let w = Mat::from_fn(6, 1, |i, _| resultant[i]);
     let f0m = pinv(&g, RANK_RTOL) * &w;
     let f0: Vec<f64> = (0..c).map(|i| f0m[(i, 0)]).collect();
+    // G G⁺ w = w only when w is in range G: a load the contacts cannot produce has no
+    // solution of G f = w at all (SPEC §6), whatever the internal forces
+    let resists = load_residual(&g, &f0, &resultant) <= load_tolerance(&g, &f0, &resultant);
     let basis = internal_basis(&file, &g, &err)?;
     if let Some([lo, hi]) = file.constraints.bounds {
         if !(lo < hi) {
@@ -173,15 +194,30 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     let cones: Vec<ContactCone> = contacts.iter().map(ContactCone::from).collect();
     let problem = ForceProblem {
         cones: cones.clone(),
-        f0,
+        f0: f0.clone(),
         basis: basis.clone(),
         f_min: file.constraints.f_min,
         bounds: file.constraints.bounds,
         joints,
     };
-    let solution = problem.solve(&objective);
+    let solution = if resists {
+        problem.solve(&objective)
+    } else {
+        ForceSolution {
+            status: Status::Infeasible,
+            objective: None,
+            f: None,
+            z: None,
+            margin: None,
+            iterations: 0,
+            backend: Solver::Clarabel,
+        }
+    };
+    let at = solution.f.as_deref().unwrap_or(&f0);
+    let residual = load_residual(&g, at, &resultant);
     let fc = force_closure(&cones, &basis, rank_g, Solver::Clarabel);
     Ok(Analysis {
+        load_residual: residual,
         h: c - rank_g,
         contacts,
         rank_g,
@@ -198,22 +234,65 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
 /// A file error at `field`.
 type FieldError<'a> = dyn Fn(String, String) -> Error + 'a;
 
-/// Contact `i` of the file, checked: finite point, normal and tangent; a frame; μ > 0; μ_t > 0
+/// Every number of the file finite and in its quantity's range, the first bad one named by
+/// its field (`contacts[2].normal[0]`).
+fn check_numbers(file: &GraspFile, err: &FieldError) -> Result<()> {
+    let check = |field: String, q: Quantity, vs: &[f64]| -> Result<()> {
+        q.check_all(vs).map_err(|(i, e)| {
+            let field = if vs.len() > 1 { format!("{field}[{i}]") } else { field };
+            err(field, e.to_string())
+        })
+    };
+    check("object.center".into(), LENGTH, &file.object.center)?;
+    for (i, c) in file.contacts.iter().enumerate() {
+        check(format!("contacts[{i}].point"), LENGTH, &c.point)?;
+        check(format!("contacts[{i}].normal"), DIRECTION, &c.normal)?;
+        if let Some(t) = &c.tangent {
+            check(format!("contacts[{i}].tangent"), DIRECTION, t)?;
+        }
+    }
+    if let Some(r) = &file.load.resultant {
+        // (force, N; moment, N·mm)
+        FORCE.check_all(&r[..3]).map_err(|(i, e)| err(format!("load.resultant[{i}]"), e.to_string()))?;
+        MOMENT.check_all(&r[3..]).map_err(|(i, e)| err(format!("load.resultant[{}]", i + 3), e.to_string()))?;
+    }
+    let k = &file.constraints;
+    for (j, v) in k.internal_basis.iter().flatten().enumerate() {
+        check(format!("constraints.internal_basis[{j}]"), COEFFICIENT, v)?;
+    }
+    if let Some(b) = &k.bounds {
+        check("constraints.bounds".into(), FORCE, b)?;
+    }
+    if let Some(f) = k.f_min {
+        check("constraints.f_min".into(), FORCE, &[f])?;
+    }
+    if let Some(j) = &file.joints {
+        for (l, row) in j.jacobian_transpose.iter().enumerate() {
+            // N·mm per N: a lever arm
+            check(format!("joints.jacobian_transpose[{l}]"), LENGTH, row)?;
+        }
+        check("joints.lower".into(), MOMENT, &j.lower)?;
+        check("joints.upper".into(), MOMENT, &j.upper)?;
+        if let Some(t) = &j.tau_ext {
+            check("joints.tau_ext".into(), MOMENT, t)?;
+        }
+        if let Some((l, (lo, hi))) = j.lower.iter().zip(&j.upper).enumerate().find(|(_, (lo, hi))| !(lo <= hi)) {
+            return Err(err(format!("joints.lower[{l}]"), format!("needs lower ≤ upper, got {lo} > {hi}")));
+        }
+    }
+    match &file.objective.weight {
+        None => {}
+        Some(Weight::One(x)) => check("objective.weight".into(), WEIGHT, &[*x])?,
+        Some(Weight::PerContact(v)) => check("objective.weight".into(), WEIGHT, v)?,
+    }
+    Ok(())
+}
+
+/// Contact `i` of the file (its numbers already in range), checked: a frame; μ > 0; μ_t > 0
 /// for soft fingers.
 fn contact_of(i: usize, c: &ContactSpec, err: &FieldError) -> Result<Contact> {
     let field = |f: &str| format!("contacts[{i}].{f}");
-    let all_finite = c
-        .point
-        .iter()
-        .chain(&c.normal)
-        .chain(c.tangent.iter().flatten())
-        .all(|v| v.is_finite());
-    if !all_finite {
-        return Err(err(
-            field("point"),
-            "point, normal and tangent must be finite".into(),
-        ));
-    }
+    // components checked finite and below 1e6 (check_numbers): the length cannot overflow
     let n = Vector3::from(c.normal);
     if n.norm() == 0.0 {
         return Err(err(field("normal"), "the normal is zero".into()));
@@ -358,6 +437,7 @@ impl Analysis {
             "force_closure": self.force_closure,
             "margin": num(self.margin),
             "force_closure_status": self.force_closure_status,
+            "load_residual": self.load_residual,
         })
     }
 
@@ -392,6 +472,10 @@ impl Analysis {
             self.solution.iterations
         )
         .unwrap();
+        writeln!(s, "  load residual ‖G f − resultant‖ = {:.3e}", self.load_residual).unwrap();
+        if self.solution.f.is_none() && self.load_residual > 1e-6 {
+            writeln!(s, "  the load is not in the range of G: no contact forces produce it").unwrap();
+        }
         if let (Some(v), Some(f)) = (self.solution.objective, &self.solution.f) {
             writeln!(s, "  optimum: {v:.6}").unwrap();
             let mut o = 0;

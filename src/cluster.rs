@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::pipeline::Pipeline;
 
 /// Folder of the scripts, logs and submission record, under the dataset's reports folder.
-pub const SLURM_DIR: &str = "slurm";
+pub use crate::pipeline::SLURM_DIR;
 
 /// What to submit.
 #[derive(Debug, Clone)]
@@ -76,6 +76,39 @@ pub struct SlurmJobs {
     pub cpus: usize,
 }
 
+/// A partition name (or a comma-separated list of them) as Slurm spells it: letters, digits,
+/// `-`, `_`, `.`; anything else would change the `#SBATCH` line it goes into.
+fn check_partition(p: &str) -> Result<()> {
+    let ok = p
+        .split(',')
+        .all(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::data("--partition", format!("`{p}` is not a Slurm partition name (letters, digits, '-', '_', '.', comma-separated)")))
+    }
+}
+
+/// A time limit in one of Slurm's forms: `M`, `M:S`, `H:M:S`, `D-H`, `D-H:M`, `D-H:M:S`, or
+/// `UNLIMITED` / `INFINITE`.
+fn check_time(t: &str) -> Result<()> {
+    let digits = |s: &str| !s.is_empty() && s.len() <= 6 && s.chars().all(|c| c.is_ascii_digit());
+    let clock = |s: &str, max_parts: usize| {
+        let parts: Vec<&str> = s.split(':').collect();
+        parts.len() <= max_parts && parts.iter().all(|p| digits(p))
+    };
+    let ok = matches!(t, "UNLIMITED" | "INFINITE" | "unlimited" | "infinite")
+        || match t.split_once('-') {
+            Some((d, rest)) => digits(d) && clock(rest, 3),
+            None => clock(t, 3),
+        };
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::data("--time", format!("`{t}` is not a Slurm time limit (minutes, M:S, H:M:S, D-H, D-H:M, D-H:M:S or UNLIMITED)")))
+    }
+}
+
 fn absolute(p: &Path) -> Result<PathBuf> {
     std::path::absolute(p).map_err(|e| Error::io(p, "cannot make absolute", e))
 }
@@ -90,6 +123,12 @@ impl SlurmSpec {
         }
         if jobs.cpus == 0 {
             return Err(Error::data("--cpus", "need at least one CPU per job"));
+        }
+        if let Some(p) = &jobs.partition {
+            check_partition(p)?;
+        }
+        if let Some(t) = &jobs.time {
+            check_time(t)?;
         }
         let mut args = vec![absolute(&target.pipeline)?.display().to_string()];
         for (flag, v) in [
@@ -225,6 +264,10 @@ impl SlurmSpec {
     /// Submits prepare, then the shards after it, then the merge after every shard
     /// (`afterok`), recording the job ids in `slurm/submission.json`.
     pub fn submit(&self) -> Result<Submission> {
+        // before any script is written: without Slurm there is nothing to submit them to
+        if !on_path("sbatch") {
+            return Err(Error::data("sbatch", "not found on PATH: is Slurm's client installed? (nothing was written; `--dry-run` prints the scripts)"));
+        }
         let [prepare, shards, merge] = self.write_scripts()?;
         let p = sbatch(&[], &prepare)?;
         let a = sbatch(&[format!("--dependency=afterok:{p}")], &shards)?;
@@ -317,6 +360,16 @@ impl SlurmSpec {
         self.record(&sub)?;
         Ok(sub)
     }
+}
+
+/// Whether an executable file `program` is in a folder of PATH.
+fn on_path(program: &str) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    std::env::var_os("PATH").is_some_and(|paths| {
+        std::env::split_paths(&paths).any(|d| {
+            std::fs::metadata(d.join(program)).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+        })
+    })
 }
 
 fn run_slurm(program: &str, args: &[String]) -> Result<String> {

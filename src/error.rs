@@ -51,6 +51,15 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// Whether the error is a full disk (a write refused for want of space).
+    pub fn is_disk_full(&self) -> bool {
+        match self {
+            Error::Io { source, .. } => source.kind() == std::io::ErrorKind::StorageFull,
+            Error::Parquet { message, .. } => message.contains("No space left on device"),
+            _ => false,
+        }
+    }
+
     pub(crate) fn io(path: &Path, action: &'static str, source: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
@@ -91,13 +100,4 @@ impl Error {
             message: message.into(),
         }
     }
-}
-
-/// Reads and parses a TOML file into `T`, with the file named in every error.
-pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read", e))?;
-    toml::from_str(&text).map_err(|e| Error::Toml {
-        path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_owned(),
-    })
 }

@@ -14,7 +14,8 @@
 //! - [`stages`]: the `Stage` trait, one implementation per stage, the report tables;
 //! - [`pipeline`]: pipeline files and make-style runs, shards and their merge;
 //! - [`cluster`]: Slurm submission; [`analyze`]: `handsyn analyze`;
-//! - [`synth`]: the generator of the embedded synthetic dataset.
+//! - [`synth`]: the generator of the embedded synthetic dataset;
+//! - [`quantity`]: the range every number read from a file or flag must lie in.
 //!
 //! Units everywhere: mm, N, N·mm, rad (SPEC §1).
 
@@ -28,6 +29,7 @@ pub mod hand;
 pub mod linalg;
 pub mod paths;
 pub mod pipeline;
+pub mod quantity;
 pub mod report;
 pub mod stages;
 pub mod sweep;

@@ -54,10 +54,16 @@ impl Target {
                 dataset: self.dataset,
                 reports: self.reports,
                 synergies: self.synergies,
+                on_wait: Some(say_waiting),
                 ..RunOptions::default()
             },
         ))
     }
+}
+
+/// Said on stderr when a run or shard starts waiting for another run to finish.
+fn say_waiting(dir: &std::path::Path) {
+    eprintln!("waiting: another handsyn run holds {}", dir.display());
 }
 
 fn parse_stage(p: &Pipeline, name: &str) -> handsyn::Result<StageKind> {
@@ -223,6 +229,9 @@ enum Command {
         /// Merge the parts in reports/<dataset>/shards/ and run the stages after the sweep.
         #[arg(long)]
         merge: bool,
+        /// If a full run holds this dataset, wait for it instead of stopping.
+        #[arg(long)]
+        wait: bool,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
@@ -356,8 +365,9 @@ fn execute(command: Command) -> Outcome {
             shard,
             prepare,
             merge,
+            wait,
             quiet,
-        } => sweep(target, shard, prepare, merge, quiet),
+        } => sweep(target, shard, prepare, merge, wait, quiet),
         Command::Submit {
             scheduler:
                 Scheduler::Slurm {
@@ -438,9 +448,11 @@ fn sweep(
     shard: Option<(usize, usize)>,
     prepare: bool,
     merge: bool,
+    wait: bool,
     quiet: bool,
 ) -> Outcome {
     let (p, mut options) = target.load()?;
+    options.wait = wait;
     let bar = progress_bar(quiet);
     let mut progress = |done, total| {
         bar.set_length(total);

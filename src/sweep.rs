@@ -40,9 +40,30 @@ pub fn backward_mask(n: usize, k: usize) -> u32 {
     forward_mask(k) << (n - k)
 }
 
+/// Most synergies a subset's bit mask holds (a `u32`, bit 31 kept clear).
+pub const MAX_SYNERGIES: usize = 31;
+
+/// Most synergies for which the family `all` (every subset, 2ⁿ − 1 of them) is accepted:
+/// 2²⁰ − 1 ≈ 10⁶ subsets per grasp and stiffness point is already hours of solves.
+pub const MAX_EVERY_SUBSET: usize = 20;
+
+/// Why a set of subsets cannot be swept.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SubsetError {
+    #[error("a hand of {0} joints has {0} synergies; subsets are swept for 1 to {max} synergies", max = MAX_SYNERGIES)]
+    TooManySynergies(usize),
+    #[error("every subset of {0} synergies is 2^{0} − 1 subsets, too many to sweep (at most {max} synergies for `all`); choose the nested-forward, nested-backward or singles families", max = MAX_EVERY_SUBSET)]
+    EverySubsetTooLarge(usize),
+}
+
 /// The subsets (bit k = synergy S_{k+1}) of the given families, each once, in increasing order.
-pub fn subsets(n: usize, families: &[SubsetFamily]) -> Vec<u32> {
-    assert!((1..=31).contains(&n), "1 to 31 synergies");
+pub fn subsets(n: usize, families: &[SubsetFamily]) -> Result<Vec<u32>, SubsetError> {
+    if !(1..=MAX_SYNERGIES).contains(&n) {
+        return Err(SubsetError::TooManySynergies(n));
+    }
+    if n > MAX_EVERY_SUBSET && families.contains(&SubsetFamily::All) {
+        return Err(SubsetError::EverySubsetTooLarge(n));
+    }
     let mut v: Vec<u32> = Vec::new();
     for f in families {
         match f {
@@ -54,7 +75,7 @@ pub fn subsets(n: usize, families: &[SubsetFamily]) -> Vec<u32> {
     }
     v.sort_unstable();
     v.dedup();
-    v
+    Ok(v)
 }
 
 /// "S1+S3+S4".
@@ -385,12 +406,23 @@ mod shard_tests {
     use super::*;
 
     #[test]
+    fn more_synergies_than_a_mask_holds_or_every_subset_of_too_many_is_an_error_not_a_panic() {
+        assert_eq!(subsets(32, &[SubsetFamily::NestedForward]), Err(SubsetError::TooManySynergies(32)));
+        assert_eq!(subsets(0, &[SubsetFamily::Singles]), Err(SubsetError::TooManySynergies(0)));
+        assert_eq!(subsets(21, &[SubsetFamily::All]), Err(SubsetError::EverySubsetTooLarge(21)));
+        let nested = subsets(31, &[SubsetFamily::NestedForward, SubsetFamily::Singles]).unwrap();
+        assert_eq!(nested.len(), 31 + 31 - 1);
+        assert_eq!(*nested.last().unwrap(), (1u32 << 31) - 1);
+        assert_eq!(subsets(20, &[SubsetFamily::All]).unwrap().len(), (1 << 20) - 1);
+    }
+
+    #[test]
     fn shards_balance_by_cost_and_cover_every_unit_once() {
         // 3 points × 19 objects of varied size, all 2^15 − 1 subsets
         let grasps: Vec<Vec<(usize, usize)>> = (0..3)
             .map(|p| (0..19).map(|o| (3 + o % 9, (3 + o + p).min(15))).collect())
             .collect();
-        let masks = subsets(15, &[SubsetFamily::All]);
+        let masks = subsets(15, &[SubsetFamily::All]).unwrap();
         let units = work_units(&grasps);
         assert_eq!(units.len(), 3 * 19);
         assert!(units

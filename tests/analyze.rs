@@ -148,3 +148,55 @@ fn bad_grasp_files() {
         &["g.toml", "min-torque"],
     );
 }
+
+#[test]
+fn numbers_out_of_range_or_not_finite_are_named_by_field_never_a_panic_or_a_status() {
+    // (edit, field named, what the message says)
+    let cases: Vec<(Box<dyn Fn(&str) -> String>, &str)> = vec![
+        (Box::new(|s: &str| s.replacen("normal = [-1.0, 0.0, 0.0]", "normal = [-1e200, 0.0, 0.0]", 1)), "contacts[0].normal[0]"),
+        (Box::new(|s: &str| s.replacen("point = [30.0, 0.0, 0.0]", "point = [1e300, 0.0, 0.0]", 1)), "contacts[0].point[0]"),
+        (Box::new(|s: &str| s.replacen("point = [-30.0, 0.0, 0.0]", "point = [-1e300, 0.0, 0.0]", 1)), "contacts[1].point[0]"),
+        (Box::new(|s: &str| s.replacen("center = [0.0, 0.0, 0.0]", "center = [nan, 0.0, 0.0]", 1)), "object.center[0]"),
+        (Box::new(|s: &str| s.replace("kind = \"force-norm\"", "kind = \"normal-sum\"\nweight = nan")), "objective.weight"),
+        (Box::new(|s: &str| s.replace("kind = \"force-norm\"", "kind = \"normal-sum\"\nweight = [1.0, -2.0]")), "objective.weight[1]"),
+        (Box::new(|s: &str| s.to_string() + "[constraints]\nf_min = inf\n"), "constraints.f_min"),
+        (Box::new(|s: &str| s.to_string() + "[constraints]\ninternal_basis = [[1.0, 0.0, 0.0, 1.0, 0.0, nan]]\n"), "constraints.internal_basis[0][5]"),
+        (Box::new(|s: &str| s.to_string() + "[load]\nresultant = [0.0, 1e300, 0.0, 0.0, 0.0, 0.0]\n"), "load.resultant[1]"),
+        (Box::new(|s: &str| s.to_string() + "[joints]\njacobian_transpose = [[0.0, 0.0, nan, 0.0, 0.0, 0.0]]\nlower = [-1.0]\nupper = [1.0]\n"), "joints.jacobian_transpose[0][2]"),
+        (Box::new(|s: &str| s.to_string() + "[joints]\njacobian_transpose = [[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]]\ntau_ext = [inf]\nlower = [-1.0]\nupper = [1.0]\n"), "joints.tau_ext"),
+        (Box::new(|s: &str| s.to_string() + "[joints]\njacobian_transpose = [[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]]\nlower = [1.0]\nupper = [-1.0]\n"), "joints.lower[0]"),
+    ];
+    for (edit, field) in &cases {
+        let (_d, ok, out, err) = with(edit.as_ref());
+        assert!(!ok, "{field}: expected an error, got {out}");
+        assert!(err.contains("g.toml") && err.contains(&format!("`{field}`")), "{field}: {err}");
+        assert!(!err.contains("panicked"), "{field}: {err}");
+    }
+    let (_d, _, _, err) = with(cases[0].0.as_ref());
+    assert!(err.contains("-1e200 is not a direction component in [-1e6, 1e6]"), "{err}");
+}
+
+#[test]
+fn a_load_the_contacts_cannot_produce_is_infeasible_with_its_residual() {
+    // the antipodal pair cannot make a moment about its own contact line (the x axis):
+    // G f has a zero 4th row for every f, so 100 N·mm about x leaves a residual of exactly 100
+    let (_d, ok, out, err) = with(&|s| {
+        s.replace("kind = \"force-norm\"", "kind = \"normal-sum\"")
+            + "[load]\nresultant = [0.0, 5.0, 0.0, 100.0, 0.0, 0.0]\n"
+    });
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "infeasible", "{v}");
+    assert!(v["objective"].is_null() && v["forces"].is_null());
+    assert!((v["load_residual"].as_f64().unwrap() - 100.0).abs() < 1e-9, "{v}");
+    // the same load without the moment: solved, and G f reproduces it
+    let (_d, ok, out, err) = with(&|s| {
+        s.replace("kind = \"force-norm\"", "kind = \"normal-sum\"")
+            + "[load]\nresultant = [0.0, 5.0, 0.0, 0.0, 0.0, 0.0]\n"
+    });
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "optimal");
+    assert!((v["objective"].as_f64().unwrap() - 6.25).abs() < 1e-6);
+    assert!(v["load_residual"].as_f64().unwrap() < 1e-9, "{v}");
+}

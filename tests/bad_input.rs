@@ -3,123 +3,8 @@
 mod common;
 
 use std::fs;
-use std::path::PathBuf;
 
-/// A throw-away project: hand, profile, a dataset `ds/` of 20 synthetic trials with time, and
-/// a pipeline `p.toml` writing to `reports/`.
-struct Fixture {
-    dir: tempfile::TempDir,
-}
-
-const DATASET_TOML: &str = r#"
-name = "bad"
-hand = "../paradigmatic.toml"
-profile = "../model-15.toml"
-recordings = ["rec.csv"]
-[posture]
-rule = "last-sample"
-"#;
-
-impl Fixture {
-    fn new() -> Fixture {
-        let dir = tempfile::tempdir().unwrap();
-        let root = common::root();
-        fs::copy(
-            root.join("datasets/hands/paradigmatic.toml"),
-            dir.path().join("paradigmatic.toml"),
-        )
-        .unwrap();
-        fs::copy(
-            root.join("datasets/profiles/model-15.toml"),
-            dir.path().join("model-15.toml"),
-        )
-        .unwrap();
-        fs::create_dir(dir.path().join("ds")).unwrap();
-        fs::write(dir.path().join("ds/dataset.toml"), DATASET_TOML).unwrap();
-        // 20 trials of the synthetic data, with a time column added
-        let src =
-            fs::read_to_string(root.join("datasets/santello-synthetic/recordings.csv")).unwrap();
-        let mut lines = src.lines();
-        let header = lines
-            .next()
-            .unwrap()
-            .replacen("object,trial,", "object,trial,time_s,", 1);
-        let mut csv = header + "\n";
-        for (i, l) in lines.take(20).enumerate() {
-            let (a, b) = l.split_once(',').unwrap();
-            let (t, rest) = b.split_once(',').unwrap();
-            csv += &format!("{a},{t},{}.0,{rest}\n", i);
-        }
-        fs::write(dir.path().join("ds/rec.csv"), csv).unwrap();
-        fs::write(dir.path().join("p.toml"), "name = \"t\"\ndataset = \"ds\"\nreports = \"reports\"\n[[stage]]\nname = \"ingest\"\n[[stage]]\nname = \"pca\"\n[[stage]]\nname = \"grasps\"\n").unwrap();
-        Fixture { dir }
-    }
-
-    fn path(&self, rel: &str) -> PathBuf {
-        self.dir.path().join(rel)
-    }
-
-    /// Replaces `from` by `to` in a file (must occur).
-    fn edit(&self, rel: &str, from: &str, to: &str) -> &Self {
-        let p = self.path(rel);
-        let s = fs::read_to_string(&p).unwrap();
-        assert!(s.contains(from), "{rel} lacks {from:?}");
-        fs::write(&p, s.replacen(from, to, 1)).unwrap();
-        self
-    }
-
-    /// Replaces field `col` (0-based) of CSV line `line` (1-based, header = 1).
-    fn set_field(&self, line: usize, col: usize, value: &str) -> &Self {
-        let p = self.path("ds/rec.csv");
-        let s = fs::read_to_string(&p).unwrap();
-        let out: Vec<String> = s
-            .lines()
-            .enumerate()
-            .map(|(i, l)| {
-                if i + 1 == line {
-                    let mut f: Vec<&str> = l.split(',').collect();
-                    f[col] = value;
-                    f.join(",")
-                } else {
-                    l.to_string()
-                }
-            })
-            .collect();
-        fs::write(&p, out.join("\n") + "\n").unwrap();
-        self
-    }
-
-    /// Runs the pipeline; returns (success, stderr).
-    fn run(&self) -> (bool, String) {
-        let out = common::handsyn(self.dir.path(), &["run", "p.toml", "--quiet"]);
-        (
-            out.status.success(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    }
-
-    /// Files under reports/ but the run lock (`.handsyn.run`, an empty file the OS locks).
-    fn reports_left(&self) -> Vec<PathBuf> {
-        common::files_below(&self.path("reports"))
-            .into_iter()
-            .filter(|p| !p.ends_with(".handsyn.run"))
-            .collect()
-    }
-}
-
-/// Runs and checks: failure, every `needle` in the message, no file under reports/.
-fn fails_with(f: &Fixture, needles: &[&str]) {
-    let (ok, err) = f.run();
-    assert!(!ok, "expected failure, got success; stderr: {err}");
-    for n in needles {
-        assert!(err.contains(n), "message lacks {n:?}:\n{err}");
-    }
-    assert!(
-        f.reports_left().is_empty(),
-        "reports left behind: {:?}",
-        f.reports_left()
-    );
-}
+use common::fixture::{fails_with, Fixture};
 
 #[test]
 fn the_fixture_itself_runs() {
@@ -290,8 +175,8 @@ fn angle_outside_limits_is_a_warning_when_the_profile_says_so() {
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     assert!(
-        err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; first at")
-            && err.contains("rec.csv:9 (2.5)"),
+        err.contains("warning: joint IM: 1 sample(s) outside limits [-0.4, 1.7]; worst at")
+            && err.contains("rec.csv:9 (2.5), first at"),
         "{err}"
     );
     assert_eq!(f.reports_left().len(), 5);
@@ -551,4 +436,97 @@ fn unknown_key_in_posture_table() {
         "rule = \"last-sample\"\nobjects = [\"match\"]",
     );
     fails_with(&f, &["ds/dataset.toml", "unknown field `objects`"]);
+}
+
+#[test]
+fn under_warn_the_warning_points_at_the_worst_sample_not_only_the_first() {
+    let f = Fixture::new();
+    f.set_field(4, 8, "1.8").set_field(9, 8, "50.0").set_field(12, 8, "-0.5");
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    assert!(err.contains("joint IM: 3 sample(s) outside limits [-0.4, 1.7]; worst at"), "{err}");
+    assert!(err.contains("rec.csv:9 (50), first at") && err.contains("rec.csv:4 (1.8)"), "{err}");
+}
+
+#[test]
+fn numbers_no_arithmetic_survives_are_refused_where_they_enter_naming_file_and_field() {
+    // hand file: a NaN rotation (it passes a test of RᵀR = I, every comparison being false),
+    // a base translation and a D-H length of 1e300
+    for (from, to, needles) in [
+        ("base_rotation = [[0.0, -1.0, 0.0]", "base_rotation = [[nan, -1.0, 0.0]", ["paradigmatic.toml", "finger[0].base_rotation[0][0]", "NaN is not a rotation-matrix entry"]),
+        ("base_translation = [-37.0, 45.0, 0.0]", "base_translation = [-37.0, 1e300, 0.0]", ["paradigmatic.toml", "finger[0].base_translation[1]", "1e300 is not a length"]),
+        ("name = \"TA\", a = 25.0", "name = \"TA\", a = 1e300", ["paradigmatic.toml", "finger[0].joint[1].a", "1e300 is not a length"]),
+    ] {
+        let f = Fixture::new();
+        f.edit("paradigmatic.toml", from, to);
+        fails_with(&f, &needles);
+    }
+    // profile: a factor of 1e308
+    let f = Fixture::new();
+    f.edit("model-15.toml", "TR = { terms = [{ column = \"TR\" }]", "TR = { terms = [{ column = \"TR\", factor = 1e308 }]");
+    fails_with(&f, &["model-15.toml", "joint.TR.terms[0].factor", "1e308 is not a coefficient"]);
+    // a recorded cell of 1e300 under on_limit = "warn": an error, not a warning
+    let f = Fixture::new();
+    f.set_field(6, 8, "1e300");
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    fails_with(&f, &["rec.csv:6", "joint IM = 1e300 rad", "is not an angle in [-1e3, 1e3] rad"]);
+    // an object centre of 1e300 in the layouts
+    let f = Fixture::new();
+    f.layouts("[defaults]\ncenter = [0.0, 1e300, 0.0]\n");
+    fails_with(&f, &["objects.toml", "defaults.center[1]", "1e300 is not a length"]);
+}
+
+#[test]
+fn what_is_not_a_regular_file_or_has_an_endless_line_is_refused_at_once() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "recordings = [\"rec.csv\"]", "recordings = [\"/dev/zero\"]");
+    let t = std::time::Instant::now();
+    fails_with(&f, &["/dev/zero", "is not a regular file"]);
+    assert!(t.elapsed().as_secs() < 60, "took {:?}", t.elapsed());
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "hand = \"../paradigmatic.toml\"", "hand = \"/dev/urandom\"");
+    fails_with(&f, &["/dev/urandom", "is not a regular file"]);
+    // one line of 2 MiB without a newline
+    let f = Fixture::new();
+    fs::write(f.path("ds/rec.csv"), "a".repeat(2 << 20)).unwrap();
+    fails_with(&f, &["rec.csv", "a line longer than 1048576 bytes"]);
+}
+
+#[test]
+fn output_names_handsyn_keeps_for_itself_or_that_collide_are_refused_before_anything_runs() {
+    for (name, needle) in [
+        ("handsyn.lock", "is a name handsyn keeps for itself"),
+        (".handsyn.run", "is a name handsyn keeps for itself"),
+        ("plots", "is a name handsyn keeps for itself"),
+        ("plots/scree.svg", "is a name handsyn keeps for itself"),
+        (".checkpoints", "is a name handsyn keeps for itself"),
+        ("slurm/x.parquet", "is a name handsyn keeps for itself"),
+        ("./postures.parquet", "is also the output ingest.postures"),
+        ("a.tmp-1.parquet", "would be taken for a temporary or hidden file"),
+        (".hidden.parquet", "would be taken for a temporary or hidden file"),
+        ("postures.parquet/x.parquet", "one as a file and one as a folder"),
+    ] {
+        let f = Fixture::new();
+        f.edit("p.toml", "name = \"grasps\"\n", &format!("name = \"grasps\"\noutputs = {{ grasps = \"{name}\" }}\n"));
+        fails_with(&f, &["p.toml", "outputs.grasps", needle]);
+    }
+}
+
+#[test]
+fn postures_that_are_all_the_same_are_degenerate_data_not_a_first_synergy_of_100_percent() {
+    let f = Fixture::new();
+    let p = f.path("ds/rec.csv");
+    let s = fs::read_to_string(&p).unwrap();
+    let lines: Vec<&str> = s.lines().collect();
+    // every trial's angles those of the first trial (object, trial and time kept)
+    let first: Vec<&str> = lines[1].split(',').collect();
+    let mut out = vec![lines[0].to_string()];
+    for l in &lines[1..] {
+        let mut f: Vec<&str> = l.split(',').collect();
+        f[3..].copy_from_slice(&first[3..]);
+        out.push(f.join(","));
+    }
+    fs::write(&p, out.join("\n") + "\n").unwrap();
+    fails_with(&f, &["PCA", "the 20 postures are all the same", "rad²"]);
 }

@@ -474,7 +474,11 @@ fn a_concurrent_run_stops_with_a_clear_message_or_waits() {
     }
     std::thread::sleep(Duration::from_millis(50));
     let (ok, _, err) = p.handsyn(&["run", "--quiet"]);
+    // a shard beside a full run: refused, not left waiting in silence
+    let (shard_ok, _, shard_err) = p.handsyn(&["sweep", "--shard", "1/2", "--quiet"]);
     let first_status = first.wait().unwrap();
+    assert!(!shard_ok, "a shard went ahead beside a full run");
+    assert!(shard_err.contains("a shard cannot run beside it") && shard_err.contains("--wait"), "{shard_err}");
     assert!(first_status.success());
     assert!(
         !ok,
@@ -525,7 +529,8 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
             handsyn::sweep::SubsetFamily::NestedBackward,
             handsyn::sweep::SubsetFamily::Singles,
         ],
-    );
+    )
+    .unwrap();
     let settings = handsyn::sweep::SweepSettings {
         costs: handsyn::grasp::Cost::ALL.to_vec(),
         f_min: 0.1,
@@ -554,4 +559,111 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
         Some(12345.0)
     );
     assert!(!p.reports().join(".checkpoints").exists());
+}
+
+/// Every file under the reports folder (hidden ones too, the run lock aside), relative.
+fn all_files(p: &Project) -> Vec<String> {
+    let mut v: Vec<String> = common::files_below(&p.reports())
+        .into_iter()
+        .filter(|f| !f.ends_with(".handsyn.run"))
+        .map(|f| f.strip_prefix(p.reports()).unwrap().display().to_string())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_run_aborted_at_each_fragile_moment_of_its_commit_ends_after_one_rerun_as_if_never_aborted() {
+    let p = Project::new();
+    p.run(&[]);
+    let expected = p.snapshot();
+    let expected_files = all_files(&p);
+    // μ changed, so that the aborted run's outputs differ from the ones in place
+    let reference = Project::new();
+    reference.edit("datasets/santello-synthetic/objects.toml", "\nmu = 1.5", "\nmu = 1.2");
+    reference.run(&[]);
+    let changed = reference.snapshot();
+    assert_ne!(changed, expected);
+    // staging: killed while the report's plots are written; journal-written, half-renamed,
+    // renamed: killed inside the commit
+    for moment in ["staging", "journal-written", "half-renamed", "renamed"] {
+        let q = Project::new();
+        q.run(&[]);
+        q.edit("datasets/santello-synthetic/objects.toml", "\nmu = 1.5", "\nmu = 1.2");
+        let out = Command::new(env!("CARGO_BIN_EXE_handsyn"))
+            .args(["run", "--quiet"])
+            .env("HANDSYN_ABORT_AT", moment)
+            .current_dir(q.dir.path())
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{moment}: the run was not aborted");
+        if moment == "staging" {
+            // its temporary files and checkpoints aside, the folder is as it was
+            let reports: Vec<_> = q
+                .snapshot()
+                .into_iter()
+                .filter(|(name, _)| !name.contains(".tmp-") && !name.ends_with(".json"))
+                .collect();
+            assert!(reports == expected, "staging: the aborted run changed a report");
+        }
+        let again = q.run(&[]);
+        if moment != "staging" {
+            // the journal finished the commit before anything else: nothing left to compute
+            assert!(again.contains("nothing to do"), "{moment}: {again}");
+        }
+        assert_consistent(&q);
+        assert!(q.snapshot() == changed, "{moment}: reports differ from an unaborted run");
+        assert_eq!(all_files(&q), expected_files, "{moment}: leftovers");
+    }
+}
+
+#[test]
+fn a_run_removes_what_the_lock_does_not_own_and_keeps_what_it_does() {
+    let p = Project::new();
+    p.run(&[]);
+    let expected_files = all_files(&p);
+    let dir = p.reports();
+    for f in ["plots/.psi_f-x.svg.tmp-4242", ".subsets.parquet.tmp-77", "plots/psi_f-gone.svg", "old.parquet", ".checkpoints/0123456789abcdef/0-0.json"] {
+        fs::create_dir_all(dir.join(f).parent().unwrap()).unwrap();
+        fs::write(dir.join(f), "x").unwrap();
+    }
+    fs::create_dir_all(dir.join("slurm/logs")).unwrap();
+    fs::write(dir.join("slurm/logs/shard-1.out"), "kept").unwrap();
+    let out = p.run(&[]);
+    assert!(out.contains("nothing to do"), "{out}");
+    let mut with_slurm = expected_files.clone();
+    with_slurm.push("slurm/logs/shard-1.out".into());
+    with_slurm.sort();
+    assert_eq!(all_files(&p), with_slurm);
+}
+
+#[test]
+fn renaming_an_output_reruns_its_stage_writes_the_new_name_and_removes_the_old_one() {
+    let p = Project::new();
+    p.run(&[]);
+    p.edit(
+        "pipelines/default.toml",
+        "name = \"sweep\"",
+        "name = \"sweep\"\noutputs = { subsets = \"subsets-v2.parquet\" }",
+    );
+    let out = p.run(&[]);
+    assert!(ran(&out, "sweep"), "{out}");
+    assert!(out.contains("parameter `output.subsets` changed"), "{out}");
+    assert!(p.reports().join("subsets-v2.parquet").exists());
+    assert!(!p.reports().join("subsets.parquet").exists(), "the old name stays as an orphan");
+    assert_consistent(&p);
+}
+
+#[test]
+fn two_datasets_of_one_name_cannot_share_a_reports_folder_but_a_moved_dataset_keeps_its_own() {
+    let p = Project::new();
+    p.run(&[]);
+    copy_dir(&p.path("datasets/santello-synthetic"), &p.path("datasets/twin"));
+    let (ok, _, err) = p.handsyn(&["run", "--quiet", "--dataset", "datasets/twin"]);
+    assert!(!ok, "a second dataset named santello-synthetic wrote into the first one's reports");
+    assert!(err.contains("holds the reports of another dataset named `santello-synthetic`"), "{err}");
+    // the first one moved away: its reports follow it
+    fs::rename(p.path("datasets/santello-synthetic"), p.path("datasets/moved")).unwrap();
+    p.run(&["--dataset", "datasets/twin"]);
+    assert_consistent(&p);
 }

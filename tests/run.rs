@@ -332,3 +332,37 @@ fn a_stiffness_out_of_range_is_an_error_naming_the_flag_not_a_panic() {
         assert!(err.contains(name) && err.contains("not a finite number in"), "{flag}: {err}");
     }
 }
+
+#[test]
+fn a_submission_with_bad_job_settings_or_without_slurm_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let reports = dir.path().join("reports");
+    let r = reports.to_str().unwrap();
+    let q = common::root().join(common::QUICK);
+    let q = q.to_str().unwrap();
+    for (extra, needle) in [
+        (vec!["--time", "forever"], "`forever` is not a Slurm time limit"),
+        (vec!["--partition", "short;rm -rf /"], "is not a Slurm partition name"),
+        (vec!["--cpus", "0"], "need at least one CPU per job"),
+    ] {
+        let mut args = vec!["submit", "slurm", q, "--reports", r, "--dry-run"];
+        args.extend(extra);
+        let out = common::handsyn(dir.path(), &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle), "{needle}: {err}");
+    }
+    for ok_time in ["30", "30:00", "1:30:00", "2-0", "2-12:30", "1-00:00:00", "UNLIMITED"] {
+        let out = common::handsyn(dir.path(), &["submit", "slurm", q, "--reports", r, "--dry-run", "--time", ok_time]);
+        assert!(out.status.success(), "{ok_time}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    // no sbatch on PATH: refused before a script is written
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_handsyn"))
+        .args(["submit", "slurm", q, "--reports", r])
+        .env("PATH", dir.path())
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("sbatch") && err.contains("not found on PATH"), "{err}");
+    assert!(!reports.join("santello-synthetic/slurm").exists(), "scripts written before the error");
+}

@@ -38,7 +38,8 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
             SubsetFamily::NestedBackward,
             SubsetFamily::Singles,
         ],
-    );
+    )
+    .unwrap();
     masks.extend((1..32u32).map(|m| m | 0b110_0000));
     masks.sort_unstable();
     masks.dedup();
@@ -118,7 +119,7 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
 #[test]
 fn results_have_the_structure_of_the_theory() {
     let (_, grasps, s) = setup();
-    let masks = subsets(15, &[SubsetFamily::All]);
+    let masks = subsets(15, &[SubsetFamily::All]).unwrap();
     assert_eq!(masks.len(), 32_767);
     let few: Vec<u32> = masks
         .iter()

@@ -7,7 +7,8 @@ use serde::Deserialize;
 
 use super::layouts::Layouts;
 use super::profile::{AngleUnit, Profile};
-use crate::error::{read_toml, Error, Result};
+use crate::error::{Error, Result};
+use crate::paths::read_toml;
 use crate::hand::Hand;
 use crate::paths::join_normalized;
 
@@ -124,13 +125,9 @@ impl Dataset {
             ));
         }
         if let PostureRule::FinalWindow { window_s } = file.posture {
-            if !(window_s.is_finite() && window_s >= 0.0) {
-                return Err(Error::config(
-                    &config_path,
-                    "posture.window_s",
-                    format!("must be a finite number ≥ 0 s, got {window_s}"),
-                ));
-            }
+            crate::quantity::DURATION
+                .check(window_s)
+                .map_err(|e| Error::config(&config_path, "posture.window_s", e.to_string()))?;
         }
         if let Some(objects) = &file.objects {
             let mut seen = std::collections::HashSet::new();

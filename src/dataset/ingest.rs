@@ -5,13 +5,17 @@
 //! every-sample rule, whose output is every sample.
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use super::config::{Dataset, KeyColumns, PostureRule};
 use super::posture::TrialAccumulator;
 use super::profile::OnLimit;
 use crate::error::{Error, Result};
+use crate::paths::{open_regular, LineBounded};
+use crate::quantity::{ANGLE, TIME};
+
+/// Longest line a recording may have (a glove row is well under a kilobyte).
+const MAX_LINE_BYTES: usize = 1 << 20;
 
 /// One trial and the posture its rule gives.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,18 +43,32 @@ pub struct LimitWarning {
     pub first_path: PathBuf,
     pub first_line: u64,
     pub first_value: f64,
+    /// The sample farthest outside the limits (the first of equals).
+    pub worst_path: PathBuf,
+    pub worst_line: u64,
+    pub worst_value: f64,
     pub limits: [f64; 2],
+}
+
+impl LimitWarning {
+    /// How far `v` lies outside `[lo, hi]` (0 inside).
+    fn beyond(v: f64, [lo, hi]: [f64; 2]) -> f64 {
+        (lo - v).max(v - hi).max(0.0)
+    }
 }
 
 impl std::fmt::Display for LimitWarning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "joint {}: {} sample(s) outside limits [{}, {}]; first at {}:{} ({})",
+            "joint {}: {} sample(s) outside limits [{}, {}]; worst at {}:{} ({}), first at {}:{} ({})",
             self.joint,
             self.count,
             self.limits[0],
             self.limits[1],
+            self.worst_path.display(),
+            self.worst_line,
+            self.worst_value,
             self.first_path.display(),
             self.first_line,
             self.first_value
@@ -141,11 +159,14 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
     };
     let mut bytes_before = 0u64;
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
-        let file = File::open(path).map_err(|e| Error::io(path, "cannot open recording", e))?;
+        let file = open_regular(path)?;
         let file_len = file.metadata().map(|m| m.len()).unwrap_or(0);
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
-            .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
+            .from_reader(LineBounded::new(
+                std::io::BufReader::with_capacity(1 << 16, file),
+                MAX_LINE_BYTES,
+            ));
         let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
         let layout = FileLayout::new(dataset, path, &header, &joint_names)?;
         let mut reading = Reading {
@@ -364,7 +385,11 @@ impl Reading<'_> {
             *v = parse_number(path, line, &names[col], &record[col])?;
         }
         let t = match layout.time_col {
-            Some(col) => parse_number(path, line, &names[col], &record[col])?,
+            Some(col) => {
+                let t = parse_number(path, line, &names[col], &record[col])?;
+                TIME.check(t)
+                    .map_err(|e| Error::csv(path, line, Some(&names[col]), e.to_string()))?
+            }
             None => f64::NAN,
         };
         self.joint_angles(values, q, line, &mut st.warnings)?;
@@ -406,6 +431,19 @@ impl Reading<'_> {
         for (j, r) in self.layout.resolved.iter().enumerate() {
             let v = r.offset + r.terms.iter().map(|&(s, f)| f * values[s]).sum::<f64>();
             q[j] = v * to_rad;
+            if let Err(e) = ANGLE.check(q[j]) {
+                // whatever on_limit says: no finite arithmetic survives such a value
+                return Err(Error::csv(
+                    self.path,
+                    line,
+                    None,
+                    format!(
+                        "joint {} = {v:e} {}: {e} (a glitch? no joint turns this far)",
+                        self.joint_names[j],
+                        profile.units.as_str(),
+                    ),
+                ));
+            }
             let [lo, hi] = r.limits;
             if !(lo..=hi).contains(&v) {
                 match profile.on_limit {
@@ -423,7 +461,14 @@ impl Reading<'_> {
                         ))
                     }
                     OnLimit::Warn => match &mut warnings[j] {
-                        Some(w) => w.count += 1,
+                        Some(w) => {
+                            w.count += 1;
+                            if LimitWarning::beyond(v, [lo, hi]) > LimitWarning::beyond(w.worst_value, [lo, hi]) {
+                                w.worst_path = self.path.clone();
+                                w.worst_line = line;
+                                w.worst_value = v;
+                            }
+                        }
                         slot @ None => {
                             *slot = Some(LimitWarning {
                                 joint: self.joint_names[j].clone(),
@@ -431,6 +476,9 @@ impl Reading<'_> {
                                 first_path: self.path.clone(),
                                 first_line: line,
                                 first_value: v,
+                                worst_path: self.path.clone(),
+                                worst_line: line,
+                                worst_value: v,
                                 limits: [lo, hi],
                             })
                         }

@@ -5,8 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{read_toml, Error, Result};
+use crate::error::{Error, Result};
+use crate::paths::read_toml;
 use crate::force::check_friction;
+use crate::quantity::{LENGTH, POSITIVE_LENGTH};
 use crate::grasp::{place, CenterRule, ContactModel, ContactRule, Layout, PlacedGrasp};
 use crate::hand::HandPose;
 
@@ -61,22 +63,14 @@ impl Layouts {
                 })?;
             }
             if let Some(ContactRule::Within { within_mm }) = spec.contacts {
-                if !(within_mm > 0.0 && within_mm.is_finite()) {
-                    return Err(Error::config(
-                        path,
-                        format!("{field}.contacts.within_mm"),
-                        "must be > 0",
-                    ));
-                }
+                POSITIVE_LENGTH.check(within_mm).map_err(|e| {
+                    Error::config(path, format!("{field}.contacts.within_mm"), e.to_string())
+                })?;
             }
             if let Some(CenterRule::At(c)) = spec.center {
-                if !c.iter().all(|v| v.is_finite()) {
-                    return Err(Error::config(
-                        path,
-                        format!("{field}.center"),
-                        "must be finite",
-                    ));
-                }
+                LENGTH.check_all(&c).map_err(|(i, e)| {
+                    Error::config(path, format!("{field}.center[{i}]"), e.to_string())
+                })?;
             }
             Ok(())
         };

@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{read_toml, Error, Result};
+use crate::error::{Error, Result};
+use crate::paths::read_toml;
 use crate::hand::Hand;
+use crate::quantity::{ANGLE, COEFFICIENT};
 
 /// Unit of recorded angles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -120,29 +122,27 @@ impl Profile {
                 ));
             }
             for (k, t) in map.terms.iter().enumerate() {
-                if !t.factor.is_finite() {
-                    return Err(Error::config(
-                        path,
-                        format!("joint.{name}.terms[{k}].factor"),
-                        "must be finite",
-                    ));
-                }
+                COEFFICIENT.check(t.factor).map_err(|e| {
+                    Error::config(path, format!("joint.{name}.terms[{k}].factor"), e.to_string())
+                })?;
             }
+            // offsets and limits are in the profile's unit; their range is the angle's, in rad
+            let angle = |field: String, v: f64| {
+                ANGLE
+                    .check(v * file.units.to_rad())
+                    .map_err(|e| Error::config(path, field, format!("{v} {}: {e}", file.units.as_str())))
+            };
             let [lo, hi] = map.limits;
-            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            angle(format!("joint.{name}.limits[0]"), lo)?;
+            angle(format!("joint.{name}.limits[1]"), hi)?;
+            if !(lo < hi) {
                 return Err(Error::config(
                     path,
                     format!("joint.{name}.limits"),
-                    format!("must be finite with lo < hi, got [{lo}, {hi}]"),
+                    format!("needs lo < hi, got [{lo}, {hi}]"),
                 ));
             }
-            if !map.offset.is_finite() {
-                return Err(Error::config(
-                    path,
-                    format!("joint.{name}.offset"),
-                    "must be finite",
-                ));
-            }
+            angle(format!("joint.{name}.offset"), map.offset)?;
         }
         let mut joints = Vec::with_capacity(hand.n_joints());
         for j in hand.joints() {

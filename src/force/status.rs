@@ -52,6 +52,18 @@ impl Status {
     pub fn parse(s: &str) -> Option<Status> {
         Status::ALL.into_iter().find(|x| x.as_str() == s)
     }
+    /// Whether the solver gave neither an answer nor a certificate (it ran out of iterations
+    /// or time, lost accuracy, or refused the data): a failure to count and show.
+    pub fn failed(self) -> bool {
+        matches!(
+            self,
+            Status::MaxIterations
+                | Status::MaxTime
+                | Status::NumericalError
+                | Status::InsufficientProgress
+                | Status::SetupError
+        )
+    }
     /// Whether the solution vector is a usable optimum.
     pub fn solved(self) -> bool {
         matches!(self, Status::Optimal | Status::AlmostOptimal)

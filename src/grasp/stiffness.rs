@@ -20,7 +20,7 @@ pub struct Stiffness {
 
 /// Which stiffness was out of range, and its value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{name} = {value} {unit} is not a finite number in [{lo:e}, {hi:e}]", lo = STIFFNESS_RANGE[0], hi = STIFFNESS_RANGE[1])]
+#[error("{name} = {} {unit} is not a finite number in [{lo:e}, {hi:e}]", crate::quantity::readable(*value), lo = STIFFNESS_RANGE[0], hi = STIFFNESS_RANGE[1])]
 pub struct StiffnessError {
     /// `k_stru` or `k_ss`.
     pub name: &'static str,

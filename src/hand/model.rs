@@ -7,7 +7,9 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::error::{read_toml, Error, Result};
+use crate::error::{Error, Result};
+use crate::paths::read_toml;
+use crate::quantity::{Quantity, ANGLE, LENGTH};
 
 /// One revolute joint with its standard D-H row `A = Rz(q) Tz(d) Tx(a) Rx(alpha)` (SPEC §7).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -54,6 +56,14 @@ pub struct Hand {
     pub finger: Vec<Finger>,
 }
 
+/// An entry of a rotation matrix: finite and, for a rotation, within [−1, 1] up to rounding.
+const ROTATION_ENTRY: Quantity = Quantity {
+    what: "a rotation-matrix entry",
+    unit: "",
+    lo: -1.0 - 1e-9,
+    hi: 1.0 + 1e-9,
+};
+
 impl Hand {
     /// Loads and validates a hand file.
     pub fn load(path: &Path) -> Result<Hand> {
@@ -72,8 +82,20 @@ impl Hand {
         }
         let mut names = HashSet::new();
         let mut limbs = HashSet::new();
+        let check = |field: String, q: Quantity, v: f64| {
+            q.check(v).map(|_| ()).map_err(|e| Error::config(path, field, e.to_string()))
+        };
         for (fi, finger) in self.finger.iter().enumerate() {
             let r = finger.base_rotation;
+            for (i, row) in r.iter().enumerate() {
+                for (k, &v) in row.iter().enumerate() {
+                    // a NaN would pass the rotation test below (every comparison false)
+                    check(format!("finger[{fi}].base_rotation[{i}][{k}]"), ROTATION_ENTRY, v)?;
+                }
+            }
+            for (i, &v) in finger.base_translation.iter().enumerate() {
+                check(format!("finger[{fi}].base_translation[{i}]"), LENGTH, v)?;
+            }
             let mut worst = 0.0f64;
             for a in 0..3 {
                 for b in 0..3 {
@@ -90,13 +112,6 @@ impl Hand {
                     path,
                     format!("finger[{fi}].base_rotation"),
                     format!("base rotation of `{}` is not a rotation (|RᵀR − I| = {worst:.3e}, det = {det:.6})", finger.name),
-                ));
-            }
-            if !finger.base_translation.iter().all(|v| v.is_finite()) {
-                return Err(Error::config(
-                    path,
-                    format!("finger[{fi}].base_translation"),
-                    "must be finite",
                 ));
             }
             if finger.joint.is_empty() {
@@ -122,20 +137,18 @@ impl Hand {
                         format!("limb `{}` is named twice", j.limb),
                     ));
                 }
-                if !(j.a.is_finite() && j.alpha.is_finite() && j.d.is_finite()) {
-                    return Err(Error::config(
-                        path,
-                        field + ".a",
-                        format!("D-H row of `{}` must be finite", j.name),
-                    ));
-                }
+                check(format!("{field}.a"), LENGTH, j.a)?;
+                check(format!("{field}.d"), LENGTH, j.d)?;
+                check(format!("{field}.alpha"), ANGLE, j.alpha)?;
                 let [lo, hi] = j.limits;
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                check(format!("{field}.limits[0]"), ANGLE, lo)?;
+                check(format!("{field}.limits[1]"), ANGLE, hi)?;
+                if !(lo < hi) {
                     return Err(Error::config(
                         path,
                         field + ".limits",
                         format!(
-                            "limits of `{}` must be finite with lo < hi, got [{lo}, {hi}]",
+                            "limits of `{}` need lo < hi, got [{lo}, {hi}]",
                             j.name
                         ),
                     ));

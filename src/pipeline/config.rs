@@ -6,7 +6,8 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{read_toml, Error, Result};
+use crate::error::{Error, Result};
+use crate::paths::read_toml;
 use crate::force::Solver;
 use crate::grasp::{Cost, Stiffness, NOMINAL_K_SS, NOMINAL_K_STRU};
 use crate::paths::join_normalized;
@@ -310,13 +311,44 @@ pub struct Pipeline {
 }
 
 /// Checks that `p` stays inside the folder it is relative to: not absolute, no `..`, not empty.
-fn inside(p: &str) -> bool {
+/// Folder of a Slurm submission's scripts and logs in the reports folder.
+pub const SLURM_DIR: &str = "slurm";
+
+/// Names in a dataset's reports folder that handsyn keeps for itself: the lock, the run lock,
+/// the commit journal, checkpoints, shard parts, the report stage's plots, Slurm's scripts.
+pub const RESERVED_NAMES: [&str; 7] = [
+    "handsyn.lock",
+    ".handsyn.run",
+    ".handsyn.commit",
+    ".checkpoints",
+    "shards",
+    "plots",
+    SLURM_DIR,
+];
+
+/// An output's name as a path inside the reports folder (`./a.parquet` is `a.parquet`), or
+/// what is wrong with it: outside the folder, hidden (temporary files are `.NAME.tmp-PID`), or
+/// a name handsyn keeps for itself.
+fn output_name(p: &str) -> std::result::Result<PathBuf, String> {
     let path = Path::new(p);
-    !p.is_empty()
-        && path
-            .components()
-            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
-        && path.components().any(|c| matches!(c, Component::Normal(_)))
+    if p.is_empty() || path.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
+        return Err(format!("`{p}` is outside the reports folder: outputs are relative paths without `..`"));
+    }
+    let normal: PathBuf = path.components().filter(|c| matches!(c, Component::Normal(_))).collect();
+    let Some(first) = normal.components().next() else {
+        return Err(format!("`{p}` names the reports folder itself, not a file in it"));
+    };
+    let first = first.as_os_str().to_string_lossy();
+    if let Some(r) = RESERVED_NAMES.iter().find(|r| **r == first) {
+        return Err(format!("`{p}`: `{r}` is a name handsyn keeps for itself in the reports folder (reserved: {})", RESERVED_NAMES.join(" ")));
+    }
+    for c in normal.components() {
+        let c = c.as_os_str().to_string_lossy();
+        if c.starts_with('.') || c.contains(".tmp-") {
+            return Err(format!("`{p}`: `{c}` would be taken for a temporary or hidden file; outputs are not hidden and have no `.tmp-`"));
+        }
+    }
+    Ok(normal)
 }
 
 /// Where in the pipeline file a stage entry is: for error messages and range checks.
@@ -572,21 +604,26 @@ fn stage_outputs(
                 ),
             ));
         }
-        if !inside(name) {
-            return Err(at.err(
-                &format!("outputs.{key}"),
-                format!("`{name}` is outside the reports folder: outputs are relative paths without `..`"),
-            ));
-        }
-        outputs.insert(key.clone(), PathBuf::from(name));
+        let name = output_name(name).map_err(|m| at.err(&format!("outputs.{key}"), m))?;
+        outputs.insert(key.clone(), name);
     }
     for (key, name) in &outputs {
-        if let Some(other) = taken.insert(name.clone(), format!("{}.{key}", kind.name())) {
+        let this = format!("{}.{key}", kind.name());
+        // one file per name, and no output inside another's place (`a` and `a/b.parquet`)
+        if let Some((other_name, other)) = taken
+            .iter()
+            .find(|(n, _)| *n == name || n.starts_with(name) || name.starts_with(n))
+        {
             return Err(at.err(
-                "outputs",
-                format!("`{}` is also the output {other}", name.display()),
+                &format!("outputs.{key}"),
+                if other_name == name {
+                    format!("`{}` is also the output {other}", name.display())
+                } else {
+                    format!("`{}` and the output {other} (`{}`) would need the same place, one as a file and one as a folder", name.display(), other_name.display())
+                },
             ));
         }
+        taken.insert(name.clone(), this);
     }
     Ok(outputs)
 }

@@ -8,12 +8,13 @@ use super::config::{Pipeline, Stage as StageConfig, StageKind};
 use super::lock::{hash_file, LockFile, StageLock, LOCK_NAME};
 use super::options::{RunOptions, SweepMode};
 use super::plan::{context, in_path, input_files, lock_of, plan, readable, staleness, Context};
-use super::run_lock::{acquire, remove_stale_temps};
+use super::commit::{commit_run, failpoint, recover, remove_temps, remove_unowned};
+use super::run_lock::acquire;
 use super::shards::{gather, SHARDS_DIR};
 use crate::dataset::{self, Dataset, LimitWarning};
 use crate::error::{Error, Result};
 use crate::grasp::Stiffness;
-use crate::report::{commit, discard, write_temp};
+use crate::report::{discard, write_temp};
 use crate::stages::grasps::{object_grasps, GraspsStage, ObjectGrasp};
 use crate::stages::import::ImportStage;
 use crate::stages::ingest::IngestStage;
@@ -63,12 +64,32 @@ pub fn run(
     let _guard = if options.dry_run {
         None
     } else {
-        Some(acquire(&cx.dir, options.wait)?)
+        let mut guard = acquire(&cx.dir, options.wait, options.on_wait)?;
+        guard.claim(&cx.dir, &cx.ds.name, &cx.ds.config_path, true)?;
+        Some(guard)
     };
-    if !options.dry_run {
-        remove_stale_temps(&cx.dir);
+    let result = run_stages(pipeline, options, &cx, progress);
+    if result.as_ref().is_err_and(Error::is_disk_full) {
+        // checkpoints would let a rerun resume, but they are what fills the disk
+        let _ = std::fs::remove_dir_all(cx.dir.join(CHECKPOINTS_DIR));
     }
+    result
+}
+
+/// [`run`] with the run lock held.
+fn run_stages(
+    pipeline: &Pipeline,
+    options: &RunOptions,
+    cx: &Context,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RunReport> {
     let lock_path = cx.dir.join(LOCK_NAME);
+    // a folder handsyn has committed to before, or a new one: only there is tidying safe
+    let ours = lock_path.exists() || std::fs::read_dir(&cx.dir).map_or(true, |mut d| d.all(|e| e.is_ok_and(|e| e.file_name() == ".handsyn.run")));
+    if !options.dry_run {
+        recover(&cx.dir)?;
+        remove_temps(&cx.dir);
+    }
     let mut lock = lock_of(LockFile::read(&lock_path));
     let mut reports = Vec::new();
     let mut warnings = Vec::new();
@@ -79,7 +100,7 @@ pub fn run(
         if options.sweep == SweepMode::Prepare && stage.kind == StageKind::Sweep {
             break;
         }
-        let planned = plan(stage, &cx, &lock)?;
+        let planned = plan(stage, cx, &lock)?;
         let reason = why_run(stage, options, &planned, &lock, &stale_upstream, &cx.dir)?;
         let Some(reason) = reason else {
             reports.push(StageReport {
@@ -104,7 +125,7 @@ pub fn run(
             .as_ref()
             .map(|p| p.fingerprint.clone())
             .unwrap_or_default();
-        let computed = match compute(stage, pipeline, &cx, &staged, &fingerprint, options.sweep, progress) {
+        let computed = match compute(stage, pipeline, cx, &staged, &fingerprint, options.sweep, progress) {
             Ok(c) => c,
             Err(e) => {
                 discard(&staged);
@@ -115,7 +136,10 @@ pub fn run(
         // the plan made above already holds this run's upstream records (upstream stages come
         // first): reuse it rather than hash every input again
         let mut entry = planned.map_err(|why| Error::data(stage.kind.name(), why))?;
-        for (rel, mut o) in computed.outputs {
+        for (i, (rel, mut o)) in computed.outputs.into_iter().enumerate() {
+            if i == 10 {
+                failpoint("staging");
+            }
             let tmp = match write_temp(&mut o) {
                 Ok(t) => t,
                 Err(e) => {
@@ -137,8 +161,17 @@ pub fn run(
             written,
         });
     }
-    if !staged.is_empty() {
-        commit_run(&staged, &lock, &lock_path, &cx.dir, options.sweep)?;
+    if !options.dry_run {
+        if !staged.is_empty() {
+            commit_run(&cx.dir, &staged, &lock)?;
+        }
+        if options.sweep == SweepMode::Merge {
+            let _ = std::fs::remove_dir_all(cx.dir.join(SHARDS_DIR));
+        }
+        if ours {
+            // checkpoints serve a sweep still to be computed: kept only when this run left it so
+            remove_unowned(&cx.dir, &lock, options.sweep == SweepMode::Prepare);
+        }
     }
     Ok(RunReport {
         dataset: cx.ds.name.clone(),
@@ -174,28 +207,6 @@ fn why_run(
             },
         },
     )
-}
-
-/// Every stage succeeded: outputs into place, then the lock (a kill in between only makes the
-/// next run redo the work, with the same bytes); then checkpoints and merged parts, no longer
-/// needed, are removed.
-fn commit_run(
-    staged: &[(PathBuf, PathBuf)],
-    lock: &LockFile,
-    lock_path: &Path,
-    dir: &Path,
-    sweep: SweepMode,
-) -> Result<()> {
-    if let Err(e) = commit(staged) {
-        discard(staged);
-        return Err(e);
-    }
-    lock.write(lock_path)?;
-    let _ = std::fs::remove_dir_all(dir.join(CHECKPOINTS_DIR));
-    if sweep == SweepMode::Merge {
-        let _ = std::fs::remove_dir_all(dir.join(SHARDS_DIR));
-    }
-    Ok(())
 }
 
 /// Computes one stage through its [`Stage`] implementation, its inputs resolved to this run's

@@ -42,19 +42,19 @@ impl LockFile {
             .unwrap_or_default()
     }
 
-    pub fn write(&self, path: &Path) -> Result<()> {
-        let body = toml::to_string(self)
-            .map_err(|e| Error::data(path.display().to_string(), e.to_string()))?;
-        let text = format!(
+    /// The lock file's text (TOML behind a one-line comment).
+    pub fn text(&self) -> Result<String> {
+        let body = toml::to_string(self).map_err(|e| Error::data(LOCK_NAME, e.to_string()))?;
+        Ok(format!(
             "# Written by `handsyn run`: what each stage last ran on. Do not edit.\n{body}"
-        );
-        crate::report::write_text_atomic(path, &text)
+        ))
     }
+
 }
 
 /// SHA-256 of a file's contents, hex; streamed.
 pub fn hash_file(path: &Path) -> Result<String> {
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, "cannot read", e))?;
+    let mut f = crate::paths::open_regular(path)?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {

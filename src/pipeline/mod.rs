@@ -38,6 +38,7 @@
 //! # tolerance = 1e-9       # max |SᵀS − I|
 //! ```
 
+mod commit;
 mod config;
 mod engine;
 mod lock;
@@ -48,7 +49,7 @@ mod shards;
 
 pub use config::{
     ImportParams, Pipeline, Stage, StageKind, StageParams, StiffnessGrid, SweepParams,
-    NOMINAL_F_MIN,
+    NOMINAL_F_MIN, RESERVED_NAMES, SLURM_DIR,
 };
 pub use engine::{dag, inspect, run, status, RunReport, StageAction, StageReport};
 pub use options::{RunOptions, SweepMode};

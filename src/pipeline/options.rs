@@ -18,6 +18,9 @@ pub struct RunOptions {
     pub dry_run: bool,
     /// When another run holds the dataset, wait for it instead of stopping.
     pub wait: bool,
+    /// Called (with the reports folder) just before a run or shard starts to wait for the run
+    /// lock, so that the wait is never silent.
+    pub on_wait: Option<fn(&std::path::Path)>,
     /// Folder with `synergies.csv` and `mean_posture.csv` for the `import` stage (overrides
     /// the stage's `dir`).
     pub synergies: Option<PathBuf>,

@@ -93,6 +93,10 @@ pub(super) fn plan(
         params: stage.params.clone(),
         ..StageLock::default()
     };
+    // output names are part of what a stage is asked to do: renaming one reruns it
+    for (key, name) in &stage.outputs {
+        entry.params.insert(format!("output.{key}"), name.display().to_string());
+    }
     for (label, path) in input_files(stage.kind, cx) {
         entry.inputs.insert(label, hash_file(&path)?);
     }
@@ -130,6 +134,7 @@ pub(super) fn staleness(
     let Some(old) = locked else {
         return Ok(Some("never ran".into()));
     };
+
     if old.fingerprint != planned.fingerprint {
         let changed = |a: &BTreeMap<String, String>,
                        b: &BTreeMap<String, String>,

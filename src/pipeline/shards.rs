@@ -351,7 +351,8 @@ pub fn run_shard(
     if k == 0 || k > n {
         return Err(Error::data(format!("shard {k}/{n}"), "need 1 ≤ K ≤ N"));
     }
-    let _guard = acquire_shared(&cx.dir)?;
+    let mut guard = acquire_shared(&cx.dir, options.wait, options.on_wait)?;
+    guard.claim(&cx.dir, &cx.ds.name, &cx.ds.config_path, false)?;
     let lock = lock_of(LockFile::read(&cx.dir.join(LOCK_NAME)));
     for stage in pipeline
         .stages

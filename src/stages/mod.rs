@@ -5,11 +5,13 @@
 //! Files: `stage` (the trait and what a stage computes from), one file per stage (`ingest`,
 //! `import`, `pca`, `grasps`, `sweep`, `report`), the tables they write and read back
 //! (`ingest`'s postures, `pca`'s synergies, `grasps`, `sweep_tables`), the sweep's shared model
-//! (`sweep_work`), the page (`page`) and shared column names (`columns`).
+//! (`sweep_work`), the page (`page`; `names` for its file stems and labels) and shared column
+//! names (`columns`).
 
 pub mod columns;
 pub mod grasps;
 pub mod import;
+mod names;
 pub mod ingest;
 pub mod page;
 pub mod pca;

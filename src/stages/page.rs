@@ -7,6 +7,7 @@ use std::fmt::Write;
 use polars::prelude::*;
 
 use super::columns::sweep as C;
+use super::names::{html_escape, object_stems, point_label};
 
 use crate::hand::{Hand, HandPose};
 use crate::report::plots::{render, BarChart, Grid, LineChart, Panel, Plot, Series, Sticks};
@@ -51,31 +52,6 @@ fn u32s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u32>>> {
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
 
-/// A file name from an object name: letters, digits, `-` and `_` kept, anything else `_`.
-fn file_stem(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// One stiffness point's label.
-fn point_label(k_ss: f64, k_stru: f64) -> String {
-    format!("k_ss = {k_ss} N·mm/rad, k_stru = {k_stru} N/mm")
-}
-
 /// Marks `<body data-check="ok">` once every image has loaded and nothing was reported as an
 /// error, or `"failed"` with the reasons in `data-errors`: what the CI browser check reads.
 const LOAD_CHECK: &str = include_str!("../../assets/load-check.html");
@@ -87,8 +63,11 @@ struct Figures {
 impl Figures {
     /// Renders `plot` as plots/<stem>.svg and .png; returns the SVG's relative path.
     fn add(&mut self, stem: &str, plot: &impl Plot) -> crate::Result<String> {
-        let (svg, png) = render(plot).map_err(|e| bad(stem, e))?;
         let rel = format!("plots/{stem}.svg");
+        if self.files.iter().any(|(r, _)| *r == rel) {
+            return Err(bad(stem, "two plots of this page would share one file name"));
+        }
+        let (svg, png) = render(plot).map_err(|e| bad(stem, e))?;
         self.files.push((rel.clone(), svg.into_bytes()));
         self.files.push((format!("plots/{stem}.png"), png));
         Ok(rel)
@@ -392,7 +371,7 @@ fn cost_figures(
     let SubsetRows { kss, kst, size, fwd, psi_f, psi_eta, points, .. } = rows;
     let rows_of = |o: &str| rows.rows_of(o);
     let mut cost_figs: Vec<(String, String, String)> = Vec::new();
-    for o in objects {
+    for (o, stem) in objects.iter().zip(object_stems(objects)) {
         let mut charts = Vec::new();
         for (cost, values, unit) in [("Ψ_f", &psi_f, "N"), ("Ψ_η", &psi_eta, "N·mm")] {
             let series: Vec<Series> = points
@@ -416,9 +395,8 @@ fn cost_figures(
                 series,
             };
             let stem = format!(
-                "{}-{}",
+                "{}-{stem}",
                 if cost == "Ψ_f" { "psi_f" } else { "psi_eta" },
-                file_stem(o)
             );
             charts.push(figs.add(&stem, &chart)?);
         }
@@ -654,6 +632,14 @@ fn page_solves(page: &mut String, rows: &SubsetRows) {
             }
         }
     }
+    let mut by_status: std::collections::BTreeMap<&str, usize> = Default::default();
+    for (_, st) in statuses {
+        for s in st.iter().filter(|s| s.as_str() != "not-computed") {
+            *by_status.entry(s.as_str()).or_default() += 1;
+        }
+    }
+    let listed: Vec<String> = by_status.iter().map(|(s, c)| format!("{} {c}", esc(s))).collect();
+    writeln!(page, "<p>Solves by status (force closure and each cost): {}.</p>", listed.join(", ")).unwrap();
     writeln!(
         page,
         "<p>{} of {} subset rows have a solve that ended other than optimal or infeasible.</p>",

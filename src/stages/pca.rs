@@ -75,11 +75,20 @@ impl Stage for PcaStage {
             .enumerate()
             .map(|(k, c)| format!("S1–S{}: {:.1} %", k + 1, 100.0 * c))
             .collect();
-        let notes = vec![format!(
+        let mut notes = vec![format!(
             "PCA of {} postures; cumulative variance {}",
             p.n_postures,
             show.join(", ")
         )];
+        // directions with no variance of their own: any orthonormal completion would do
+        let carrying = p.explained().iter().filter(|&&e| e > 1e-12).count();
+        if carrying < joints.len() {
+            notes.push(format!(
+                "warning: only S1–S{carrying} carry variance; S{}–S{} are arbitrary directions of a subspace the postures never visit",
+                carrying + 1,
+                joints.len()
+            ));
+        }
         let outputs = vec![
             io.table("synergies", synergies_table(&p.mean, &p.synergies, &joints)),
             io.table("variance", variance_table(&p)),

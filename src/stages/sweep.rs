@@ -7,10 +7,12 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use super::stage::{Computed, Stage, StageIo};
-use super::sweep_tables::{count_fallbacks, subsets_table, summary_table, GraspSweep, Merged};
+use super::sweep_tables::{
+    count_fallbacks, status_counts, subsets_table, summary_table, GraspSweep, Merged,
+};
 use super::sweep_work::SweepWork;
 use crate::error::{Error, Result};
-use crate::force::Solver;
+use crate::force::{Solver, Status};
 use crate::pipeline::SweepMode;
 use crate::sweep::SubsetResult;
 
@@ -55,6 +57,7 @@ impl Stage for SweepStage<'_> {
             }
         };
         notes.push(fallback_note(fallbacks, work.settings.solver));
+        notes.push(status_note(&sweeps)?);
         let n_fc = sweeps
             .iter()
             .filter(|s| s.results.iter().any(|r| r.force_closure))
@@ -83,6 +86,37 @@ fn fallback_note(fallbacks: u64, solver: Solver) -> String {
         ),
         Solver::Clarabel => "solver: clarabel".to_string(),
     }
+}
+
+/// The run summary's line on how the solves ended (every status met, with its count); an
+/// error when every solve failed, since such a sweep has nothing to report.
+fn status_note(sweeps: &[GraspSweep]) -> Result<String> {
+    let counts = status_counts(sweeps);
+    let total: u64 = counts.iter().sum();
+    let failed: u64 = Status::ALL
+        .iter()
+        .zip(&counts)
+        .filter(|(s, _)| s.failed())
+        .map(|(_, c)| c)
+        .sum();
+    let by_status: Vec<String> = Status::ALL
+        .iter()
+        .zip(&counts)
+        .filter(|(_, &c)| c > 0)
+        .map(|(s, c)| format!("{c} {}", s.as_str()))
+        .collect();
+    let by_status = by_status.join(", ");
+    if total > 0 && failed == total {
+        return Err(Error::data(
+            "sweep",
+            format!("every one of the {total} solves failed ({by_status}): the grasps' numbers are out of the solvers' reach; check the layouts and stiffness"),
+        ));
+    }
+    Ok(if failed == 0 {
+        format!("solves: {by_status}; none failed")
+    } else {
+        format!("solves: {by_status}; {failed} failed (neither an answer nor a certificate; listed on the page under Solves)")
+    })
 }
 
 /// Folder of a sweep's checkpoints for one stage fingerprint.

@@ -7,6 +7,7 @@ use polars::prelude::*;
 use super::columns::sweep as C;
 
 use crate::sweep::{minimal_force_closure, subset_name, SubsetResult};
+use crate::force::Status;
 
 /// Results of one (object, stiffness point).
 #[derive(Debug, Clone)]
@@ -76,6 +77,24 @@ pub fn count_fallbacks(sweeps: &[GraspSweep]) -> u64 {
         .flat_map(|s| &s.results)
         .map(|r| r.fallbacks as u64)
         .sum()
+}
+
+/// Every solve of `sweeps` counted by status (in [`Status::ALL`] order): each subset's
+/// force-closure program and each cost asked for.
+pub fn status_counts(sweeps: &[GraspSweep]) -> [u64; Status::ALL.len()] {
+    let mut counts = [0u64; Status::ALL.len()];
+    let mut count = |st: Status| {
+        if let Some(k) = Status::ALL.iter().position(|&s| s == st) {
+            counts[k] += 1;
+        }
+    };
+    for r in sweeps.iter().flat_map(|s| &s.results) {
+        count(r.fc_status);
+        for c in r.costs.iter().flatten() {
+            count(c.status);
+        }
+    }
+    counts
 }
 
 /// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.

@@ -48,7 +48,9 @@ impl SweepWork {
         let sp = config
             .sweep()
             .ok_or_else(|| Error::data("sweep", "no sweep parameters"))?;
-        let masks = sweep::subsets(s_full.ncols(), &sp.subsets);
+        let masks = sweep::subsets(s_full.ncols(), &sp.subsets).map_err(|e| {
+            Error::data(format!("stage sweep, subsets of hand `{}`", ds.hand.name), e.to_string())
+        })?;
         let settings = SweepSettings {
             costs: sp.costs.clone(),
             f_min: sp.f_min,

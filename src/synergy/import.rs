@@ -10,6 +10,7 @@ use std::path::Path;
 use faer::Mat;
 
 use crate::error::{Error, Result};
+use crate::quantity::COEFFICIENT;
 
 /// Default orthonormality tolerance: max |S̃ᵀS̃ − I| (published bases are printed to ~1e-15).
 pub const ORTHONORMALITY_TOL: f64 = 1e-9;
@@ -21,7 +22,7 @@ fn read_joint_table(
     joints: &[String],
     expect: Option<&[&str]>,
 ) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "reading", e))?;
+    let text = crate::paths::read_text(path)?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
@@ -89,7 +90,10 @@ fn read_joint_table(
         for (c, name) in names.iter().enumerate() {
             let field = record.get(c + 1).unwrap_or_default();
             match field.parse::<f64>() {
-                Ok(v) if v.is_finite() => values.push(v),
+                Ok(v) => match COEFFICIENT.check(v) {
+                    Ok(v) => values.push(v),
+                    Err(e) => return Err(Error::csv(path, line, Some(name), e.to_string())),
+                },
                 _ => {
                     return Err(Error::csv(
                         path,

@@ -47,12 +47,17 @@ impl Pca {
     }
 }
 
+/// Total variance (rad²) at or below which the postures count as all the same: a spread of
+/// 1e-9 rad, far below any glove's resolution and above the rounding of identical rows.
+pub const DEGENERATE_VARIANCE: f64 = 1e-18;
+
 /// PCA of `postures` (row-major, m × n, rad).
 ///
 /// Mean by a first pass, the covariance of the centred postures (divisor m − 1) by a second
 /// (the two-pass form, accurate when the mean is large against the spread), then the symmetric
 /// eigendecomposition of the n × n covariance. Eigenvalues that round below zero are reported as 0.
-/// Needs m ≥ n so that every direction's variance is estimated from data.
+/// Needs m ≥ n so that every direction's variance is estimated from data, and postures that
+/// are not all the same (total variance above [`DEGENERATE_VARIANCE`]).
 pub fn pca(postures: &[f64], n: usize) -> Result<Pca> {
     assert!(
         n > 0 && postures.len() % n == 0,
@@ -89,6 +94,16 @@ pub fn pca(postures: &[f64], n: usize) -> Result<Pca> {
         }
     }
     let denom = (m - 1) as f64;
+    // trace of the covariance: the total variance, whichever basis
+    let total: f64 = (0..n).map(|i| cov[i * n + i] / denom).sum();
+    if !(total > DEGENERATE_VARIANCE) {
+        return Err(Error::data(
+            "PCA",
+            format!(
+                "the {m} postures are all the same (total variance {total:.3e} rad²): no synergy can be estimated from them; check the recordings and the posture rule"
+            ),
+        ));
+    }
     let c = Mat::<f64>::from_fn(n, n, |i, j| {
         let (a, b) = if i <= j { (i, j) } else { (j, i) };
         cov[a * n + b] / denom
