@@ -181,3 +181,49 @@ fn read_checkpoint(part: &Path, masks: &[u32]) -> Option<Vec<SubsetResult>> {
         .and_then(|t| serde_json::from_str::<Vec<SubsetResult>>(&t).ok())
         .filter(|r| r.len() == masks.len() && r.iter().zip(masks).all(|(x, m)| x.mask == *m))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::CostOutcome;
+
+    fn grasp(statuses: &[(Status, Option<Status>)]) -> GraspSweep {
+        GraspSweep {
+            object: "o".into(),
+            k_ss: 100.0,
+            k_stru: 1.0,
+            results: statuses
+                .iter()
+                .enumerate()
+                .map(|(i, &(fc, cost))| SubsetResult {
+                    mask: i as u32 + 1,
+                    e_s: 1,
+                    force_closure: false,
+                    margin: None,
+                    fc_status: fc,
+                    costs: [cost.map(|status| CostOutcome { value: None, status }), None, None],
+                    iterations: 0,
+                    fallbacks: 0,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_status_line_counts_every_solve_and_a_sweep_of_failures_only_is_an_error() {
+        let mixed = [grasp(&[
+            (Status::Optimal, Some(Status::Optimal)),
+            (Status::Infeasible, Some(Status::NumericalError)),
+            (Status::MaxIterations, None),
+        ])];
+        assert_eq!(
+            status_note(&mixed).unwrap(),
+            "solves: 2 optimal, 1 infeasible, 1 max-iterations, 1 numerical-error; 2 failed (neither an answer nor a certificate; listed on the page under Solves)"
+        );
+        let clean = [grasp(&[(Status::Optimal, Some(Status::AlmostOptimal))])];
+        assert_eq!(status_note(&clean).unwrap(), "solves: 1 optimal, 1 almost-optimal; none failed");
+        let failed = [grasp(&[(Status::NumericalError, Some(Status::InsufficientProgress))])];
+        let e = status_note(&failed).unwrap_err().to_string();
+        assert!(e.contains("every one of the 2 solves failed"), "{e}");
+    }
+}
