@@ -290,3 +290,29 @@ fn subsets_table_reads_back_what_was_written() {
         .collect();
     assert_eq!(read_results(&path).unwrap(), expected);
 }
+
+/// The two solves of the default run that clarabel at its defaults ended with a numerical
+/// error (softball S2+S5+S6+S7+S9+S10+S11+S12+S13+S14+S15 Ψ_τ, mask 30514; milk_jug mask 26098
+/// Ψ_η): its retries (no equilibration, then stronger regularisation) settle them, and both
+/// are infeasible, as an independent solver found them to 1e-11.
+#[test]
+fn the_solves_clarabel_lost_at_its_defaults_are_settled_by_its_retries() {
+    let (_, grasps, s) = setup();
+    let settings = SweepSettings {
+        costs: Cost::ALL.to_vec(),
+        f_min: 0.1,
+        shortcuts: true,
+        solver: handsyn::force::Solver::Dense,
+    };
+    for (name, mask, cost) in [("softball", 30514u32, 1usize), ("milk_jug", 26098, 2)] {
+        let g = grasps.iter().find(|g| g.object == name).unwrap();
+        let cones = stages::sweep_work::cones_of(g);
+        let r = &sweep::sweep_grasp(&g.matrices, &cones, &s, &[mask], &settings)[0];
+        let c = r.costs[cost].unwrap();
+        assert_eq!(c.status, handsyn::force::Status::Infeasible, "{name} {mask}: {r:?}");
+        assert!(c.value.is_none());
+        for other in r.costs.iter().flatten() {
+            assert!(!other.status.failed(), "{name} {mask}: {r:?}");
+        }
+    }
+}

@@ -57,11 +57,32 @@ impl ConeProgram {
                 Kind::Exp => SupportedConeT::ExponentialConeT(),
             })
             .collect();
-        let settings = DefaultSettings {
-            verbose: false,
-            ..DefaultSettings::default()
-        };
-        match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
+        let mut answer = self.run_clarabel(&p, &a, &b, &cones, quiet());
+        // clarabel at its defaults lost its way (numerical error, stall, iteration limit):
+        // the same program again without equilibration, then with stronger regularisation —
+        // each a different route to the same answer, tried only where the first gave none
+        for retry in [retry_unequilibrated(), retry_regularised()] {
+            if !answer.status.failed() {
+                break;
+            }
+            let again = self.run_clarabel(&p, &a, &b, &cones, retry);
+            if !again.status.failed() {
+                answer = ConeSolution { iterations: answer.iterations + again.iterations, ..again };
+            }
+        }
+        answer
+    }
+
+    fn run_clarabel(
+        &self,
+        p: &CscMatrix<f64>,
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        cones: &[SupportedConeT<f64>],
+        settings: DefaultSettings<f64>,
+    ) -> ConeSolution {
+        let m = b.len();
+        match DefaultSolver::new(p, &self.q, a, b, cones, settings) {
             Ok(mut solver) => {
                 solver.solve();
                 let s = &solver.solution;
@@ -83,5 +104,32 @@ impl ConeProgram {
                 backend: Solver::Clarabel,
             },
         }
+    }
+}
+
+/// clarabel's defaults, quiet.
+fn quiet() -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    }
+}
+
+/// The defaults without equilibration (the scaling that can itself go wrong on badly
+/// scaled rows), and twice the iterations.
+fn retry_unequilibrated() -> DefaultSettings<f64> {
+    DefaultSettings {
+        equilibrate_enable: false,
+        max_iter: 400,
+        ..quiet()
+    }
+}
+
+/// The defaults with a hundred times the static regularisation and twice the iterations.
+fn retry_regularised() -> DefaultSettings<f64> {
+    DefaultSettings {
+        static_regularization_constant: 1e-6,
+        max_iter: 400,
+        ..quiet()
     }
 }

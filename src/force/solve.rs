@@ -14,7 +14,8 @@ thread_local! {
 impl ConeProgram {
     /// Solves with the chosen solver: the dense solver at its own tolerances ([`DenseSettings`],
     /// 1e-10 feasibility), clarabel at its defaults (1e-8) for what the dense solver hands over
-    /// and for the clarabel backend.
+    /// and for the clarabel backend (retried with other settings where those fail: see
+    /// `solve_clarabel`).
     pub fn solve_with(&self, solver: Solver) -> ConeSolution {
         ConeProgram::solve_many(std::slice::from_ref(self), solver)
             .pop()
