@@ -140,10 +140,8 @@ fn load_residual(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
 
 /// What counts as G f = w in double precision: 1e-9 of the larger of ‖w‖, ‖G‖·‖f‖ and 1.
 fn load_tolerance(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
-    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
-    let g_norm = norm(&mut (0..g.nrows()).flat_map(|i| (0..g.ncols()).map(move |k| (i, k))).map(|(i, k)| g[(i, k)]));
-    let scale = norm(&mut w.iter().copied()).max(g_norm * norm(&mut f.iter().copied())).max(1.0);
-    1e-9 * scale
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    1e-9 * norm(w).max(g.norm_l2() * norm(f)).max(1.0)
 }
 
 /// Reads, checks and solves a grasp file.

@@ -12,17 +12,17 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use super::config::SLURM_DIR;
-use super::lock::{LockFile, LOCK_NAME};
+use super::lock::{LockFile, JOURNAL_NAME, LOCK_NAME, RUN_LOCK_NAME};
 use crate::error::{Error, Result};
 use crate::report::{discard, Output};
 
 /// The commit journal in the reports folder.
-pub const JOURNAL: &str = ".handsyn.commit";
+pub const JOURNAL: &str = JOURNAL_NAME;
 
 /// Entries of the reports folder that are handsyn's own, never orphans: the lock, the run
 /// lock, the journal, the parts of a sharded sweep (written by cluster jobs between runs) and
 /// the Slurm scripts and logs of a submission.
-const KEPT: [&str; 5] = [LOCK_NAME, ".handsyn.run", JOURNAL, super::shards::SHARDS_DIR, SLURM_DIR];
+const KEPT: [&str; 5] = [LOCK_NAME, RUN_LOCK_NAME, JOURNAL, super::shards::SHARDS_DIR, SLURM_DIR];
 
 /// Moves `staged` (temporary → destination, all inside `dir`) and then `lock` into place,
 /// all or nothing (see the module doc). On an error before the journal is written, nothing
@@ -193,6 +193,19 @@ pub(super) fn remove_temps(dir: &Path) {
             remove_temps(&path);
         } else if name.starts_with('.') && name.contains(".tmp-") {
             let _ = std::fs::remove_file(&path);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The names this module keeps, and checkpoints, are the ones a pipeline may not use
+    /// (config.rs spells some of them out: it cannot import the modules that define them).
+    #[test]
+    fn every_name_handsyn_keeps_is_reserved_for_outputs() {
+        let reserved = super::super::config::RESERVED_NAMES;
+        for name in super::KEPT.iter().chain([&crate::stages::sweep::CHECKPOINTS_DIR]) {
+            assert!(reserved.contains(name), "{name} is not reserved");
         }
     }
 }

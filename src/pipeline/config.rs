@@ -317,9 +317,9 @@ pub const SLURM_DIR: &str = "slurm";
 /// Names in a dataset's reports folder that handsyn keeps for itself: the lock, the run lock,
 /// the commit journal, checkpoints, shard parts, the report stage's plots, Slurm's scripts.
 pub const RESERVED_NAMES: [&str; 7] = [
-    "handsyn.lock",
-    ".handsyn.run",
-    ".handsyn.commit",
+    super::lock::LOCK_NAME,
+    super::lock::RUN_LOCK_NAME,
+    super::lock::JOURNAL_NAME,
     ".checkpoints",
     "shards",
     "plots",

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use super::config::{Pipeline, Stage as StageConfig, StageKind};
-use super::lock::{hash_file, LockFile, StageLock, LOCK_NAME};
+use super::lock::{hash_file, LockFile, StageLock, LOCK_NAME, RUN_LOCK_NAME};
 use super::options::{RunOptions, SweepMode};
 use super::plan::{context, in_path, input_files, lock_of, plan, readable, staleness, Context};
 use super::commit::{commit_run, failpoint, recover, remove_temps, remove_unowned};
@@ -85,7 +85,7 @@ fn run_stages(
 ) -> Result<RunReport> {
     let lock_path = cx.dir.join(LOCK_NAME);
     // a folder handsyn has committed to before, or a new one: only there is tidying safe
-    let ours = lock_path.exists() || std::fs::read_dir(&cx.dir).map_or(true, |mut d| d.all(|e| e.is_ok_and(|e| e.file_name() == ".handsyn.run")));
+    let ours = lock_path.exists() || std::fs::read_dir(&cx.dir).map_or(true, |mut d| d.all(|e| e.is_ok_and(|e| e.file_name() == RUN_LOCK_NAME)));
     if !options.dry_run {
         recover(&cx.dir)?;
         remove_temps(&cx.dir);

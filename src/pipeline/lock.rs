@@ -33,6 +33,12 @@ pub struct LockFile {
 
 pub const LOCK_NAME: &str = "handsyn.lock";
 
+/// The run lock's file (an OS lock; its text names the dataset that owns the folder).
+pub const RUN_LOCK_NAME: &str = ".handsyn.run";
+
+/// The commit journal (see `commit.rs`).
+pub const JOURNAL_NAME: &str = ".handsyn.commit";
+
 impl LockFile {
     /// Reads the lock file; a missing or unreadable one is an empty lock (everything stale).
     pub fn read(path: &Path) -> LockFile {

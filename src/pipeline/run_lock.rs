@@ -48,7 +48,7 @@ impl RunLock {
 /// The dataset's run-lock file (created if missing), not yet locked.
 fn open_run_lock(dir: &Path) -> Result<(File, PathBuf)> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
-    let path = dir.join(".handsyn.run");
+    let path = dir.join(super::lock::RUN_LOCK_NAME);
     let file = std::fs::OpenOptions::new()
         .create(true)
         .truncate(false)
