@@ -30,7 +30,7 @@ fn main() {
         stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     let all = sweep::subsets(15, &[SubsetFamily::All]).expect("15 synergies");
     // every 331st subset: ~99 per object, all sizes
-    let sample: Vec<u32> = all.iter().copied().step_by(331).collect();
+    let sample: Vec<handsyn::sweep::Mask> = all.iter().copied().step_by(331).collect();
 
     // one problem at a time, timed, no shortcuts, with each solver (skipped with --sweep-only)
     let sweep_only = std::env::args().any(|a| a == "--sweep-only");

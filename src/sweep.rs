@@ -30,18 +30,22 @@ pub enum SubsetFamily {
     Singles,
 }
 
-/// Bit mask of the first k synergies (nested-forward).
-pub fn forward_mask(k: usize) -> u32 {
-    ((1u64 << k) - 1) as u32
+/// A subset 𝒮 of the synergies as a bit mask: bit k set = synergy S_{k+1} in 𝒮.
+pub type Mask = u64;
+
+/// Most synergies a subset's bit mask holds: one per bit of a [`Mask`], so a hand of up to 64
+/// joints (e.g. 8 fingers × 4 joints = 32) sweeps any family but `all`.
+pub const MAX_SYNERGIES: usize = Mask::BITS as usize;
+
+/// Bit mask of the first k synergies (nested-forward), k ≤ [`MAX_SYNERGIES`].
+pub fn forward_mask(k: usize) -> Mask {
+    Mask::MAX.checked_shr((MAX_SYNERGIES - k) as u32).unwrap_or(0)
 }
 
-/// Bit mask of the last k of n synergies (nested-backward).
-pub fn backward_mask(n: usize, k: usize) -> u32 {
-    forward_mask(k) << (n - k)
+/// Bit mask of the last k of n synergies (nested-backward), k ≤ n ≤ [`MAX_SYNERGIES`].
+pub fn backward_mask(n: usize, k: usize) -> Mask {
+    forward_mask(k).checked_shl((n - k) as u32).unwrap_or(0)
 }
-
-/// Most synergies a subset's bit mask holds (a `u32`, bit 31 kept clear).
-pub const MAX_SYNERGIES: usize = 31;
 
 /// Most synergies for which the family `all` (every subset, 2ⁿ − 1 of them) is accepted:
 /// 2²⁰ − 1 ≈ 10⁶ subsets per grasp and stiffness point is already hours of solves.
@@ -57,20 +61,20 @@ pub enum SubsetError {
 }
 
 /// The subsets (bit k = synergy S_{k+1}) of the given families, each once, in increasing order.
-pub fn subsets(n: usize, families: &[SubsetFamily]) -> Result<Vec<u32>, SubsetError> {
+pub fn subsets(n: usize, families: &[SubsetFamily]) -> Result<Vec<Mask>, SubsetError> {
     if !(1..=MAX_SYNERGIES).contains(&n) {
         return Err(SubsetError::TooManySynergies(n));
     }
     if n > MAX_EVERY_SUBSET && families.contains(&SubsetFamily::All) {
         return Err(SubsetError::EverySubsetTooLarge(n));
     }
-    let mut v: Vec<u32> = Vec::new();
+    let mut v: Vec<Mask> = Vec::new();
     for f in families {
         match f {
             SubsetFamily::All => v.extend(1..=forward_mask(n)),
             SubsetFamily::NestedForward => v.extend((1..=n).map(forward_mask)),
             SubsetFamily::NestedBackward => v.extend((1..=n).map(|k| backward_mask(n, k))),
-            SubsetFamily::Singles => v.extend((0..n).map(|k| 1u32 << k)),
+            SubsetFamily::Singles => v.extend((0..n).map(|k| 1 << k)),
         }
     }
     v.sort_unstable();
@@ -79,8 +83,8 @@ pub fn subsets(n: usize, families: &[SubsetFamily]) -> Result<Vec<u32>, SubsetEr
 }
 
 /// "S1+S3+S4".
-pub fn subset_name(mask: u32) -> String {
-    (0..32)
+pub fn subset_name(mask: Mask) -> String {
+    (0..MAX_SYNERGIES)
         .filter(|k| mask & (1 << k) != 0)
         .map(|k| format!("S{}", k + 1))
         .collect::<Vec<_>>()
@@ -97,7 +101,7 @@ pub struct CostOutcome {
 /// One subset's results.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SubsetResult {
-    pub mask: u32,
+    pub mask: Mask,
     pub e_s: usize,
     pub force_closure: bool,
     pub margin: Option<f64>,
@@ -140,7 +144,7 @@ pub fn sweep_grasp(
     m: &GraspMatrices,
     cones: &[ContactCone],
     s_full: &Mat<f64>,
-    masks: &[u32],
+    masks: &[Mask],
     settings: &SweepSettings,
 ) -> Vec<SubsetResult> {
     let n = s_full.ncols();
@@ -167,7 +171,7 @@ pub fn sweep_grasp(
     .expect("one result per subset");
     let full_certified = full.1;
     let mut out: Vec<Option<SubsetResult>> = vec![None; masks.len()];
-    let mut certified: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    let mut certified: std::collections::HashSet<Mask> = std::collections::HashSet::new();
     for size in (1..=n as u32).rev() {
         let level: Vec<usize> = (0..masks.len())
             .filter(|&i| masks[i].count_ones() == size)
@@ -175,7 +179,7 @@ pub fn sweep_grasp(
         let parts: Vec<Vec<(SubsetResult, bool)>> = level
             .par_chunks(CHUNK)
             .map(|chunk| {
-                let chunk: Vec<u32> = chunk.iter().map(|&i| masks[i]).collect();
+                let chunk: Vec<Mask> = chunk.iter().map(|&i| masks[i]).collect();
                 let inherited: Vec<bool> = chunk
                     .iter()
                     .map(|&mask| {
@@ -225,7 +229,7 @@ fn solve_subsets(
     m: &GraspMatrices,
     cones: &[ContactCone],
     s_full: &Mat<f64>,
-    masks: &[u32],
+    masks: &[Mask],
     inherited: &[bool],
     settings: &SweepSettings,
     full: Option<&SubsetResult>,
@@ -326,8 +330,8 @@ fn solve_subsets(
 
 /// The minimal force-closure subsets (the antichain: force-closure, with no force-closure
 /// proper subset among `results`), in mask order.
-pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<u32> {
-    let fc: Vec<u32> = results
+pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<Mask> {
+    let fc: Vec<Mask> = results
         .iter()
         .filter(|r| r.force_closure)
         .map(|r| r.mask)
@@ -369,7 +373,7 @@ pub fn subset_cost(contacts: usize, e: usize, size: u32) -> u64 {
 }
 
 /// Estimated work of each unit.
-pub fn unit_costs(units: &[WorkUnit], grasps: &[Vec<(usize, usize)>], masks: &[u32]) -> Vec<u64> {
+pub fn unit_costs(units: &[WorkUnit], grasps: &[Vec<(usize, usize)>], masks: &[Mask]) -> Vec<u64> {
     units
         .iter()
         .map(|u| {
@@ -407,12 +411,28 @@ mod shard_tests {
 
     #[test]
     fn more_synergies_than_a_mask_holds_or_every_subset_of_too_many_is_an_error_not_a_panic() {
-        assert_eq!(subsets(32, &[SubsetFamily::NestedForward]), Err(SubsetError::TooManySynergies(32)));
+        assert_eq!(subsets(65, &[SubsetFamily::NestedForward]), Err(SubsetError::TooManySynergies(65)));
         assert_eq!(subsets(0, &[SubsetFamily::Singles]), Err(SubsetError::TooManySynergies(0)));
         assert_eq!(subsets(21, &[SubsetFamily::All]), Err(SubsetError::EverySubsetTooLarge(21)));
-        let nested = subsets(31, &[SubsetFamily::NestedForward, SubsetFamily::Singles]).unwrap();
-        assert_eq!(nested.len(), 31 + 31 - 1);
-        assert_eq!(*nested.last().unwrap(), (1u32 << 31) - 1);
+        for n in [31, 32, 63, 64] {
+            let family = [SubsetFamily::NestedForward, SubsetFamily::NestedBackward, SubsetFamily::Singles];
+            let masks = subsets(n, &family).unwrap();
+            // n nested-forward, n nested-backward, n singles; shared: the full set, S1, Sn
+            assert_eq!(masks.len(), 3 * n - 3, "n = {n}");
+            let full = masks.iter().copied().max().unwrap();
+            assert_eq!(full.count_ones() as usize, n);
+            assert_eq!(full, (0..n).fold(0, |m, k| m | 1 << k));
+            for k in 1..=n {
+                let fwd = forward_mask(k);
+                let bwd = backward_mask(n, k);
+                assert_eq!(fwd.count_ones() as usize, k);
+                assert_eq!(fwd.trailing_zeros(), 0);
+                assert_eq!(bwd.count_ones() as usize, k);
+                assert_eq!(bwd.leading_zeros() as usize, MAX_SYNERGIES - n);
+                assert!(masks.contains(&fwd) && masks.contains(&bwd));
+            }
+            assert_eq!(subset_name(backward_mask(n, 1)), format!("S{n}"));
+        }
         assert_eq!(subsets(20, &[SubsetFamily::All]).unwrap().len(), (1 << 20) - 1);
     }
 

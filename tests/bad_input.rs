@@ -246,7 +246,7 @@ fn unknown_posture_rule() {
 fn missing_recording_file() {
     let f = Fixture::new();
     f.edit("ds/dataset.toml", "rec.csv", "nope.csv");
-    fails_with(&f, &["nope.csv", "No such file"]);
+    fails_with(&f, &["dataset.toml", "field `recordings[0]`: `nope.csv` does not exist"]);
 }
 
 #[test]
@@ -475,6 +475,26 @@ fn numbers_no_arithmetic_survives_are_refused_where_they_enter_naming_file_and_f
     let f = Fixture::new();
     f.layouts("[defaults]\ncenter = [0.0, 1e300, 0.0]\n");
     fails_with(&f, &["objects.toml", "defaults.center[1]", "1e300 is not a length"]);
+    // pipeline stiffness values that pass a "> 0" test: 1e300 and 1e-300
+    let f = Fixture::new();
+    f.edit("p.toml", "name = \"grasps\"\n", "name = \"grasps\"\nk_stru = 1e300\n");
+    fails_with(&f, &["p.toml", "k_stru = 1e300 N/mm is not a finite number in [1e-6, 1e6]"]);
+    let f = Fixture::new();
+    f.edit("p.toml", "name = \"grasps\"\n", "name = \"grasps\"\n[[stage]]\nname = \"sweep\"\nk_ss = [100.0, 1e-300]\n");
+    fails_with(&f, &["p.toml", "k_ss = 1e-300 N·mm/rad is not a finite number in [1e-6, 1e6]"]);
+}
+
+#[test]
+fn a_dataset_path_that_leads_nowhere_is_the_dataset_files_error_at_its_field() {
+    for (from, to, field) in [
+        ("hand = \"../paradigmatic.toml\"", "hand = \"../paradigmatic.tom\"", "field `hand`: `../paradigmatic.tom` does not exist"),
+        ("profile = \"../model-15.toml\"", "profile = \"../model-16.toml\"", "field `profile`: `../model-16.toml` does not exist"),
+        ("recordings = [\"rec.csv\"]", "recordings = [\"rec.csv\", \"rec2.csv\"]", "field `recordings[1]`: `rec2.csv` does not exist"),
+    ] {
+        let f = Fixture::new();
+        f.edit("ds/dataset.toml", from, to);
+        fails_with(&f, &["dataset.toml", field]);
+    }
 }
 
 #[test]

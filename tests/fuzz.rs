@@ -1,8 +1,10 @@
-//! Property tests over malformed and extreme input: every number of every input file (grasp
-//! files for `analyze`; the hand, profile, layouts, dataset and pipeline files; recorded
-//! cells) replaced, one at a time, by a value drawn from the awkward ones (NaN, ±inf, 1e300,
-//! 1e-300, 0, a huge integer, a string, an array). Whatever comes back: no panic; an error
-//! names the file it is about; and a failed run leaves the reports folder as it was.
+//! Property tests over malformed and extreme input. Each case changes one input file (grasp
+//! files for `analyze`; the hand, profile, dataset and pipeline files; the recordings) in one
+//! of two ways: a number replaced by a value drawn from the awkward ones (NaN, ±inf, 1e300,
+//! 1e-300, 0, a huge integer, a string, an array), or the text broken (cut short anywhere, a
+//! line dropped, doubled or swapped with the next, a byte replaced by NUL, a quote, a bracket
+//! or invalid UTF-8). Whatever comes back: no panic; an error names the file it is about; and a
+//! failed run leaves the reports folder as it was.
 //!
 //! A seeded generator (the cases are the same on every run, so a failure reproduces): a
 //! bounded number of cases here, `cargo test --test fuzz -- --ignored` for many more.
@@ -59,6 +61,56 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
     out
 }
 
+fn pick(rng: &mut Lcg, n: usize) -> usize {
+    ((rng.uniform() * n as f64) as usize).min(n.saturating_sub(1))
+}
+
+/// `text` broken in one place (chosen by `rng`): cut short, a line dropped, doubled or swapped
+/// with the next, or one byte replaced. The bytes may not be UTF-8.
+fn break_text(text: &str, rng: &mut Lcg) -> (Vec<u8>, String) {
+    let b = text.as_bytes();
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let l = pick(rng, lines.len());
+    match pick(rng, 5) {
+        0 => {
+            let at = pick(rng, b.len());
+            (b[..at].to_vec(), format!("cut at byte {at}"))
+        }
+        1 => {
+            let mut v = lines.clone();
+            v.remove(l);
+            (v.concat().into_bytes(), format!("line {} dropped", l + 1))
+        }
+        2 => {
+            let mut v = lines.clone();
+            v.insert(l, lines[l]);
+            (v.concat().into_bytes(), format!("line {} doubled", l + 1))
+        }
+        3 if l + 1 < lines.len() => {
+            let mut v = lines.clone();
+            v.swap(l, l + 1);
+            (v.concat().into_bytes(), format!("lines {} and {} swapped", l + 1, l + 2))
+        }
+        _ => {
+            let at = pick(rng, b.len());
+            let with = [0u8, b'"', b'[', b']', b',', b'=', 0xff][pick(rng, 7)];
+            let with = if with == b[at] { 0xfe } else { with };
+            let mut v = b.to_vec();
+            v[at] = with;
+            (v, format!("byte {at} → {with:#04x}"))
+        }
+    }
+}
+
+/// One case: a number made awkward or the text broken, half of each.
+fn mutate_any(text: &str, rng: &mut Lcg) -> Option<(Vec<u8>, String)> {
+    if rng.uniform() < 0.5 {
+        mutate(text, rng).map(|(t, what)| (t.into_bytes(), what))
+    } else {
+        Some(break_text(text, rng))
+    }
+}
+
 /// `text` with one numeric literal (chosen by `rng`) replaced by an awkward value.
 fn mutate(text: &str, rng: &mut Lcg) -> Option<(String, String)> {
     let nums = numbers(text);
@@ -87,7 +139,7 @@ fn analyze_cases(n: usize, seed: u64) {
     for k in 0..n {
         let name = files[k % files.len()];
         let text = fs::read_to_string(root.join(format!("datasets/grasps/{name}.toml"))).unwrap();
-        let Some((bad, what)) = mutate(&text, &mut rng) else { continue };
+        let Some((bad, what)) = mutate_any(&text, &mut rng) else { continue };
         let path = dir.path().join(format!("{name}.toml"));
         fs::write(&path, &bad).unwrap();
         let case = format!("{name}.toml: {what}");
@@ -127,7 +179,7 @@ fn project_cases(n: usize, seed: u64) {
         let rel = PROJECT_FILES[k % PROJECT_FILES.len()];
         let path = f.path(rel);
         let good = fs::read_to_string(&path).unwrap();
-        let Some((bad, what)) = mutate(&good, &mut rng) else { continue };
+        let Some((bad, what)) = mutate_any(&good, &mut rng) else { continue };
         fs::write(&path, &bad).unwrap();
         let case = format!("{rel}: {what}");
         let result = no_panic(&case, || run_in_process(&f));
@@ -136,8 +188,15 @@ fn project_cases(n: usize, seed: u64) {
             Err(e) => {
                 let file = Path::new(rel).file_name().unwrap().to_string_lossy().into_owned();
                 let msg = e.to_string();
-                // an error about the data as a whole names the stage, else the file
-                assert!(msg.contains(&file) || msg.contains("stage") || msg.contains("PCA"), "{case}: {msg}");
+                // an error about the data as a whole names the stage, else the file; a hand
+                // that still parses may no longer fit the profile, layouts or recordings
+                // checked against it, and the error is then theirs
+                let names_a_file = if rel == PROJECT_FILES[0] {
+                    PROJECT_FILES.iter().any(|r| msg.contains(Path::new(r).file_name().unwrap().to_str().unwrap()))
+                } else {
+                    msg.contains(&file)
+                };
+                assert!(names_a_file || msg.contains("stage") || msg.contains("PCA"), "{case}: {msg}");
                 assert!(snapshot(&f.path("reports")) == before, "{case}: a failed run changed the reports ({msg})");
             }
             Ok(()) => {
@@ -151,12 +210,12 @@ fn project_cases(n: usize, seed: u64) {
 
 #[test]
 fn malformed_grasp_files_never_panic_and_their_errors_name_the_file() {
-    analyze_cases(150, 1);
+    analyze_cases(300, 1);
 }
 
 #[test]
 fn malformed_project_files_never_panic_name_the_file_and_leave_the_reports_as_they_were() {
-    project_cases(40, 2);
+    project_cases(80, 2);
 }
 
 #[test]
@@ -171,4 +230,17 @@ fn the_mutator_finds_the_numbers_and_only_them() {
     let t = "a = 1.5\nb = [-2, 3e4] # 7\nname = \"x9\"\nc,1,2.5\n";
     let got: Vec<&str> = numbers(t).iter().map(|&(a, b)| &t[a..b]).collect();
     assert_eq!(got, ["1.5", "-2", "3e4", "1", "2.5"]);
+}
+
+#[test]
+fn the_breaker_changes_the_text_in_each_of_its_ways() {
+    let t = "a = 1\nb = 2\nc = 3\n";
+    let mut rng = Lcg(5);
+    let mut kinds = std::collections::BTreeSet::new();
+    for _ in 0..200 {
+        let (bad, what) = break_text(t, &mut rng);
+        assert_ne!(bad, t.as_bytes(), "{what}");
+        kinds.insert(what.split(' ').find(|w| ["cut", "dropped", "doubled", "swapped", "→"].contains(w)).map(str::to_string).unwrap_or(what.clone()));
+    }
+    assert_eq!(kinds.len(), 5, "{kinds:?}");
 }

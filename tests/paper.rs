@@ -58,7 +58,7 @@ fn study_with(
     let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
     let m = GraspMatrices::new(g, j, grasp::Stiffness::NOMINAL, RANK_RTOL).unwrap();
     let cones: Vec<ContactCone> = placed.contacts.iter().map(ContactCone::from).collect();
-    let masks: Vec<u32> = (1..=15).map(forward_mask).collect();
+    let masks: Vec<handsyn::sweep::Mask> = (1..=15).map(forward_mask).collect();
     let settings = SweepSettings {
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
@@ -299,9 +299,9 @@ fn paper_pipeline_writes_every_subset_of_both_grasps() {
     );
     let object = df.column("object").unwrap().str().unwrap().clone();
     let fc = df.column("force_closure").unwrap().bool().unwrap().clone();
-    let mask = df.column("mask").unwrap().u32().unwrap().clone();
+    let mask = df.column("mask").unwrap().u64().unwrap().clone();
     let nf = df.column("nested_forward").unwrap().bool().unwrap().clone();
-    let fwd: Vec<(String, u32, bool)> = (0..df.height())
+    let fwd: Vec<(String, u64, bool)> = (0..df.height())
         .filter(|&i| nf.get(i) == Some(true))
         .map(|i| {
             (

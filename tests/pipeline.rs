@@ -432,18 +432,27 @@ fn a_killed_run_leaves_things_consistent_and_the_next_run_finishes_identically()
 
     let p = big_project();
     let mut interrupted = 0;
-    for delay_ms in [30u64, 150, 400, 900, 1600] {
+    // kill -9, and Ctrl-C (SIGINT, sent by the shell's kill) in turn
+    for (i, delay_ms) in [30u64, 150, 400, 900, 1600, 250, 700].into_iter().enumerate() {
         let mut child = spawn_run(&p, &["--force"]);
         std::thread::sleep(Duration::from_millis(delay_ms));
         if child.try_wait().unwrap().is_none() {
             interrupted += 1;
         }
-        let _ = child.kill();
+        if i % 2 == 0 {
+            let _ = child.kill();
+        } else {
+            let sent = Command::new("sh")
+                .args(["-c", &format!("kill -INT {}", child.id())])
+                .status()
+                .unwrap();
+            assert!(sent.success() || child.try_wait().unwrap().is_some());
+        }
         let _ = child.wait();
         assert_consistent(&p);
     }
     assert!(
-        interrupted >= 3,
+        interrupted >= 4,
         "only {interrupted} kills landed mid-run: make the dataset bigger"
     );
     p.run(&[]);
@@ -458,6 +467,8 @@ fn a_killed_run_leaves_things_consistent_and_the_next_run_finishes_identically()
         .filter(|f| f.to_string_lossy().contains(".tmp-"))
         .collect();
     assert!(temps.is_empty(), "temporary files left: {temps:?}");
+    // no checkpoints, no journal, no orphan: exactly the files of the uninterrupted run
+    assert_eq!(all_files(&p), all_files(&reference), "leftovers after the kills");
 }
 
 #[test]
@@ -666,4 +677,69 @@ fn two_datasets_of_one_name_cannot_share_a_reports_folder_but_a_moved_dataset_ke
     fs::rename(p.path("datasets/santello-synthetic"), p.path("datasets/moved")).unwrap();
     p.run(&["--dataset", "datasets/twin"]);
     assert_consistent(&p);
+}
+
+/// A tmpfs mounted on a folder for the life of the value.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    fn mount(at: &Path, bytes: u64) -> Tmpfs {
+        fs::create_dir_all(at).unwrap();
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs"])
+            .arg(at)
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "cannot mount a tmpfs (this test needs root)");
+        Tmpfs(at.to_path_buf())
+    }
+    fn resize(&self, bytes: u64) {
+        let ok = Command::new("mount")
+            .args(["-o", &format!("remount,size={bytes}")])
+            .arg(&self.0)
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "cannot resize the tmpfs");
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+#[ignore = "needs root (mounts a tmpfs); .ci/run runs it when it is root"]
+fn a_run_that_fills_the_disk_fails_clearly_and_leaves_the_reports_and_no_checkpoints() {
+    let reference = Project::new();
+    reference.edit("datasets/santello-synthetic/objects.toml", "\nmu = 1.5", "\nmu = 1.2");
+    reference.run(&[]);
+    let changed = reference.snapshot();
+    let changed_files = all_files(&reference);
+
+    let p = Project::new();
+    let disk = Tmpfs::mount(&p.path("reports"), 64 << 20);
+    p.run(&[]);
+    let before = p.snapshot();
+    let before_files = all_files(&p);
+    // room for about a fifth of what the next run stages
+    let used: u64 = common::files_below(&p.path("reports"))
+        .iter()
+        .map(|f| fs::metadata(f).unwrap().len().div_ceil(4096) * 4096)
+        .sum();
+    disk.resize(used + (1 << 20));
+    p.edit("datasets/santello-synthetic/objects.toml", "\nmu = 1.5", "\nmu = 1.2");
+    let (ok, out, err) = p.handsyn(&["run", "--quiet"]);
+    assert!(!ok, "the run fitted: {out}");
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(p.snapshot() == before, "a run that filled the disk changed the reports");
+    assert_eq!(all_files(&p), before_files, "temporary files or checkpoints left: {err}");
+
+    disk.resize(64 << 20);
+    p.run(&[]);
+    assert!(p.snapshot() == changed, "after room is made, the rerun differs from a clean run");
+    assert_eq!(all_files(&p), changed_files);
 }

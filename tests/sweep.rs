@@ -40,7 +40,7 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
         ],
     )
     .unwrap();
-    masks.extend((1..32u32).map(|m| m | 0b110_0000));
+    masks.extend((1..32u64).map(|m| m | 0b110_0000));
     masks.sort_unstable();
     masks.dedup();
     let fast = SweepSettings {
@@ -121,7 +121,7 @@ fn results_have_the_structure_of_the_theory() {
     let (_, grasps, s) = setup();
     let masks = subsets(15, &[SubsetFamily::All]).unwrap();
     assert_eq!(masks.len(), 32_767);
-    let few: Vec<u32> = masks
+    let few: Vec<sweep::Mask> = masks
         .iter()
         .copied()
         .filter(|m| m & !0b11111 == 0)
@@ -304,7 +304,7 @@ fn the_solves_clarabel_lost_at_its_defaults_are_settled_by_its_retries() {
         shortcuts: true,
         solver: handsyn::force::Solver::Dense,
     };
-    for (name, mask, cost) in [("softball", 30514u32, 1usize), ("milk_jug", 26098, 2)] {
+    for (name, mask, cost) in [("softball", 30514u64, 1usize), ("milk_jug", 26098, 2)] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
         let cones = stages::sweep_work::cones_of(g);
         let r = &sweep::sweep_grasp(&g.matrices, &cones, &s, &[mask], &settings)[0];

@@ -141,10 +141,26 @@ impl Dataset {
                 }
             }
         }
-        let hand_path = join_normalized(&dir, &file.hand);
+        // a path that leads nowhere is the dataset file's error, at the field that holds it
+        let existing = |field: String, rel: &Path| -> Result<PathBuf> {
+            let path = join_normalized(&dir, rel);
+            if path.exists() {
+                Ok(path)
+            } else {
+                Err(Error::config(
+                    &config_path,
+                    field,
+                    format!("`{}` does not exist (looked for {})", rel.display(), path.display()),
+                ))
+            }
+        };
+        let hand_path = existing("hand".into(), &file.hand)?;
         let hand = Hand::load(&hand_path)?;
-        let profile_path = join_normalized(&dir, &file.profile);
+        let profile_path = existing("profile".into(), &file.profile)?;
         let profile = Profile::load(&profile_path, &hand)?;
+        for (i, r) in file.recordings.iter().enumerate() {
+            existing(format!("recordings[{i}]"), r)?;
+        }
         let units = file.units.unwrap_or(profile.units);
         let layouts = Layouts::load(&dir.join("objects.toml"))?;
         let label = |role: &str, rel: &Path| format!("{role} {}", rel.display());

@@ -147,8 +147,14 @@ fn run_stages(
                     return Err(e);
                 }
             };
-            entry.outputs.insert(rel, hash_file(&tmp)?);
-            staged.push((tmp, o.path));
+            staged.push((tmp.clone(), o.path));
+            match hash_file(&tmp) {
+                Ok(h) => entry.outputs.insert(rel, h),
+                Err(e) => {
+                    discard(&staged);
+                    return Err(e);
+                }
+            };
         }
         lock.stage.insert(stage.kind.name().to_string(), entry);
         warnings.extend(computed.warnings);

@@ -14,7 +14,7 @@ use super::sweep_work::SweepWork;
 use crate::error::{Error, Result};
 use crate::force::{Solver, Status};
 use crate::pipeline::SweepMode;
-use crate::sweep::SubsetResult;
+use crate::sweep::{Mask, SubsetResult};
 
 /// The merge of a sharded sweep's parts.
 pub type MergeParts<'a> = dyn Fn(&SweepWork) -> Result<Merged> + 'a;
@@ -175,7 +175,7 @@ fn solve_with_checkpoints(
 }
 
 /// A grasp's checkpoint, if it exists, parses and holds exactly these subsets.
-fn read_checkpoint(part: &Path, masks: &[u32]) -> Option<Vec<SubsetResult>> {
+fn read_checkpoint(part: &Path, masks: &[Mask]) -> Option<Vec<SubsetResult>> {
     std::fs::read_to_string(part)
         .ok()
         .and_then(|t| serde_json::from_str::<Vec<SubsetResult>>(&t).ok())
@@ -196,7 +196,7 @@ mod tests {
                 .iter()
                 .enumerate()
                 .map(|(i, &(fc, cost))| SubsetResult {
-                    mask: i as u32 + 1,
+                    mask: i as u64 + 1,
                     e_s: 1,
                     force_closure: false,
                     margin: None,

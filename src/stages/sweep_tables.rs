@@ -266,7 +266,7 @@ pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
     let kst = col(C::K_STRU)?
         .f64()
         .map_err(|e| bad(e.to_string()))?;
-    let mask = col(C::MASK)?.u32().map_err(|e| bad(e.to_string()))?;
+    let mask = col(C::MASK)?.u64().map_err(|e| bad(e.to_string()))?;
     let e_s = col(C::E_S)?.u32().map_err(|e| bad(e.to_string()))?;
     let fc = col(C::FORCE_CLOSURE)?
         .bool()

@@ -14,14 +14,14 @@ use crate::error::{Error, Result};
 use crate::force::ContactCone;
 use crate::grasp::Stiffness;
 use crate::pipeline::Stage as StageConfig;
-use crate::sweep::{self, SubsetResult, SweepSettings, WorkUnit};
+use crate::sweep::{self, Mask, SubsetResult, SweepSettings, WorkUnit};
 
 /// The sweep's model: S̃, the subsets (bit masks over its columns), the settings, the
 /// stiffness points and `grasps[point][object]` (objects in
 /// dataset order).
 pub struct SweepWork {
     pub s_full: Mat<f64>,
-    pub masks: Vec<u32>,
+    pub masks: Vec<Mask>,
     pub settings: SweepSettings,
     pub points: Vec<Stiffness>,
     pub objects: Vec<String>,
@@ -77,7 +77,7 @@ impl SweepWork {
     }
 
     /// Results of `masks` on the grasp of object `oi` at point `pi`.
-    pub fn solve(&self, pi: usize, oi: usize, masks: &[u32]) -> Vec<SubsetResult> {
+    pub fn solve(&self, pi: usize, oi: usize, masks: &[Mask]) -> Vec<SubsetResult> {
         let g = &self.grasps[pi][oi];
         let cones = cones_of(g);
         sweep::sweep_grasp(&g.matrices, &cones, &self.s_full, masks, &self.settings)
