@@ -172,8 +172,15 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Check the dataset without running a stage: every file parses and agrees; per channel its
+    /// range and use; samples beyond the hand's limits, spikes, units that look wrong,
+    /// constant or duplicated channels, short trials, degenerate data. Exit 1 on errors.
+    Check {
+        #[command(flatten)]
+        target: Target,
+    },
     /// List each stage as up to date or stale, with the reason (which input or parameter
-    /// changed). Runs nothing.
+    /// changed), after the checks of `check` (its errors and warnings). Runs nothing.
     Status {
         #[command(flatten)]
         target: Target,
@@ -325,6 +332,17 @@ impl From<handsyn::Error> for Stop {
 
 type Outcome = Result<(), Stop>;
 
+/// A check that found errors ends the command with status 1, after its report.
+fn failed_checks(report: &handsyn::dataset::CheckReport) -> Outcome {
+    match report.errors() {
+        0 => Ok(()),
+        n => Err(Stop::Failed(handsyn::Error::data(
+            report.dataset.clone(),
+            format!("check found {n} error(s) in the data (listed above); nothing was run"),
+        ))),
+    }
+}
+
 /// Writes `text` to stdout; a reader that went away ends the command quietly.
 fn say(text: &str) -> Outcome {
     use std::io::Write;
@@ -388,8 +406,26 @@ fn execute(command: Command) -> Outcome {
             };
             submit_slurm(target, jobs, dry_run, resubmit)
         }
+        Command::Check { target } => {
+            let (p, options) = target.load()?;
+            let report = pipeline::check(&p, &options)?;
+            say(&report.to_string())?;
+            failed_checks(&report)
+        }
         Command::Status { target } => {
             let (p, options) = target.load()?;
+            let report = pipeline::check(&p, &options)?;
+            let serious: Vec<String> = report
+                .findings
+                .iter()
+                .filter(|f| f.severity != handsyn::dataset::Severity::Note)
+                .map(|f| format!("{}: {}", f.severity.as_str(), f.message))
+                .collect();
+            if !serious.is_empty() {
+                say(&format!("check: {}
+", serious.join("\ncheck: ")))?;
+            }
+            failed_checks(&report)?;
             say(&report_text(&pipeline::status(&p, &options)?, false))
         }
         Command::Dag { target } => {

@@ -126,11 +126,19 @@ impl Ingested {
 }
 
 /// A joint's linear map resolved against one file's header.
-struct ResolvedJoint {
+pub(super) struct ResolvedJoint {
     /// (index into the row's parsed sensor values, factor in profile units per recorded unit)
-    terms: Vec<(usize, f64)>,
-    offset: f64,
-    limits: [f64; 2],
+    pub(super) terms: Vec<(usize, f64)>,
+    pub(super) offset: f64,
+    pub(super) limits: [f64; 2],
+}
+
+impl ResolvedJoint {
+    /// The joint's angle in the profile's units from the row's sensor values.
+    #[inline]
+    pub(super) fn angle(&self, values: &[f64]) -> f64 {
+        self.offset + self.terms.iter().map(|&(s, f)| f * values[s]).sum::<f64>()
+    }
 }
 
 /// Reads every recording of `dataset` and applies its posture rule.
@@ -159,14 +167,7 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
     };
     let mut bytes_before = 0u64;
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
-        let file = open_regular(path)?;
-        let file_len = file.metadata().map(|m| m.len()).unwrap_or(0);
-        let mut rdr = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_reader(LineBounded::new(
-                std::io::BufReader::with_capacity(1 << 16, file),
-                MAX_LINE_BYTES,
-            ));
+        let (mut rdr, file_len) = csv_reader(path)?;
         let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
         let layout = FileLayout::new(dataset, path, &header, &joint_names)?;
         let mut reading = Reading {
@@ -198,6 +199,21 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
     st.finish(dataset, joint_names)
 }
 
+/// A recording's CSV reader (fields trimmed, lines bounded) and the file's length in bytes.
+pub(super) fn csv_reader(
+    path: &Path,
+) -> Result<(csv::Reader<LineBounded<std::io::BufReader<std::fs::File>>>, u64)> {
+    let file = open_regular(path)?;
+    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(LineBounded::new(
+            std::io::BufReader::with_capacity(1 << 16, file),
+            MAX_LINE_BYTES,
+        ));
+    Ok((rdr, len))
+}
+
 /// The trials found so far, over every recording file.
 struct Trials {
     keys: HashMap<(Option<String>, String, String), usize>,
@@ -216,21 +232,21 @@ struct Trials {
 
 /// Where one recording file keeps what: its header, key columns, and the profile's joints
 /// resolved to its sensor columns.
-struct FileLayout {
-    names: Vec<String>,
-    subject_col: Option<usize>,
-    object_col: usize,
-    trial_col: usize,
-    time_col: Option<usize>,
+pub(super) struct FileLayout {
+    pub(super) names: Vec<String>,
+    pub(super) subject_col: Option<usize>,
+    pub(super) object_col: usize,
+    pub(super) trial_col: usize,
+    pub(super) time_col: Option<usize>,
     /// Sensor columns the profile uses, each parsed once per row.
-    sensor_cols: Vec<usize>,
-    resolved: Vec<ResolvedJoint>,
+    pub(super) sensor_cols: Vec<usize>,
+    pub(super) resolved: Vec<ResolvedJoint>,
 }
 
 impl FileLayout {
     /// Checks the header (no empty or repeated names; the key columns the dataset and the
     /// posture rule need) and resolves the profile's terms to its columns.
-    fn new(
+    pub(super) fn new(
         dataset: &Dataset,
         path: &Path,
         header: &csv::ByteRecord,
@@ -429,7 +445,7 @@ impl Reading<'_> {
         let profile = &self.dataset.profile;
         let to_rad = profile.units.to_rad();
         for (j, r) in self.layout.resolved.iter().enumerate() {
-            let v = r.offset + r.terms.iter().map(|&(s, f)| f * values[s]).sum::<f64>();
+            let v = r.angle(values);
             q[j] = v * to_rad;
             if let Err(e) = ANGLE.check(q[j]) {
                 // whatever on_limit says: no finite arithmetic survives such a value
@@ -622,7 +638,7 @@ fn describe_key(key: &(Option<String>, String, String)) -> String {
     }
 }
 
-fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -> Result<f64> {
+pub(super) fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -> Result<f64> {
     let text = std::str::from_utf8(field)
         .map_err(|_| Error::csv(path, line, Some(column), "not valid UTF-8"))?;
     if text.is_empty() {
@@ -650,7 +666,7 @@ fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -> Result<f6
     }
 }
 
-fn csv_error(path: &Path, e: csv::Error) -> Error {
+pub(super) fn csv_error(path: &Path, e: csv::Error) -> Error {
     let line = e.position().map(|p| p.line()).unwrap_or(0);
     let message = match e.kind() {
         csv::ErrorKind::UnequalLengths {

@@ -1,12 +1,14 @@
 //! Datasets: `dataset.toml`, glove profiles, and the streaming ingest of CSV recordings into
 //! per-trial postures (SPEC §1 units: every posture leaves here in rad, in the hand's joint order).
 
+mod check;
 mod config;
 mod ingest;
 mod layouts;
 mod posture;
 mod profile;
 
+pub use check::{check, Channel, CheckReport, Finding, Location, Severity, PLAUSIBLE_JOINT_RAD, SPIKE_JUMP_RAD};
 pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
 pub use ingest::{ingest, Ingested, LimitWarning, Trial};
 pub use layouts::{LayoutSpec, Layouts};

@@ -267,6 +267,13 @@ pub fn status(pipeline: &Pipeline, options: &RunOptions) -> Result<RunReport> {
     )
 }
 
+/// `handsyn check`: the pipeline's dataset (or `options.dataset`) validated without running a
+/// stage (see [`dataset::check`]).
+pub fn check(pipeline: &Pipeline, options: &RunOptions) -> Result<dataset::CheckReport> {
+    let ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
+    dataset::check(&ds)
+}
+
 /// The stage graph, for a person: each stage with its inputs, parameters and outputs.
 pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
     use std::fmt::Write;

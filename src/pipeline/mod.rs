@@ -51,6 +51,6 @@ pub use config::{
     ImportParams, Pipeline, Stage, StageKind, StageParams, StiffnessGrid, SweepParams,
     NOMINAL_F_MIN, RESERVED_NAMES, SLURM_DIR,
 };
-pub use engine::{dag, inspect, run, status, RunReport, StageAction, StageReport};
+pub use engine::{check, dag, inspect, run, status, RunReport, StageAction, StageReport};
 pub use options::{RunOptions, SweepMode};
 pub use shards::{parse_shard, part_stem, run_shard, PartManifest, ShardReport, SHARDS_DIR};

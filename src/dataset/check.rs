@@ -1,0 +1,599 @@
+//! `handsyn check`: what can be known about a dataset without running a stage. Every file
+//! parses and agrees (dataset, hand, profile, layouts, the recordings' headers — the same
+//! readers as ingest, so the same errors), then one pass over the recordings looks at every
+//! channel, used by the profile or not, and every joint angle against the hand's limits.
+//!
+//! Findings, each with a count and its worst sample (file, line, trial, value):
+//! - `beyond-limits`: a joint angle (rad, on every sample) outside the hand's limits;
+//! - `units`: values that look like degrees where radians are declared, or the reverse;
+//! - `spike`: a sample more than [`SPIKE_JUMP_RAD`] from both neighbours, which agree;
+//! - `constant-channel`, `duplicate-channel`: a dead sensor, a column written twice;
+//! - `unused-channel`: a channel the profile does not read (its range is shown), a warning
+//!   when no joint could take such a value;
+//! - `short-trial`: a trial shorter than the final-window rule's window;
+//! - `degenerate`: fewer independent postures than joints;
+//! - `profile-limits`: profile limits that reach beyond the hand's;
+//! - `layout-without-trials`: an object of objects.toml the recordings never show.
+
+use std::collections::{BTreeSet, HashMap};
+use std::path::PathBuf;
+
+use faer::Mat;
+
+use super::config::{Dataset, PostureRule};
+use super::ingest::{csv_error, csv_reader, ingest, parse_number, FileLayout};
+use super::profile::OnLimit;
+use crate::error::Result;
+use crate::hand::Hand;
+
+/// A jump, rad, that no joint makes between two samples and back: a spike is a sample this
+/// far from both neighbours while they are within half of it of each other.
+pub const SPIKE_JUMP_RAD: f64 = 0.5;
+
+/// Largest angle, rad (about 155°), that any joint of a human hand reaches.
+pub const PLAUSIBLE_JOINT_RAD: f64 = 2.7;
+
+/// Share of a channel's samples beyond a full turn (2π rad) above which its values are taken
+/// for degrees.
+const DEGREES_SHARE: f64 = 0.01;
+
+/// How bad a finding is: errors make `check` (and `status`) exit non-zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    Error,
+    Warning,
+    Note,
+}
+
+impl Severity {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+            Severity::Note => "note",
+        }
+    }
+}
+
+/// Where a finding's worst sample is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Location {
+    pub path: PathBuf,
+    pub line: u64,
+    /// "(subject S1, object cup, trial 2)" or "(object cup, trial 2)".
+    pub trial: String,
+    /// The sample's value, in the unit the finding states.
+    pub value: f64,
+}
+
+/// One thing `check` found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    pub severity: Severity,
+    /// `beyond-limits`, `units`, `spike`, … (module doc).
+    pub kind: &'static str,
+    /// The channel or joint it is about, if one.
+    pub subject: Option<String>,
+    /// Samples (or trials, or channels) concerned.
+    pub count: u64,
+    pub worst: Option<Location>,
+    pub message: String,
+}
+
+/// One recording channel over the whole dataset, in the dataset's units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    pub name: String,
+    /// The joints whose map reads it.
+    pub joints: Vec<String>,
+    pub samples: u64,
+    pub min: f64,
+    pub max: f64,
+    /// Cells that are not numbers (unused channels only; a used one is an error).
+    pub not_numeric: u64,
+}
+
+/// What `check` saw and found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckReport {
+    pub dataset: String,
+    pub units: &'static str,
+    pub files: usize,
+    pub rows: u64,
+    pub trials: usize,
+    pub objects: usize,
+    pub subjects: usize,
+    pub channels: Vec<Channel>,
+    pub findings: Vec<Finding>,
+}
+
+impl CheckReport {
+    pub fn errors(&self) -> usize {
+        self.findings
+            .iter()
+            .filter(|f| f.severity == Severity::Error)
+            .count()
+    }
+}
+
+/// Per-channel running state.
+struct ChannelScan {
+    col: usize,
+    channel: Channel,
+    beyond_turn: u64,
+    min_at: Option<Location>,
+    max_at: Option<Location>,
+    /// The last two samples of the current trial run: (value, line).
+    prev: [Option<(f64, u64)>; 2],
+    spikes: u64,
+    worst_spike: Option<(f64, Location)>,
+}
+
+/// Per-joint count of samples outside the hand's limits, with the worst.
+#[derive(Default)]
+struct Beyond {
+    count: u64,
+    worst: Option<(f64, Location)>,
+}
+
+fn keep_worst(slot: &mut Option<(f64, Location)>, how_bad: f64, at: impl FnOnce() -> Location) {
+    if slot.as_ref().is_none_or(|(w, _)| how_bad > *w) {
+        *slot = Some((how_bad, at()));
+    }
+}
+
+/// Checks `dataset` (already loaded: its files parse and agree). An `Err` is a file that
+/// cannot be read as the run would read it; everything else is a finding.
+pub fn check(dataset: &Dataset) -> Result<CheckReport> {
+    let hand = &dataset.hand;
+    let joints: Vec<&crate::hand::DhJoint> = hand.joints().collect();
+    let mut findings = profile_limits(dataset, hand);
+    let Scan { channels, beyond, trials, rows, twins } = scan(dataset, &joints)?;
+    let severity = match dataset.profile.on_limit {
+        OnLimit::Error => Severity::Error,
+        OnLimit::Warn => Severity::Warning,
+    };
+    for (j, b) in beyond.into_iter().enumerate() {
+        if b.count > 0 {
+            let [lo, hi] = joints[j].limits;
+            findings.push(Finding {
+                severity,
+                kind: "beyond-limits",
+                subject: Some(joints[j].name.clone()),
+                count: b.count,
+                worst: b.worst.map(|w| w.1),
+                message: format!("{} sample(s) of joint {} outside the hand's limits [{lo}, {hi}] rad", b.count, joints[j].name),
+            });
+        }
+    }
+    findings.extend(channel_findings(&channels, dataset));
+    for (a, b) in twins {
+        let (a, b) = (&channels[a].channel, &channels[b].channel);
+        if a.min < a.max {
+            findings.push(Finding {
+                severity: Severity::Warning,
+                kind: "duplicate-channel",
+                subject: Some(b.name.clone()),
+                count: a.samples,
+                worst: None,
+                message: format!("channels {} and {} are equal on every sample (one column written twice?)", a.name, b.name),
+            });
+        }
+    }
+    findings.extend(trial_findings(&trials, dataset));
+    findings.extend(layout_findings(&trials, dataset));
+    // (a dataset without recordings, for an `import` pipeline, has no postures to look at)
+    if !dataset.recordings.is_empty() && findings.iter().all(|f| f.severity != Severity::Error) {
+        findings.extend(degenerate(dataset)?);
+    }
+    findings.sort_by(|a, b| a.severity.cmp(&b.severity).then(a.kind.cmp(b.kind)).then(a.subject.cmp(&b.subject)));
+    let objects: BTreeSet<&String> = trials.keys().map(|k| &k.1).collect();
+    let subjects: BTreeSet<&String> = trials.keys().map(|k| &k.0).filter(|s| !s.is_empty()).collect();
+    Ok(CheckReport {
+        dataset: dataset.name.clone(),
+        units: dataset.units.as_str(),
+        files: dataset.recordings.len(),
+        rows,
+        trials: trials.len(),
+        objects: objects.len(),
+        subjects: subjects.len(),
+        channels: channels.into_iter().map(|c| c.channel).collect(),
+        findings,
+    })
+}
+
+/// What one pass over the recordings saw.
+struct Scan {
+    channels: Vec<ChannelScan>,
+    beyond: Vec<Beyond>,
+    /// Per trial (subject, object, trial): samples, first and last time, first sample.
+    trials: HashMap<(String, String, String), (u64, f64, f64, Location)>,
+    rows: u64,
+    /// Pairs of channels (indices into `channels`) equal on every row.
+    twins: Vec<(usize, usize)>,
+}
+
+/// One pass over every recording: each channel's range, spikes and twins; each joint angle
+/// (rad) against the hand's limits; each trial's length.
+fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
+    let to_rad = dataset.units.to_rad();
+    let profile_to_rad = dataset.profile.units.to_rad();
+    let mut channels: Vec<ChannelScan> = Vec::new();
+    let mut beyond: Vec<Beyond> = (0..joints.len()).map(|_| Beyond::default()).collect();
+    let mut trials: HashMap<(String, String, String), (u64, f64, f64, Location)> = HashMap::new();
+    let mut rows = 0u64;
+    // pairs of channels (indices into `channels`) equal on every row so far
+    let mut twins: Option<Vec<(usize, usize)>> = None;
+    let mut row_values: Vec<f64> = Vec::new();
+    for path in &dataset.recordings {
+        let (mut rdr, _) = csv_reader(path)?;
+        let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
+        let layout = FileLayout::new(dataset, path, &header, &dataset.hand.joint_names_owned())?;
+        let keys: BTreeSet<usize> = [Some(layout.object_col), Some(layout.trial_col), layout.subject_col, layout.time_col]
+            .into_iter()
+            .flatten()
+            .collect();
+        let slots = channel_slots(&mut channels, &layout, &keys, joints);
+        let twins = twins.get_or_insert_with(|| {
+            let slots = &slots;
+            (0..slots.len()).flat_map(|a| (a + 1..slots.len()).map(move |b| (slots[a], slots[b]))).collect()
+        });
+        row_values.resize(channels.len(), f64::NAN);
+        let mut record = csv::ByteRecord::new();
+        let mut values = vec![0.0; layout.sensor_cols.len()];
+        let mut last_key: Option<(String, String, String)> = None;
+        loop {
+            match rdr.read_byte_record(&mut record) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => return Err(csv_error(path, e)),
+            }
+            rows += 1;
+            let line = record.position().map(|p| p.line()).unwrap_or(0);
+            let text = |c: Option<usize>| c.map(|c| String::from_utf8_lossy(&record[c]).into_owned()).unwrap_or_default();
+            let key = (text(layout.subject_col), text(Some(layout.object_col)), text(Some(layout.trial_col)));
+            let trial = if key.0.is_empty() {
+                format!("(object {}, trial {})", key.1, key.2)
+            } else {
+                format!("(subject {}, object {}, trial {})", key.0, key.1, key.2)
+            };
+            let at = |value: f64| Location { path: path.clone(), line, trial: trial.clone(), value };
+            let new_run = last_key.as_ref() != Some(&key);
+            if new_run {
+                last_key = Some(key.clone());
+            }
+            let t = match layout.time_col {
+                Some(c) => parse_number(path, line, &layout.names[c], &record[c])?,
+                None => f64::NAN,
+            };
+            let e = trials.entry(key).or_insert((0, t, t, at(t)));
+            e.0 += 1;
+            e.2 = t;
+            for (v, &col) in values.iter_mut().zip(&layout.sensor_cols) {
+                *v = parse_number(path, line, &layout.names[col], &record[col])?;
+            }
+            for &i in &slots {
+                let ch = &mut channels[i];
+                if new_run {
+                    ch.prev = [None, None];
+                }
+                row_values[i] = f64::NAN;
+                let Some(v) = std::str::from_utf8(&record[ch.col]).ok().and_then(|s| s.parse::<f64>().ok()).filter(|v| v.is_finite()) else {
+                    ch.channel.not_numeric += 1;
+                    continue;
+                };
+                row_values[i] = v;
+                scan_value(ch, v, to_rad, line, &at);
+            }
+            twins.retain(|&(a, b)| row_values[a] == row_values[b]);
+            for (j, r) in layout.resolved.iter().enumerate() {
+                let q = r.angle(&values) * profile_to_rad;
+                let [lo, hi] = joints[j].limits;
+                let out = (lo - q).max(q - hi);
+                if out > 0.0 {
+                    beyond[j].count += 1;
+                    keep_worst(&mut beyond[j].worst, out, || at(q));
+                }
+            }
+        }
+    }
+    Ok(Scan {
+        channels,
+        beyond,
+        trials,
+        rows,
+        twins: twins.unwrap_or_default(),
+    })
+}
+
+/// This file's channels (every column but the key columns) as indices into the dataset-wide
+/// list (first file's order, then new ones), each marked with the joints whose map reads it.
+fn channel_slots(
+    channels: &mut Vec<ChannelScan>,
+    layout: &FileLayout,
+    keys: &BTreeSet<usize>,
+    joints: &[&crate::hand::DhJoint],
+) -> Vec<usize> {
+    let slots: Vec<usize> = (0..layout.names.len())
+        .filter(|c| !keys.contains(c))
+        .map(|c| {
+            let name = &layout.names[c];
+            match channels.iter().position(|s| &s.channel.name == name) {
+                Some(i) => {
+                    channels[i].col = c;
+                    i
+                }
+                None => {
+                    channels.push(ChannelScan {
+                        col: c,
+                        channel: Channel {
+                            name: name.clone(),
+                            joints: Vec::new(),
+                            samples: 0,
+                            min: f64::INFINITY,
+                            max: f64::NEG_INFINITY,
+                            not_numeric: 0,
+                        },
+                        beyond_turn: 0,
+                        min_at: None,
+                        max_at: None,
+                        prev: [None, None],
+                        spikes: 0,
+                        worst_spike: None,
+                    });
+                    channels.len() - 1
+                }
+            }
+        })
+        .collect();
+    for (j, r) in layout.resolved.iter().enumerate() {
+        for &(s, _) in &r.terms {
+            let name = &layout.names[layout.sensor_cols[s]];
+            if let Some(ch) = channels.iter_mut().find(|c| &c.channel.name == name) {
+                if !ch.channel.joints.contains(&joints[j].name) {
+                    ch.channel.joints.push(joints[j].name.clone());
+                }
+            }
+        }
+    }
+    slots
+}
+
+/// One numeric sample of a channel: range, share beyond a turn, spikes.
+fn scan_value(ch: &mut ChannelScan, v: f64, to_rad: f64, line: u64, at: &dyn Fn(f64) -> Location) {
+    let c = &mut ch.channel;
+    c.samples += 1;
+    if v < c.min {
+        c.min = v;
+        ch.min_at = Some(at(v));
+    }
+    if v > c.max {
+        c.max = v;
+        ch.max_at = Some(at(v));
+    }
+    if (v * to_rad).abs() > std::f64::consts::TAU {
+        ch.beyond_turn += 1;
+    }
+    // the previous sample a spike if it stands far from both of its neighbours, which agree
+    if let [Some((a, _)), Some((b, b_line))] = ch.prev {
+        let (da, dv, span) = ((b - a).abs() * to_rad, (b - v).abs() * to_rad, (v - a).abs() * to_rad);
+        if da > SPIKE_JUMP_RAD && dv > SPIKE_JUMP_RAD && span < SPIKE_JUMP_RAD / 2.0 {
+            ch.spikes += 1;
+            let mut loc = at(b);
+            loc.line = b_line;
+            keep_worst(&mut ch.worst_spike, da.min(dv), || loc);
+        }
+    }
+    ch.prev = [ch.prev[1], Some((v, line))];
+}
+
+fn channel_findings(channels: &[ChannelScan], dataset: &Dataset) -> Vec<Finding> {
+    let units = dataset.units.as_str();
+    let to_rad = dataset.units.to_rad();
+    let mut out = Vec::new();
+    let used: Vec<&ChannelScan> = channels.iter().filter(|c| !c.channel.joints.is_empty()).collect();
+    // units: degrees declared as radians shows as many samples beyond a full turn; radians
+    // declared as degrees as a dataset whose every used angle stays within 2π degrees
+    let degrees_like: Vec<&ChannelScan> = used
+        .iter()
+        .copied()
+        .filter(|c| c.channel.samples > 0 && c.beyond_turn as f64 > DEGREES_SHARE * c.channel.samples as f64)
+        .collect();
+    if units == "rad" && !degrees_like.is_empty() {
+        let worst = degrees_like.iter().max_by(|a, b| a.beyond_turn.cmp(&b.beyond_turn)).copied();
+        out.push(Finding {
+            severity: Severity::Error,
+            kind: "units",
+            subject: worst.map(|c| c.channel.name.clone()),
+            count: degrees_like.len() as u64,
+            worst: worst.and_then(|c| c.max_at.clone()),
+            message: format!(
+                "{} channel(s) ({}) hold values beyond a full turn (2π) in more than {:.0} % of their samples: they look like degrees, but the dataset declares rad (set `units = \"deg\"` in {})",
+                degrees_like.len(),
+                degrees_like.iter().map(|c| c.channel.name.as_str()).collect::<Vec<_>>().join(" "),
+                100.0 * DEGREES_SHARE,
+                dataset.config_path.display()
+            ),
+        });
+    }
+    let largest = used.iter().map(|c| c.channel.max.abs().max(c.channel.min.abs())).fold(0.0, f64::max);
+    if units == "deg" && !used.is_empty() && largest <= std::f64::consts::TAU {
+        out.push(Finding {
+            severity: Severity::Error,
+            kind: "units",
+            subject: None,
+            count: used.len() as u64,
+            worst: None,
+            message: format!(
+                "no used channel goes beyond ±{largest:.3} over the whole dataset: the values look like radians, but the dataset declares deg (set `units = \"rad\"` in {})",
+                dataset.config_path.display()
+            ),
+        });
+    }
+    for c in channels {
+        let ch = &c.channel;
+        let name = Some(ch.name.clone());
+        if c.spikes > 0 {
+            out.push(Finding {
+                severity: Severity::Warning,
+                kind: "spike",
+                subject: name.clone(),
+                count: c.spikes,
+                worst: c.worst_spike.as_ref().map(|w| w.1.clone()),
+                message: format!("{} sample(s) of channel {} jump more than {SPIKE_JUMP_RAD} rad from both neighbours and back (a glitch?)", c.spikes, ch.name),
+            });
+        }
+        if ch.samples > 1 && ch.min == ch.max {
+            out.push(Finding {
+                severity: Severity::Warning,
+                kind: "constant-channel",
+                subject: name.clone(),
+                count: ch.samples,
+                worst: None,
+                message: format!("channel {} holds {} on every sample (a dead sensor?)", ch.name, ch.min),
+            });
+        }
+        if ch.joints.is_empty() {
+            let implausible = ch.samples > 0 && ch.max.abs().max(ch.min.abs()) * to_rad > PLAUSIBLE_JOINT_RAD;
+            let range = if ch.samples > 0 { format!("range [{}, {}] {units}", ch.min, ch.max) } else { "no numeric values".into() };
+            out.push(Finding {
+                severity: if implausible { Severity::Warning } else { Severity::Note },
+                kind: "unused-channel",
+                subject: name.clone(),
+                count: ch.samples,
+                worst: if implausible {
+                    if ch.max.abs() >= ch.min.abs() { c.max_at.clone() } else { c.min_at.clone() }
+                } else {
+                    None
+                },
+                message: if implausible {
+                    format!("channel {} is not used by the profile; {range}, beyond what any joint reaches ({PLAUSIBLE_JOINT_RAD} rad)", ch.name)
+                } else {
+                    format!("channel {} is not used by the profile; {range}", ch.name)
+                },
+            });
+        }
+    }
+    out
+}
+
+fn trial_findings(trials: &HashMap<(String, String, String), (u64, f64, f64, Location)>, dataset: &Dataset) -> Vec<Finding> {
+    let PostureRule::FinalWindow { window_s } = dataset.posture else { return Vec::new() };
+    let short: Vec<(f64, &Location)> = trials
+        .values()
+        .filter(|(_, t0, t1, _)| t1 - t0 < window_s)
+        .map(|(_, t0, t1, at)| (t1 - t0, at))
+        .collect();
+    let Some(&(d, at)) = short.iter().min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.line.cmp(&b.1.line))) else { return Vec::new() };
+    vec![Finding {
+        severity: Severity::Warning,
+        kind: "short-trial",
+        subject: None,
+        count: short.len() as u64,
+        worst: Some(Location { value: d, ..at.clone() }),
+        message: format!("{} trial(s) last less than the posture window of {window_s} s: their posture is a mean over the whole trial (shortest: {d} s)", short.len()),
+    }]
+}
+
+fn layout_findings(trials: &HashMap<(String, String, String), (u64, f64, f64, Location)>, dataset: &Dataset) -> Vec<Finding> {
+    let seen: BTreeSet<&str> = trials.keys().map(|k| k.1.as_str()).collect();
+    let Some(path) = dataset.layouts.path.as_ref().filter(|_| !dataset.recordings.is_empty()) else { return Vec::new() };
+    dataset
+        .layouts
+        .named_objects()
+        .filter(|o| !seen.contains(o))
+        .map(|o| Finding {
+            severity: Severity::Warning,
+            kind: "layout-without-trials",
+            subject: Some(o.to_string()),
+            count: 0,
+            worst: None,
+            message: format!("{} lays out object `{o}`, which the recordings never show (a misspelt name?)", path.display()),
+        })
+        .collect()
+}
+
+/// Fewer independent postures than joints: PCA then leaves directions no posture visits.
+fn degenerate(dataset: &Dataset) -> Result<Vec<Finding>> {
+    let ing = ingest(dataset, &mut |_| {})?;
+    let n = ing.joint_names.len();
+    let x = ing.pca_postures();
+    let m = x.len() / n.max(1);
+    if m == 0 {
+        return Ok(Vec::new());
+    }
+    let mean: Vec<f64> = (0..n).map(|j| (0..m).map(|i| x[i * n + j]).sum::<f64>() / m as f64).collect();
+    let centred = Mat::from_fn(m, n, |i, j| x[i * n + j] - mean[j]);
+    let rank = crate::linalg::rank(&centred, 1e-9);
+    if rank >= n {
+        return Ok(Vec::new());
+    }
+    Ok(vec![Finding {
+        severity: Severity::Warning,
+        kind: "degenerate",
+        subject: None,
+        count: m as u64,
+        worst: None,
+        message: format!("the {m} postures that enter PCA span {rank} of the hand's {n} joint directions: S{}–S{n} would be arbitrary", rank + 1),
+    }])
+}
+
+/// Profile limits, in rad, that reach beyond the hand's.
+fn profile_limits(dataset: &Dataset, hand: &Hand) -> Vec<Finding> {
+    let to_rad = dataset.profile.units.to_rad();
+    hand.joints()
+        .zip(&dataset.profile.joints)
+        .filter_map(|(j, map)| {
+            let [plo, phi] = map.limits.map(|l| l * to_rad);
+            let [lo, hi] = j.limits;
+            (plo < lo - 1e-12 || phi > hi + 1e-12).then(|| Finding {
+                severity: Severity::Warning,
+                kind: "profile-limits",
+                subject: Some(j.name.clone()),
+                count: 0,
+                worst: None,
+                message: format!(
+                    "{}: joint {} limits [{plo:.4}, {phi:.4}] rad reach beyond the hand's [{lo}, {hi}] rad (a profile may narrow the hand's limits, not widen them)",
+                    dataset.profile.path.display(),
+                    j.name
+                ),
+            })
+        })
+        .collect()
+}
+
+impl std::fmt::Display for CheckReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "{}: {} recording file(s), {} rows, {} trials, {} objects{}; units {}",
+            self.dataset,
+            self.files,
+            self.rows,
+            self.trials,
+            self.objects,
+            if self.subjects > 0 { format!(", {} subjects", self.subjects) } else { String::new() },
+            self.units
+        )?;
+        writeln!(f, "channels:")?;
+        for c in &self.channels {
+            let used = if c.joints.is_empty() { "unused".to_string() } else { format!("→ {}", c.joints.join(" ")) };
+            if c.samples > 0 {
+                writeln!(f, "  {:<12} {:<16} [{:>9.4}, {:>9.4}] {}", c.name, used, c.min, c.max, self.units)?;
+            } else {
+                writeln!(f, "  {:<12} {:<16} no numeric values", c.name, used)?;
+            }
+        }
+        let errors = self.errors();
+        let warnings = self.findings.iter().filter(|x| x.severity == Severity::Warning).count();
+        writeln!(f, "findings: {errors} error(s), {warnings} warning(s)")?;
+        for x in &self.findings {
+            write!(f, "  {:<7} {:<21} {}", x.severity.as_str(), x.kind, x.message)?;
+            if let Some(w) = &x.worst {
+                write!(f, "; worst at {}:{} {} ({})", w.path.display(), w.line, w.trial, w.value)?;
+            }
+            writeln!(f)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,188 @@
+//! `handsyn check`: a dataset validated without running a stage. Each case writes recordings
+//! whose faults it placed itself (an unused channel at 179°, degrees declared as radians, a
+//! one-sample spike of 50 rad, a dead and a doubled channel, a trial shorter than the posture
+//! window, too few postures, a layout for an absent object) and requires check to report each
+//! with its location and value, and to exit non-zero exactly when there is an error.
+
+mod common;
+
+use std::fs;
+
+use common::fixture::Fixture;
+
+/// 20 trials (the fixture's postures) of `SAMPLES` samples 10 ms apart, each sample the trial's
+/// posture moved 1 mrad per sample toward the middle of every joint's limits; `extra` adds
+/// columns (name, value of trial t at sample i). Returns the CSV and the line (1-based, header
+/// = 1) of trial t's sample i: 2 + t·SAMPLES + i.
+const SAMPLES: usize = 10;
+
+fn recordings(f: &Fixture, scale: f64, extra: &[(&str, &dyn Fn(usize, usize) -> f64)]) -> String {
+    let src = fs::read_to_string(common::root().join("datasets/santello-synthetic/recordings.csv")).unwrap();
+    let limits = |j: usize| -> (f64, f64) {
+        [(-2.0, 0.6), (0.5, 2.6), (-1.2, 0.9), (-0.6, 1.5), (-0.3, 1.0), (-0.4, 1.7), (0.0, 2.0), (-0.4, 1.7), (0.0, 2.0), (-0.9, 0.4), (-0.4, 1.7), (0.0, 2.0), (-1.3, 0.3), (-0.4, 1.7), (0.0, 2.0)][j]
+    };
+    let mut lines = src.lines();
+    let header = lines.next().unwrap().replacen("object,trial,", "object,trial,time_s,", 1);
+    let mut csv = header;
+    for (name, _) in extra {
+        csv += &format!(",{name}");
+    }
+    csv.push('\n');
+    for (t, l) in lines.take(20).enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        let q: Vec<f64> = f[2..].iter().map(|v| v.parse().unwrap()).collect();
+        for i in 0..SAMPLES {
+            let row: Vec<String> = q
+                .iter()
+                .enumerate()
+                .map(|(j, &v)| {
+                    let (lo, hi) = limits(j);
+                    let toward = if v < (lo + hi) / 2.0 { 1.0 } else { -1.0 };
+                    format!("{:.6}", scale * (v + toward * 1e-3 * i as f64))
+                })
+                .collect();
+            csv += &format!("{},{},{:.2},{}", f[0], f[1], i as f64 * 0.01, row.join(","));
+            for (_, value) in extra {
+                csv += &format!(",{}", value(t, i));
+            }
+            csv.push('\n');
+        }
+    }
+    fs::write(f.path("ds/rec.csv"), &csv).unwrap();
+    csv
+}
+
+fn line_of(t: usize, i: usize) -> usize {
+    2 + t * SAMPLES + i
+}
+
+/// `handsyn check` on the fixture: (exit code, stdout, stderr).
+fn check(f: &Fixture, command: &str) -> (i32, String, String) {
+    let out = common::handsyn(f.dir.path(), &[command, "p.toml"]);
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The finding line of `kind` (exactly one), from check's report.
+fn finding<'a>(out: &'a str, severity: &str, kind: &str) -> &'a str {
+    let found: Vec<&str> = out
+        .lines()
+        .filter(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            w.len() > 2 && w[0] == severity && w[1] == kind
+        })
+        .collect();
+    assert_eq!(found.len(), 1, "one {severity} {kind} expected:\n{out}");
+    found[0]
+}
+
+#[test]
+fn clean_data_passes_with_every_channel_listed() {
+    let f = Fixture::new();
+    recordings(&f, 1.0, &[]);
+    let (code, out, err) = check(&f, "check");
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("bad: 1 recording file(s), 200 rows, 20 trials"), "{out}");
+    assert!(out.contains("findings: 0 error(s), 0 warning(s)"), "{out}");
+    for j in ["TR", "TA", "LP"] {
+        assert!(out.lines().any(|l| l.trim_start().starts_with(&format!("{j} ")) && l.contains(&format!("→ {j}"))), "{out}");
+    }
+}
+
+#[test]
+fn an_unused_channel_at_179_degrees_is_a_warning_naming_where() {
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "recordings =", "units = \"deg\"\nrecordings =");
+    // a degrees file (every angle ×180/π) with a little-finger DIP the profile does not read
+    let dip = |t: usize, i: usize| if (t, i) == (7, 4) { 179.0 } else { 10.0 * i as f64 };
+    recordings(&f, 180.0 / std::f64::consts::PI, &[("L_DIP", &dip)]);
+    let (code, out, err) = check(&f, "check");
+    assert_eq!(code, 0, "a warning is not an error: {out}{err}");
+    let w = finding(&out, "warning", "unused-channel");
+    assert!(w.contains("channel L_DIP is not used by the profile; range [0, 179] deg"), "{w}");
+    assert!(w.contains(&format!("rec.csv:{} (object", line_of(7, 4))) && w.ends_with("(179)"), "{w}");
+    assert!(out.contains("findings: 0 error(s), 1 warning(s)"), "{out}");
+}
+
+#[test]
+fn degrees_declared_as_radians_is_an_error_and_the_reverse_too() {
+    let f = Fixture::new();
+    recordings(&f, 180.0 / std::f64::consts::PI, &[]);
+    let (code, out, _) = check(&f, "check");
+    assert_eq!(code, 1, "{out}");
+    let e = finding(&out, "error", "units");
+    assert!(e.contains("they look like degrees, but the dataset declares rad"), "{e}");
+    // radians declared as degrees: no angle beyond 2π "degrees" anywhere
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "recordings =", "units = \"deg\"\nrecordings =");
+    recordings(&f, 1.0, &[]);
+    let (code, out, _) = check(&f, "check");
+    assert_eq!(code, 1, "{out}");
+    assert!(finding(&out, "error", "units").contains("the values look like radians, but the dataset declares deg"), "{out}");
+}
+
+#[test]
+fn a_one_sample_spike_of_50_rad_is_found_where_it_is() {
+    let f = Fixture::new();
+    recordings(&f, 1.0, &[]);
+    // IM (field 8: object, trial, time, TR…) of trial 3, sample 5
+    f.set_field(line_of(3, 5), 8, "50.0");
+    let (code, out, _) = check(&f, "check");
+    // on_limit = "error": beyond the hand's limits is an error
+    assert_eq!(code, 1, "{out}");
+    let at = format!("rec.csv:{} (object sewing_needle, trial 4)", line_of(3, 5));
+    let spike = finding(&out, "warning", "spike");
+    assert!(spike.contains("1 sample(s) of channel IM jump more than 0.5 rad") && spike.contains(&at) && spike.ends_with("(50)"), "{spike}");
+    let beyond = finding(&out, "error", "beyond-limits");
+    assert!(beyond.contains("1 sample(s) of joint IM outside the hand's limits [-0.4, 1.7] rad") && beyond.contains(&at), "{beyond}");
+    // under on_limit = "warn" both are warnings, and check passes
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    let (code, out, _) = check(&f, "check");
+    assert_eq!(code, 0, "{out}");
+    finding(&out, "warning", "beyond-limits");
+    // status runs the same checks: it shows the warnings, then the stages
+    let (code, out, _) = check(&f, "status");
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("check: warning: 1 sample(s) of joint IM outside") && out.contains("ingest"), "{out}");
+}
+
+#[test]
+fn status_stops_on_the_errors_check_finds() {
+    let f = Fixture::new();
+    recordings(&f, 180.0 / std::f64::consts::PI, &[]);
+    let (code, out, err) = check(&f, "status");
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("check: error:") && err.contains("check found"), "{out}{err}");
+    assert!(!out.contains("stale"), "status went on: {out}");
+}
+
+#[test]
+fn dead_and_doubled_channels_short_trials_too_few_postures_and_a_stray_layout() {
+    let f = Fixture::new();
+    let varying = |t: usize, i: usize| (t * SAMPLES + i) as f64 * 0.01;
+    recordings(&f, 1.0, &[("DEAD", &|_, _| 0.25), ("X1", &varying), ("X2", &varying)]);
+    f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"final-window\"\nwindow_s = 0.5");
+    fs::write(f.path("ds/objects.toml"), "[object.teapot]\ncontacts = [\"thumb.distal\", \"index.distal\"]\n").unwrap();
+    let (code, out, err) = check(&f, "check");
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(finding(&out, "warning", "constant-channel").contains("channel DEAD holds 0.25 on every sample"), "{out}");
+    assert!(finding(&out, "warning", "duplicate-channel").contains("channels X1 and X2 are equal on every sample"), "{out}");
+    // every trial lasts 0.09 s (10 samples, 10 ms apart) < 0.5 s
+    let short = finding(&out, "warning", "short-trial");
+    assert!(short.contains("20 trial(s) last less than the posture window of 0.5 s"), "{short}");
+    assert!(finding(&out, "warning", "layout-without-trials").contains("object `teapot`"), "{out}");
+    // the three unused channels, within what a joint reaches, are notes, not warnings
+    assert_eq!(out.lines().filter(|l| l.trim_start().starts_with("note    unused-channel")).count(), 3, "{out}");
+
+    // 3 trials: 3 postures for 15 joints span at most 2 directions about their mean
+    let f = Fixture::new();
+    let csv = recordings(&f, 1.0, &[]);
+    let kept: Vec<&str> = csv.lines().take(1 + 3 * SAMPLES).collect();
+    fs::write(f.path("ds/rec.csv"), kept.join("\n") + "\n").unwrap();
+    let (code, out, _) = check(&f, "check");
+    assert_eq!(code, 0, "{out}");
+    assert!(finding(&out, "warning", "degenerate").contains("the 3 postures that enter PCA span 2 of the hand's 15 joint directions"), "{out}");
+}
