@@ -22,6 +22,7 @@ fn the_fixture_itself_runs() {
             "grasps.parquet",
             "handsyn.lock",
             "postures.parquet",
+            "quality.parquet",
             "synergies.parquet",
             "variance.parquet"
         ]
@@ -179,7 +180,7 @@ fn angle_outside_limits_is_a_warning_when_the_profile_says_so() {
             && err.contains("rec.csv:9 (2.5), first at"),
         "{err}"
     );
-    assert_eq!(f.reports_left().len(), 5);
+    assert_eq!(f.reports_left().len(), 6);
 }
 
 #[test]
@@ -391,12 +392,15 @@ fn rank_deficient_grasp_is_recorded_not_an_error() {
 #[test]
 fn posture_outside_the_hands_limits_is_recorded() {
     let f = Fixture::new();
-    // the hand allows less IP flexion than the profile accepts
+    // the hand allows less IP flexion than the recordings hold; the profile keeps them
+    // (on_limit = "warn", the hand's limits), so the mean posture is outside too
     f.edit(
         "paradigmatic.toml",
         "limits = [0.0, 2.0],  limb = \"index.distal\"",
         "limits = [0.0, 0.5],  limb = \"index.distal\"",
     );
+    f.edit("model-15.toml", "IP = { terms = [{ column = \"IP\" }], limits = [0.0, 2.0] }", "IP = { terms = [{ column = \"IP\" }] }");
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
     let (ok, err) = f.run();
     assert!(ok, "{err}");
     let status = f.grasp_status();
@@ -549,4 +553,22 @@ fn postures_that_are_all_the_same_are_degenerate_data_not_a_first_synergy_of_100
     }
     fs::write(&p, out.join("\n") + "\n").unwrap();
     fails_with(&f, &["PCA", "the 20 postures are all the same", "rad²"]);
+}
+
+#[test]
+fn a_profile_may_narrow_the_hands_limits_but_not_widen_them() {
+    // wider than the hand's IM [-0.4, 1.7] rad: an error naming the joint and both ranges
+    let f = Fixture::new();
+    f.edit("model-15.toml", "IM = { terms = [{ column = \"IM\" }], limits = [-0.4, 1.7] }", "IM = { terms = [{ column = \"IM\" }], limits = [-0.5, 1.7] }");
+    fails_with(&f, &["model-15.toml", "field `joint.IM.limits`", "[-0.5, 1.7] rad reach beyond the hand's limits [-0.4, 1.7] rad"]);
+    // no limits: the hand's apply (IM = 2.5 > 1.7 is refused as before)
+    let f = Fixture::new();
+    f.edit("model-15.toml", "IM = { terms = [{ column = \"IM\" }], limits = [-0.4, 1.7] }", "IM = { terms = [{ column = \"IM\" }] }");
+    f.set_field(9, 8, "2.5");
+    fails_with(&f, &["rec.csv:9", "joint IM = 2.5 rad is outside the limits [-0.4, 1.7]"]);
+    // narrower: its own limits apply (IM = 1.2 passes the hand's, not [0, 1])
+    let f = Fixture::new();
+    f.edit("model-15.toml", "IM = { terms = [{ column = \"IM\" }], limits = [-0.4, 1.7] }", "IM = { terms = [{ column = \"IM\" }], limits = [0.0, 1.0] }");
+    f.set_field(9, 8, "1.2");
+    fails_with(&f, &["rec.csv:9", "joint IM = 1.2 rad is outside the limits [0, 1]"]);
 }

@@ -186,3 +186,53 @@ fn dead_and_doubled_channels_short_trials_too_few_postures_and_a_stray_layout() 
     assert_eq!(code, 0, "{out}");
     assert!(finding(&out, "warning", "degenerate").contains("the 3 postures that enter PCA span 2 of the hand's 15 joint directions"), "{out}");
 }
+
+#[test]
+fn a_run_keeps_the_findings_in_quality_parquet_and_shows_them_and_every_grasp_on_the_page() {
+    let f = Fixture::new();
+    recordings(&f, 1.0, &[]);
+    f.set_field(line_of(3, 5), 8, "50.0");
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    let p = fs::read_to_string(f.path("p.toml")).unwrap()
+        + "[[stage]]\nname = \"sweep\"\nk_ss = [100.0]\nk_stru = [1.0]\nf_min = 0.1\ncosts = [\"psi_f\"]\nsubsets = [\"nested-forward\"]\n[[stage]]\nname = \"report\"\n";
+    fs::write(f.path("p.toml"), p).unwrap();
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    let dir = f.path("reports/bad");
+    let q = handsyn::report::read_parquet(&dir.join("quality.parquet")).unwrap();
+    let col = |c: &str| q.column(c).unwrap().clone();
+    let kinds: Vec<String> = (0..q.height()).map(|i| col("kind").str().unwrap().get(i).unwrap().to_string()).collect();
+    assert_eq!(kinds, ["beyond-limits", "spike"], "warnings, by kind");
+    for i in 0..2 {
+        assert_eq!(col("severity").str().unwrap().get(i), Some("warning"));
+        assert_eq!(col("joint").str().unwrap().get(i), Some("IM"));
+        assert_eq!(col("count").u64().unwrap().get(i), Some(1));
+        assert_eq!(col("line").u64().unwrap().get(i), Some(line_of(3, 5) as u64));
+        assert_eq!(col("worst_value").f64().unwrap().get(i), Some(50.0));
+        assert_eq!(col("object").str().unwrap().get(i), Some("sewing_needle"));
+        assert_eq!(col("trial").str().unwrap().get(i), Some("4"));
+        assert!(col("file").str().unwrap().get(i).unwrap().ends_with("rec.csv"));
+        assert_eq!(col("stage").str().unwrap().get(i), Some("ingest"));
+    }
+    let page = fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(page.contains("<h2 id=\"quality\">Data quality</h2>") && page.contains("2 warning(s), 0 note(s)"), "page lacks the quality section");
+    assert!(page.contains(&format!("rec.csv:{} (object sewing_needle, trial 4)", line_of(3, 5))));
+    // every grasp in the Grasps table, with its status and counts as grasps.parquet has them
+    let g = handsyn::report::read_parquet(&dir.join("grasps.parquet")).unwrap();
+    let object = g.column("object").unwrap().str().unwrap().clone();
+    let status = g.column("status").unwrap().str().unwrap().clone();
+    let rank = g.column("rank_g").unwrap().u32().unwrap().clone();
+    let e = g.column("e").unwrap().u32().unwrap().clone();
+    let grasps_section = &page[page.find("<h2 id=\"grasps\">").unwrap()..];
+    let table = &grasps_section[..grasps_section.find("</table>").unwrap()];
+    let mut objects: Vec<&str> = (0..g.height()).map(|i| object.get(i).unwrap()).collect();
+    objects.dedup();
+    assert_eq!(table.matches("<tr><td class=\"l\">").count(), objects.len());
+    for i in 0..g.height() {
+        let o = object.get(i).unwrap();
+        let row = table.lines().find(|l| l.starts_with(&format!("<tr><td class=\"l\">{o}</td>"))).unwrap_or_else(|| panic!("no row for {o}"));
+        let st = status.get(i).unwrap();
+        assert!(row.contains(&format!("<td>{}</td>", rank.get(i).unwrap())) && row.contains(&format!("<td>{}</td>", e.get(i).unwrap())), "{row}");
+        assert!(if st == "ok" { row.ends_with("<td class=\"l\">ok</td></tr>") } else { row.contains("<b>") }, "{o}: {st} → {row}");
+    }
+}

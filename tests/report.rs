@@ -107,7 +107,15 @@ fn page_numbers_come_from_the_reports() {
     let trials = (0..post.height())
         .filter(|&i| level.get(i) == Some("trial"))
         .count();
-    assert!(page.contains(&format!("<th class=\"l\">trials</th><td>{trials}</td>")));
+    assert!(page.contains(&format!("<th class=\"l\">trials</th><td class=\"l\">{trials}</td>")));
+    // one posture per trial under the last-sample rule, and the dataset's profile and rule
+    assert!(page.contains(&format!("<th class=\"l\">postures in PCA</th><td class=\"l\">{trials} (one per trial)</td>")));
+    assert!(page.contains("<th class=\"l\">profile</th><td class=\"l\">model-15 (model-15.toml)</td>"));
+    assert!(page.contains("<th class=\"l\">posture rule</th><td class=\"l\">the last sample of each trial</td>"));
+    // the synthetic data pass every check: an empty quality table, and the page says so
+    let quality = read_parquet(&dir.join("quality.parquet")).unwrap();
+    assert_eq!(quality.height(), 0);
+    assert!(page.contains("0 warning(s), 0 note(s)") && page.contains("<p>No warnings.</p>"));
     // variance: S1's explained and cumulative shares, to one decimal
     let var = read_parquet(&dir.join("variance.parquet")).unwrap();
     let ex = var

@@ -107,6 +107,7 @@ fn default_run_writes_documented_reports_that_read_back() {
             "grasps.parquet",
             "handsyn.lock",
             "postures.parquet",
+            "quality.parquet",
             "samples.parquet",
             "subsets.parquet",
             "summary.parquet",
@@ -192,13 +193,13 @@ fn second_run_writes_identical_bytes() {
         .into_iter()
         .filter(|p| !p.ends_with(".handsyn.run"))
         .collect();
-    // 7 tables and the lock, the page, and its plots (SVG + PNG each)
+    // 7 tables, the quality table and the lock, the page, and its plots (SVG + PNG each)
     let plots = fa
         .iter()
         .filter(|p| p.parent().is_some_and(|d| d.ends_with("plots")))
         .count();
     assert!(
-        plots > 100 && plots % 2 == 0 && fa.len() == 8 + plots,
+        plots > 100 && plots % 2 == 0 && fa.len() == 9 + plots,
         "{fa:?}"
     );
     for f in fa {
@@ -298,6 +299,9 @@ fn every_sample_rule_writes_documented_samples() {
         var.column("n_postures").unwrap().u64().unwrap().get(0),
         Some(285)
     );
+    // and the page says so
+    let page = std::fs::read_to_string(tmp.path().join("series/index.html")).unwrap();
+    assert!(page.contains("<th class=\"l\">postures in PCA</th><td class=\"l\">285 (every sample)</td>"));
 }
 
 #[test]

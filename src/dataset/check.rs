@@ -12,7 +12,6 @@
 //!   when no joint could take such a value;
 //! - `short-trial`: a trial shorter than the final-window rule's window;
 //! - `degenerate`: fewer independent postures than joints;
-//! - `profile-limits`: profile limits that reach beyond the hand's;
 //! - `layout-without-trials`: an object of objects.toml the recordings never show.
 
 use std::collections::{BTreeSet, HashMap};
@@ -24,7 +23,6 @@ use super::config::{Dataset, PostureRule};
 use super::ingest::{csv_error, csv_reader, ingest, parse_number, FileLayout};
 use super::profile::OnLimit;
 use crate::error::Result;
-use crate::hand::Hand;
 
 /// A jump, rad, that no joint makes between two samples and back: a spike is a sample this
 /// far from both neighbours while they are within half of it of each other.
@@ -34,8 +32,8 @@ pub const SPIKE_JUMP_RAD: f64 = 0.5;
 pub const PLAUSIBLE_JOINT_RAD: f64 = 2.7;
 
 /// Share of a channel's samples beyond a full turn (2π rad) above which its values are taken
-/// for degrees.
-const DEGREES_SHARE: f64 = 0.01;
+/// for degrees: a degrees file has most of its flexions there, a radians file only glitches.
+const DEGREES_SHARE: f64 = 0.25;
 
 /// How bad a finding is: errors make `check` (and `status`) exit non-zero.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -60,10 +58,21 @@ impl Severity {
 pub struct Location {
     pub path: PathBuf,
     pub line: u64,
-    /// "(subject S1, object cup, trial 2)" or "(object cup, trial 2)".
+    pub subject: Option<String>,
+    pub object: String,
     pub trial: String,
     /// The sample's value, in the unit the finding states.
     pub value: f64,
+}
+
+impl Location {
+    /// "(subject S1, object cup, trial 2)" or "(object cup, trial 2)".
+    pub fn trial_label(&self) -> String {
+        match &self.subject {
+            Some(s) => format!("(subject {s}, object {}, trial {})", self.object, self.trial),
+            None => format!("(object {}, trial {})", self.object, self.trial),
+        }
+    }
 }
 
 /// One thing `check` found.
@@ -147,7 +156,7 @@ fn keep_worst(slot: &mut Option<(f64, Location)>, how_bad: f64, at: impl FnOnce(
 pub fn check(dataset: &Dataset) -> Result<CheckReport> {
     let hand = &dataset.hand;
     let joints: Vec<&crate::hand::DhJoint> = hand.joints().collect();
-    let mut findings = profile_limits(dataset, hand);
+    let mut findings = Vec::new();
     let Scan { channels, beyond, trials, rows, twins } = scan(dataset, &joints)?;
     let severity = match dataset.profile.on_limit {
         OnLimit::Error => Severity::Error,
@@ -252,12 +261,14 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
             let line = record.position().map(|p| p.line()).unwrap_or(0);
             let text = |c: Option<usize>| c.map(|c| String::from_utf8_lossy(&record[c]).into_owned()).unwrap_or_default();
             let key = (text(layout.subject_col), text(Some(layout.object_col)), text(Some(layout.trial_col)));
-            let trial = if key.0.is_empty() {
-                format!("(object {}, trial {})", key.1, key.2)
-            } else {
-                format!("(subject {}, object {}, trial {})", key.0, key.1, key.2)
+            let at = |value: f64| Location {
+                path: path.clone(),
+                line,
+                subject: (!key.0.is_empty()).then(|| key.0.clone()),
+                object: key.1.clone(),
+                trial: key.2.clone(),
+                value,
             };
-            let at = |value: f64| Location { path: path.clone(), line, trial: trial.clone(), value };
             let new_run = last_key.as_ref() != Some(&key);
             if new_run {
                 last_key = Some(key.clone());
@@ -266,7 +277,7 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
                 Some(c) => parse_number(path, line, &layout.names[c], &record[c])?,
                 None => f64::NAN,
             };
-            let e = trials.entry(key).or_insert((0, t, t, at(t)));
+            let e = trials.entry(key.clone()).or_insert_with(|| (0, t, t, at(t)));
             e.0 += 1;
             e.2 = t;
             for (v, &col) in values.iter_mut().zip(&layout.sensor_cols) {
@@ -538,30 +549,6 @@ fn degenerate(dataset: &Dataset) -> Result<Vec<Finding>> {
     }])
 }
 
-/// Profile limits, in rad, that reach beyond the hand's.
-fn profile_limits(dataset: &Dataset, hand: &Hand) -> Vec<Finding> {
-    let to_rad = dataset.profile.units.to_rad();
-    hand.joints()
-        .zip(&dataset.profile.joints)
-        .filter_map(|(j, map)| {
-            let [plo, phi] = map.limits.map(|l| l * to_rad);
-            let [lo, hi] = j.limits;
-            (plo < lo - 1e-12 || phi > hi + 1e-12).then(|| Finding {
-                severity: Severity::Warning,
-                kind: "profile-limits",
-                subject: Some(j.name.clone()),
-                count: 0,
-                worst: None,
-                message: format!(
-                    "{}: joint {} limits [{plo:.4}, {phi:.4}] rad reach beyond the hand's [{lo}, {hi}] rad (a profile may narrow the hand's limits, not widen them)",
-                    dataset.profile.path.display(),
-                    j.name
-                ),
-            })
-        })
-        .collect()
-}
-
 impl std::fmt::Display for CheckReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
@@ -590,7 +577,7 @@ impl std::fmt::Display for CheckReport {
         for x in &self.findings {
             write!(f, "  {:<7} {:<21} {}", x.severity.as_str(), x.kind, x.message)?;
             if let Some(w) = &x.worst {
-                write!(f, "; worst at {}:{} {} ({})", w.path.display(), w.line, w.trial, w.value)?;
+                write!(f, "; worst at {}:{} {} ({})", w.path.display(), w.line, w.trial_label(), w.value)?;
             }
             writeln!(f)?;
         }

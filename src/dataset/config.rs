@@ -27,6 +27,19 @@ pub enum PostureRule {
     EverySample {},
 }
 
+impl PostureRule {
+    /// The rule in words, for the page.
+    pub fn describe(&self) -> String {
+        match self {
+            PostureRule::LastSample {} => "the last sample of each trial".into(),
+            PostureRule::FinalWindow { window_s } => {
+                format!("the time-weighted mean of each trial's final {window_s} s")
+            }
+            PostureRule::EverySample {} => "every sample (time-series PCA)".into(),
+        }
+    }
+}
+
 /// Names of the key columns in the recordings. `subject` and `time` may be absent from the file
 /// unless named explicitly here.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -63,14 +63,23 @@ fn one() -> f64 {
 
 /// How one model joint is computed from recorded columns:
 /// `q = offset + Σ factor_k × column_k`, in the profile's units; then converted to rad.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct JointMap {
     pub terms: Vec<Term>,
-    #[serde(default)]
     pub offset: f64,
-    /// Accepted range `[lo, hi]` of the mapped angle, in the profile's units.
+    /// Accepted range `[lo, hi]` of the mapped angle, in the profile's units: the hand's
+    /// limits, or the profile's own where it narrows them.
     pub limits: [f64; 2],
+}
+
+/// A joint's entry as the profile file has it: `limits` optional (the hand's by default).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointMapFile {
+    terms: Vec<Term>,
+    #[serde(default)]
+    offset: f64,
+    limits: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -82,7 +91,7 @@ struct ProfileFile {
     units: AngleUnit,
     #[serde(default)]
     on_limit: OnLimit,
-    joint: BTreeMap<String, JointMap>,
+    joint: BTreeMap<String, JointMapFile>,
 }
 
 /// A glove profile: maps recorded columns to the hand's joints, checked against that hand.
@@ -132,22 +141,27 @@ impl Profile {
                     .check(v * file.units.to_rad())
                     .map_err(|e| Error::config(path, field, format!("{v} {}: {e}", file.units.as_str())))
             };
-            let [lo, hi] = map.limits;
-            angle(format!("joint.{name}.limits[0]"), lo)?;
-            angle(format!("joint.{name}.limits[1]"), hi)?;
-            if !(lo < hi) {
-                return Err(Error::config(
-                    path,
-                    format!("joint.{name}.limits"),
-                    format!("needs lo < hi, got [{lo}, {hi}]"),
-                ));
+            if let Some([lo, hi]) = map.limits {
+                angle(format!("joint.{name}.limits[0]"), lo)?;
+                angle(format!("joint.{name}.limits[1]"), hi)?;
+                if !(lo < hi) {
+                    return Err(Error::config(
+                        path,
+                        format!("joint.{name}.limits"),
+                        format!("needs lo < hi, got [{lo}, {hi}]"),
+                    ));
+                }
             }
             angle(format!("joint.{name}.offset"), map.offset)?;
         }
         let mut joints = Vec::with_capacity(hand.n_joints());
         for j in hand.joints() {
             match file.joint.get(&j.name) {
-                Some(m) => joints.push(m.clone()),
+                Some(m) => joints.push(JointMap {
+                    terms: m.terms.clone(),
+                    offset: m.offset,
+                    limits: narrowed(path, &j.name, m.limits, j.limits, file.units)?,
+                }),
                 None => {
                     return Err(Error::config(
                         path,
@@ -169,4 +183,28 @@ impl Profile {
             joints,
         })
     }
+}
+
+/// A joint's limits in the profile's units: the hand's `[lo, hi]` (rad) converted, or the
+/// profile's own, which may narrow the hand's but not reach beyond them (one set of limits:
+/// a sample the hand cannot take is never accepted by its profile).
+fn narrowed(path: &Path, joint: &str, own: Option<[f64; 2]>, hand: [f64; 2], units: AngleUnit) -> Result<[f64; 2]> {
+    let to_rad = units.to_rad();
+    let [lo, hi] = hand;
+    let Some([plo, phi]) = own else { return Ok([lo / to_rad, hi / to_rad]) };
+    // rounding of a converted limit (a hand's rad as the profile's deg) is not a widening
+    let slack = 1e-9 * (hi - lo);
+    if plo * to_rad < lo - slack || phi * to_rad > hi + slack {
+        return Err(Error::config(
+            path,
+            format!("joint.{joint}.limits"),
+            format!(
+                "[{plo}, {phi}] {u} reach beyond the hand's limits [{lo}, {hi}] rad = [{:.6}, {:.6}] {u}: a profile may narrow the hand's limits, not widen them (leave `limits` out to use the hand's)",
+                lo / to_rad,
+                hi / to_rad,
+                u = units.as_str()
+            ),
+        ));
+    }
+    Ok([plo, phi])
 }

@@ -55,7 +55,7 @@ impl StageKind {
     /// Outputs this stage reads when an earlier stage writes them (and does without otherwise).
     pub fn wants(self) -> &'static [&'static str] {
         match self {
-            StageKind::Report => &["variance"],
+            StageKind::Report => &["variance", "quality"],
             _ => &[],
         }
     }
@@ -65,6 +65,7 @@ impl StageKind {
             StageKind::Ingest => &[
                 ("postures", "postures.parquet"),
                 ("samples", "samples.parquet"),
+                ("quality", "quality.parquet"),
             ],
             StageKind::Import => &[
                 ("postures", "postures.parquet"),

@@ -34,3 +34,18 @@ pub mod sweep {
     /// summary.parquet: the smallest force-closure subset size.
     pub const MIN_FORCE_CLOSURE_SIZE: &str = "min_force_closure_size";
 }
+
+/// The columns of `quality.parquet` that its writer (ingest) and the page both spell.
+pub mod quality {
+    pub const SEVERITY: &str = "severity";
+    pub const KIND: &str = "kind";
+    pub const JOINT: &str = "joint";
+    pub const COUNT: &str = "count";
+    pub const FILE: &str = "file";
+    pub const LINE: &str = "line";
+    pub const SUBJECT: &str = "subject";
+    pub const OBJECT: &str = "object";
+    pub const TRIAL: &str = "trial";
+    pub const WORST_VALUE: &str = "worst_value";
+    pub const MESSAGE: &str = "message";
+}

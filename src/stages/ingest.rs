@@ -5,7 +5,8 @@ use polars::prelude::*;
 use super::columns::joint_column;
 use super::stage::{Computed, Stage, StageIo};
 use crate::dataset::{self, Ingested};
-use crate::error::Result;
+use super::quality::quality_table;
+use crate::error::{Error, Result};
 
 /// One row of `postures.parquet`.
 pub struct PostureRow {
@@ -242,17 +243,39 @@ impl Stage for IngestStage {
             .sum();
         let progress = &mut *io.progress;
         let ing = dataset::ingest(ds, &mut |done| progress(done, total))?;
+        // what `handsyn check` finds: an error stops the run, the rest goes into the reports
+        let quality = dataset::check(ds)?;
+        if let Some(e) = quality.findings.iter().find(|f| f.severity == dataset::Severity::Error) {
+            return Err(Error::data(
+                "stage ingest",
+                format!(
+                    "the data check found {} error(s), first: {} (`handsyn check` lists them all)",
+                    quality.errors(),
+                    e.message
+                ),
+            ));
+        }
         let joints = ds.hand.joint_names_owned();
         let mut outputs = vec![io.table("postures", postures_table(&ing))];
         if let Some(s) = &ing.samples {
             outputs.push(io.table("samples", samples_table(s, &joints)));
         }
-        let notes = vec![format!(
-            "{} rows, {} trials, {} objects",
-            ing.n_rows,
-            ing.trials.len(),
-            ing.objects.len()
-        )];
+        outputs.push(io.table("quality", quality_table(&quality)));
+        let count = |s: dataset::Severity| quality.findings.iter().filter(|f| f.severity == s).count();
+        let notes = vec![
+            format!(
+                "{} rows, {} trials, {} objects",
+                ing.n_rows,
+                ing.trials.len(),
+                ing.objects.len()
+            ),
+            format!(
+                "data check: {} warning(s), {} note(s), in {} and on the page (`handsyn check` prints them)",
+                count(dataset::Severity::Warning),
+                count(dataset::Severity::Note),
+                io.config.outputs.get("quality").map(|p| p.display().to_string()).unwrap_or_default()
+            ),
+        ];
         Ok(Computed {
             outputs,
             notes,

@@ -7,6 +7,7 @@ use std::fmt::Write;
 use polars::prelude::*;
 
 use super::columns::sweep as C;
+use super::page_tables::{bad, bools, f64s, strs, u32s};
 use super::names::{html_escape, object_stems, point_label};
 
 use crate::hand::{Hand, HandPose};
@@ -24,33 +25,15 @@ pub struct ReportInputs<'a> {
     pub grasps: &'a DataFrame,
     pub subsets: &'a DataFrame,
     pub summary: &'a DataFrame,
+    /// None when no stage checked recordings (an import pipeline reads none).
+    pub quality: Option<&'a DataFrame>,
+    /// The profile's name and file, and the posture rule, as the dataset gives them.
+    pub profile: String,
+    pub posture_rule: &'a crate::dataset::PostureRule,
 }
 
 /// A file of the report: its path relative to the reports folder, and its bytes.
 pub type ReportFile = (String, Vec<u8>);
-
-fn bad(what: &str, e: impl std::fmt::Display) -> crate::Error {
-    crate::Error::data("stage report", format!("{what}: {e}"))
-}
-
-fn f64s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<f64>>> {
-    let ca = df.column(c).and_then(|c| c.f64()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
-}
-fn strs(df: &DataFrame, c: &str) -> crate::Result<Vec<String>> {
-    let ca = df.column(c).and_then(|c| c.str()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len())
-        .map(|i| ca.get(i).unwrap_or_default().to_string())
-        .collect())
-}
-fn bools(df: &DataFrame, c: &str) -> crate::Result<Vec<bool>> {
-    let ca = df.column(c).and_then(|c| c.bool()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
-}
-fn u32s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u32>>> {
-    let ca = df.column(c).and_then(|c| c.u32()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
-}
 
 /// Marks `<body data-check="ok">` once every image has loaded and nothing was reported as an
 /// error, or `"failed"` with the reasons in `data-errors`: what the CI browser check reads.
@@ -233,6 +216,8 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let cost_figs = cost_figures(&objects, &rows, &mut figs)?;
     let fcf = fc_figures(r, &objects, &syn.syn_cols, &rows, &mut figs)?;
     page_head(&mut page, r, trials, objects.len(), &syn);
+    super::page_tables::page_quality(&mut page, r.quality)?;
+    super::page_tables::page_grasps(&mut page, r.grasps, r.summary)?;
     page_synergies(&mut page, &syn, &synergy_figs);
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
@@ -523,7 +508,32 @@ fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usiz
         CHECK = LOAD_CHECK
     )
     .unwrap();
-    writeln!(page, "<h2>Data</h2>\n<table>\n<tr><th class=\"l\">trials</th><td>{trials}</td></tr>\n<tr><th class=\"l\">objects</th><td>{}</td></tr>\n<tr><th class=\"l\">joints</th><td>{}</td></tr>\n<tr><th class=\"l\">synergies</th><td>{}</td></tr>\n</table>", n_objects, joints.len(), syn_cols.len()).unwrap();
+    // the postures that entered PCA (variance.parquet says how many): one per trial, or every
+    // sample; none when the synergies were imported
+    let pca_rows = match r.variance {
+        None => "none (imported synergies)".to_string(),
+        Some(v) => {
+            let n = v.column("n_postures").and_then(|c| c.u64()).ok().and_then(|c| c.get(0));
+            let how = match r.posture_rule {
+                crate::dataset::PostureRule::EverySample {} => "every sample",
+                _ => "one per trial",
+            };
+            n.map(|n| format!("{n} ({how})")).unwrap_or_default()
+        }
+    };
+    let row = |k: &str, v: String| format!("<tr><th class=\"l\">{k}</th><td class=\"l\">{}</td></tr>", esc(&v));
+    writeln!(
+        page,
+        "<h2>Data</h2>\n<table>\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n</table>",
+        row("profile", r.profile.clone()),
+        row("posture rule", r.posture_rule.describe()),
+        row("trials", trials.to_string()),
+        row("postures in PCA", pca_rows),
+        row("objects", n_objects.to_string()),
+        row("joints", joints.len().to_string()),
+        row("synergies", syn_cols.len().to_string())
+    )
+    .unwrap();
 }
 
 /// The synergies section: variances and the synergy figures.

@@ -20,6 +20,11 @@ impl Stage for ReportStage {
             Some(p) => Some(read_parquet(&p)?),
             None => None,
         };
+        // the data check's findings when an ingest wrote them
+        let quality = match (io.input)("quality") {
+            Some(p) => Some(read_parquet(&p)?),
+            None => None,
+        };
         let (postures, synergies, grasps, subsets, summary) = (
             read("postures")?,
             read("synergies")?,
@@ -37,6 +42,13 @@ impl Stage for ReportStage {
             grasps: &grasps,
             subsets: &subsets,
             summary: &summary,
+            quality: quality.as_ref(),
+            profile: format!(
+                "{} ({})",
+                ds.profile.name,
+                ds.profile.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
+            ),
+            posture_rule: &ds.posture,
         })?;
         let index_rel = io.config.outputs["index"].clone();
         let base = index_rel.parent().map(Path::to_path_buf).unwrap_or_default();

@@ -1,0 +1,162 @@
+//! The page's tables for a person: what the data check found (`quality.parquet`) and one row
+//! per object's grasp (`grasps.parquet` with `summary.parquet`'s smallest force-closure
+//! subset), each grasp with its status.
+
+use std::fmt::Write;
+
+use polars::prelude::*;
+
+use super::columns::{quality as Q, sweep as S};
+use super::names::html_escape as esc;
+
+/// An error of the report stage about a table's column.
+pub(super) fn bad(what: &str, e: impl std::fmt::Display) -> crate::Error {
+    crate::Error::data("stage report", format!("{what}: {e}"))
+}
+
+// Column readers: each value by row, a null as None (or "" and false).
+pub(super) fn f64s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<f64>>> {
+    let ca = df.column(c).and_then(|c| c.f64()).map_err(|e| bad(c, e))?;
+    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
+}
+pub(super) fn strs(df: &DataFrame, c: &str) -> crate::Result<Vec<String>> {
+    let ca = df.column(c).and_then(|c| c.str()).map_err(|e| bad(c, e))?;
+    Ok((0..ca.len())
+        .map(|i| ca.get(i).unwrap_or_default().to_string())
+        .collect())
+}
+pub(super) fn bools(df: &DataFrame, c: &str) -> crate::Result<Vec<bool>> {
+    let ca = df.column(c).and_then(|c| c.bool()).map_err(|e| bad(c, e))?;
+    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
+}
+pub(super) fn u32s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u32>>> {
+    let ca = df.column(c).and_then(|c| c.u32()).map_err(|e| bad(c, e))?;
+    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
+}
+fn u64s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u64>>> {
+    let ca = df.column(c).and_then(|c| c.u64()).map_err(|e| bad(c, e))?;
+    Ok((0..ca.len()).map(|i| ca.get(i)).collect())
+}
+
+/// The "Data quality" section: counts by severity, errors and warnings in a table, notes
+/// folded. Without a quality table (an `import` pipeline reads no recordings): nothing.
+pub fn page_quality(page: &mut String, quality: Option<&DataFrame>) -> crate::Result<()> {
+    let Some(q) = quality else { return Ok(()) };
+    let (sev, kind, joint, count) = (strs(q, Q::SEVERITY)?, strs(q, Q::KIND)?, strs(q, Q::JOINT)?, u64s(q, Q::COUNT)?);
+    let (file, line, value, msg) = (strs(q, Q::FILE)?, u64s(q, Q::LINE)?, f64s(q, Q::WORST_VALUE)?, strs(q, Q::MESSAGE)?);
+    let (subject, object, trial) = (strs(q, Q::SUBJECT)?, strs(q, Q::OBJECT)?, strs(q, Q::TRIAL)?);
+    let n = |s: &str| sev.iter().filter(|x| *x == s).count();
+    writeln!(
+        page,
+        "<h2 id=\"quality\">Data quality</h2>\n<p>What <code>handsyn check</code> finds in the recordings (<code>quality.parquet</code>): {} warning(s), {} note(s). Joint angles are checked in rad against the hand's limits on every sample.</p>",
+        n("warning"),
+        n("note")
+    )
+    .unwrap();
+    let row = |i: usize| -> String {
+        let at = match line[i] {
+            Some(l) => {
+                let who = if subject[i].is_empty() { String::new() } else { format!("subject {}, ", subject[i]) };
+                let what = format!(
+                    "{}:{l} ({who}object {}, trial {})",
+                    std::path::Path::new(&file[i]).file_name().map(|x| x.to_string_lossy().into_owned()).unwrap_or_default(),
+                    object[i],
+                    trial[i]
+                );
+                esc(&what)
+            }
+            None => String::new(),
+        };
+        format!(
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{at}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            esc(&sev[i]),
+            esc(&kind[i]),
+            esc(&joint[i]),
+            count[i].map(|c| c.to_string()).unwrap_or_default(),
+            value[i].map(|v| format!("{v}")).unwrap_or_default(),
+            esc(&msg[i])
+        )
+    };
+    let head = "<table>\n<tr><th class=\"l\">severity</th><th class=\"l\">kind</th><th class=\"l\">joint / channel</th><th>count</th><th class=\"l\">worst at</th><th>value</th><th class=\"l\">what</th></tr>";
+    let serious: Vec<usize> = (0..q.height()).filter(|&i| sev[i] != "note").collect();
+    if serious.is_empty() {
+        writeln!(page, "<p>No warnings.</p>").unwrap();
+    } else {
+        writeln!(page, "{head}").unwrap();
+        for i in serious {
+            writeln!(page, "{}", row(i)).unwrap();
+        }
+        writeln!(page, "</table>").unwrap();
+    }
+    let notes: Vec<usize> = (0..q.height()).filter(|&i| sev[i] == "note").collect();
+    if !notes.is_empty() {
+        writeln!(page, "<details><summary>{} note(s)</summary>\n{head}", notes.len()).unwrap();
+        for i in notes {
+            writeln!(page, "{}", row(i)).unwrap();
+        }
+        writeln!(page, "</table>\n</details>").unwrap();
+    }
+    Ok(())
+}
+
+/// The "Grasps" section: per object its contacts (limb, model, μ), the counts rank G, c, h,
+/// e, p, its status and the smallest force-closure subset (at the sweep's first stiffness
+/// point, which is the report order's first row of the object).
+pub fn page_grasps(page: &mut String, grasps: &DataFrame, summary: &DataFrame) -> crate::Result<()> {
+    let (object, limb, model) = (strs(grasps, "object")?, strs(grasps, "limb")?, strs(grasps, "model")?);
+    let (mu, status) = (f64s(grasps, "mu")?, strs(grasps, "status")?);
+    let counts: Vec<Vec<Option<u32>>> = ["rank_g", "c", "h", "e", "p"]
+        .iter()
+        .map(|c| u32s(grasps, c))
+        .collect::<crate::Result<_>>()?;
+    let (s_object, s_min) = (strs(summary, S::OBJECT)?, u32s(summary, S::MIN_FORCE_CLOSURE_SIZE)?);
+    let (s_kss, s_kst) = (f64s(summary, S::K_SS)?, f64s(summary, S::K_STRU)?);
+    let first_point = (s_kss.first().copied().flatten(), s_kst.first().copied().flatten());
+    let smallest = |o: &str| -> String {
+        (0..summary.height())
+            .find(|&i| s_object[i] == o && (s_kss[i], s_kst[i]) == first_point)
+            .map(|i| match s_min[i] {
+                Some(k) => k.to_string(),
+                None => "none".into(),
+            })
+            .unwrap_or_default()
+    };
+    let point = match first_point {
+        (Some(kss), Some(kst)) => format!(" at k_ss = {kss} N·mm/rad, k_stru = {kst} N/mm"),
+        _ => String::new(),
+    };
+    let unusual = (0..grasps.height())
+        .filter(|&i| grasps.height() > 0 && status[i] != "ok" && (i == 0 || object[i] != object[i - 1]))
+        .count();
+    writeln!(
+        page,
+        "<h2 id=\"grasps\">Grasps</h2>\n<p>One grasp per object, at its mean posture; {unusual} with an unusual status. Smallest force-closure subset: the fewest synergies of a force-closure subset the sweep visited{point}.</p>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">contacts (limb model μ)</th><th>rank G</th><th>c</th><th>h</th><th>e</th><th>p</th><th>smallest force-closure subset</th><th class=\"l\">status</th></tr>"
+    )
+    .unwrap();
+    let mut i = 0;
+    while i < grasps.height() {
+        let o = object[i].clone();
+        let rows: Vec<usize> = (i..grasps.height()).take_while(|&r| object[r] == o).collect();
+        let contacts: Vec<String> = rows
+            .iter()
+            .map(|&r| format!("{} {} {}", limb[r], model[r], mu[r].map(|m| m.to_string()).unwrap_or_default()))
+            .collect();
+        let cells: String = counts
+            .iter()
+            .map(|c| format!("<td>{}</td>", c[i].map(|v| v.to_string()).unwrap_or_default()))
+            .collect();
+        let st = status[i].as_str();
+        let st = if st == "ok" { "ok".to_string() } else { format!("<b>{}</b>", esc(st)) };
+        writeln!(
+            page,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td>{cells}<td>{}</td><td class=\"l\">{st}</td></tr>",
+            esc(&o),
+            esc(&contacts.join("; ")),
+            smallest(&o)
+        )
+        .unwrap();
+        i += rows.len().max(1);
+    }
+    writeln!(page, "</table>").unwrap();
+    Ok(())
+}
