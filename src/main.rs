@@ -97,6 +97,9 @@ fn report_text(r: &pipeline::RunReport, dry: bool) -> String {
         match &s.action {
             StageAction::Skipped => {
                 let _ = writeln!(out, "{}: up to date, skipped", s.stage.name());
+                for n in &s.notes {
+                    let _ = writeln!(out, "  {n}");
+                }
             }
             StageAction::Ran(why) => {
                 ran += 1;

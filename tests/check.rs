@@ -143,6 +143,16 @@ fn a_one_sample_spike_of_50_rad_is_found_where_it_is() {
     let (code, out, _) = check(&f, "check");
     assert_eq!(code, 0, "{out}");
     finding(&out, "warning", "beyond-limits");
+    // many spikes: counted, the worst shown, the first 20 listed one by one
+    let g = Fixture::new();
+    let glitch = |_t: usize, i: usize| if i % 3 == 2 { 3.0 } else { 0.0 };
+    recordings(&g, 1.0, &[("GL", &glitch)]);
+    let (_, many, _) = check(&g, "check");
+    assert!(finding(&many, "warning", "spike").contains("60 sample(s) of channel GL jump"), "{many}");
+    let listed: Vec<&str> = many.lines().filter(|l| l.trim_start().starts_with("note    spike-sample")).collect();
+    assert_eq!(listed.len(), 20, "{many}");
+    assert!(listed[0].contains(&format!("rec.csv:{} (object sewing_needle, trial 1) (3)", line_of(0, 2))), "{}", listed[0]);
+    assert!(listed[19].contains("spike 20 of 60"), "{}", listed[19]);
     // status runs the same checks: it shows the warnings, then the stages
     let (code, out, _) = check(&f, "status");
     assert_eq!(code, 0, "{out}");
@@ -202,7 +212,9 @@ fn a_run_keeps_the_findings_in_quality_parquet_and_shows_them_and_every_grasp_on
     let q = handsyn::report::read_parquet(&dir.join("quality.parquet")).unwrap();
     let col = |c: &str| q.column(c).unwrap().clone();
     let kinds: Vec<String> = (0..q.height()).map(|i| col("kind").str().unwrap().get(i).unwrap().to_string()).collect();
-    assert_eq!(kinds, ["beyond-limits", "spike"], "warnings, by kind");
+    assert_eq!(kinds, ["beyond-limits", "spike", "spike-sample"], "warnings by kind, then the spike listed");
+    assert_eq!(col("severity").str().unwrap().get(2), Some("note"));
+    assert_eq!(col("line").u64().unwrap().get(2), Some(line_of(3, 5) as u64));
     for i in 0..2 {
         assert_eq!(col("severity").str().unwrap().get(i), Some("warning"));
         assert_eq!(col("joint").str().unwrap().get(i), Some("IM"));
@@ -214,8 +226,11 @@ fn a_run_keeps_the_findings_in_quality_parquet_and_shows_them_and_every_grasp_on
         assert!(col("file").str().unwrap().get(i).unwrap().ends_with("rec.csv"));
         assert_eq!(col("stage").str().unwrap().get(i), Some("ingest"));
     }
+    // a run that finds everything up to date still says what is on record
+    let again = common::ok(common::handsyn(f.dir.path(), &["run", "p.toml", "--quiet"]));
+    assert!(again.contains("ingest: up to date, skipped\n  data check on record: 2 warning(s), 1 note(s) in quality.parquet"), "{again}");
     let page = fs::read_to_string(dir.join("index.html")).unwrap();
-    assert!(page.contains("<h2 id=\"quality\">Data quality</h2>") && page.contains("2 warning(s), 0 note(s)"), "page lacks the quality section");
+    assert!(page.contains("<h2 id=\"quality\">Data quality</h2>") && page.contains("2 warning(s), 1 note(s)"), "page lacks the quality section");
     assert!(page.contains(&format!("rec.csv:{} (object sewing_needle, trial 4)", line_of(3, 5))));
     // every grasp in the Grasps table, with its status and counts as grasps.parquet has them
     let g = handsyn::report::read_parquet(&dir.join("grasps.parquet")).unwrap();

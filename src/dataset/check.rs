@@ -6,7 +6,8 @@
 //! Findings, each with a count and its worst sample (file, line, trial, value):
 //! - `beyond-limits`: a joint angle (rad, on every sample) outside the hand's limits;
 //! - `units`: values that look like degrees where radians are declared, or the reverse;
-//! - `spike`: a sample more than [`SPIKE_JUMP_RAD`] from both neighbours, which agree;
+//! - `spike`: a sample more than [`SPIKE_JUMP_RAD`] from both neighbours, which agree (and
+//!   each of the first [`SPIKES_LISTED`] per channel as a `spike-sample` note);
 //! - `constant-channel`, `duplicate-channel`: a dead sensor, a column written twice;
 //! - `unused-channel`: a channel the profile does not read (its range is shown), a warning
 //!   when no joint could take such a value;
@@ -27,6 +28,9 @@ use crate::error::Result;
 /// A jump, rad, that no joint makes between two samples and back: a spike is a sample this
 /// far from both neighbours while they are within half of it of each other.
 pub const SPIKE_JUMP_RAD: f64 = 0.5;
+
+/// Spikes listed one by one per channel (as `spike-sample` notes) after the first of them.
+pub const SPIKES_LISTED: usize = 20;
 
 /// Largest angle, rad (about 155°), that any joint of a human hand reaches.
 pub const PLAUSIBLE_JOINT_RAD: f64 = 2.7;
@@ -136,6 +140,8 @@ struct ChannelScan {
     prev: [Option<(f64, u64)>; 2],
     spikes: u64,
     worst_spike: Option<(f64, Location)>,
+    /// The first [`SPIKES_LISTED`] spikes.
+    spike_samples: Vec<Location>,
 }
 
 /// Per-joint count of samples outside the hand's limits, with the worst.
@@ -351,6 +357,7 @@ fn channel_slots(
                         prev: [None, None],
                         spikes: 0,
                         worst_spike: None,
+                        spike_samples: Vec::new(),
                     });
                     channels.len() - 1
                 }
@@ -392,6 +399,9 @@ fn scan_value(ch: &mut ChannelScan, v: f64, to_rad: f64, line: u64, at: &dyn Fn(
             ch.spikes += 1;
             let mut loc = at(b);
             loc.line = b_line;
+            if ch.spike_samples.len() < SPIKES_LISTED {
+                ch.spike_samples.push(loc.clone());
+            }
             keep_worst(&mut ch.worst_spike, da.min(dv), || loc);
         }
     }
@@ -453,6 +463,15 @@ fn channel_findings(channels: &[ChannelScan], dataset: &Dataset) -> Vec<Finding>
                 worst: c.worst_spike.as_ref().map(|w| w.1.clone()),
                 message: format!("{} sample(s) of channel {} jump more than {SPIKE_JUMP_RAD} rad from both neighbours and back (a glitch?)", c.spikes, ch.name),
             });
+            let listed = c.spike_samples.len();
+            out.extend(c.spike_samples.iter().enumerate().map(|(k, at)| Finding {
+                severity: Severity::Note,
+                kind: "spike-sample",
+                subject: name.clone(),
+                count: 1,
+                worst: Some(at.clone()),
+                message: format!("spike {} of {} on channel {} (the first {listed} are listed)", k + 1, c.spikes, ch.name),
+            }));
         }
         if ch.samples > 1 && ch.min == ch.max {
             out.push(Finding {

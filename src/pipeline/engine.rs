@@ -103,10 +103,15 @@ fn run_stages(
         let planned = plan(stage, cx, &lock)?;
         let reason = why_run(stage, options, &planned, &lock, &stale_upstream, &cx.dir)?;
         let Some(reason) = reason else {
+            // what the data check found stays said, however many runs find nothing to do
+            let notes = match stage.outputs.get("quality") {
+                Some(rel) => crate::stages::quality::on_record(&cx.dir.join(rel)).into_iter().collect(),
+                None => vec![],
+            };
             reports.push(StageReport {
                 stage: stage.kind,
                 action: StageAction::Skipped,
-                notes: vec![],
+                notes,
                 written: vec![],
             });
             continue;

@@ -29,3 +29,19 @@ pub fn quality_table(report: &CheckReport) -> DataFrame {
     ];
     DataFrame::new(f.len(), cols).expect("columns have equal length")
 }
+
+/// "data check on record: 14 warning(s), 7 note(s) in quality.parquet" for a quality table
+/// with warnings or notes; None for a clean one, or one that cannot be read (the next run
+/// rebuilds it).
+pub fn on_record(path: &std::path::Path) -> Option<String> {
+    let df = crate::report::read_parquet(path).ok()?;
+    let sev = df.column(C::SEVERITY).ok()?.str().ok()?.clone();
+    let count = |s: &str| (0..sev.len()).filter(|&i| sev.get(i) == Some(s)).count();
+    let (w, n) = (count("warning"), count("note"));
+    (w + n > 0).then(|| {
+        format!(
+            "data check on record: {w} warning(s), {n} note(s) in {}",
+            path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
+        )
+    })
+}
