@@ -251,3 +251,30 @@ fn a_run_keeps_the_findings_in_quality_parquet_and_shows_them_and_every_grasp_on
         assert!(if st == "ok" { row.ends_with("<td class=\"l\">ok</td></tr>") } else { row.contains("<b>") }, "{o}: {st} → {row}");
     }
 }
+
+#[test]
+fn the_degrees_profile_reads_a_degrees_file_into_the_same_postures_as_the_radians_file() {
+    let rad = Fixture::new();
+    recordings(&rad, 1.0, &[]);
+    let deg = Fixture::new();
+    recordings(&deg, 180.0 / std::f64::consts::PI, &[]);
+    fs::copy(common::root().join("datasets/profiles/angles-15-deg.toml"), deg.path("angles-15-deg.toml")).unwrap();
+    deg.edit("ds/dataset.toml", "profile = \"../model-15.toml\"", "profile = \"../angles-15-deg.toml\"");
+    let (code, out, err) = check(&deg, "check");
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("units deg") && out.contains("findings: 0 error(s), 0 warning(s)"), "{out}");
+    for f in [&rad, &deg] {
+        let (ok, err) = f.run();
+        assert!(ok, "{err}");
+    }
+    let read = |f: &Fixture| handsyn::report::read_parquet(&f.path("reports/bad/postures.parquet")).unwrap();
+    let (a, b) = (read(&rad), read(&deg));
+    assert_eq!(a.height(), b.height());
+    for j in ["TR", "TA", "IM", "LP"] {
+        let (x, y) = (a.column(&format!("{j}_rad")).unwrap().f64().unwrap().clone(), b.column(&format!("{j}_rad")).unwrap().f64().unwrap().clone());
+        for i in 0..a.height() {
+            // the degrees file holds 6 decimals of degrees: 1e-6° ≈ 1.7e-8 rad
+            assert!((x.get(i).unwrap() - y.get(i).unwrap()).abs() < 2e-8, "{j} row {i}");
+        }
+    }
+}
