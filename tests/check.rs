@@ -184,6 +184,10 @@ fn dead_and_doubled_channels_short_trials_too_few_postures_and_a_stray_layout() 
     let short = finding(&out, "warning", "short-trial");
     assert!(short.contains("20 trial(s) last less than the posture window of 0.5 s"), "{short}");
     assert!(finding(&out, "warning", "layout-without-trials").contains("object `teapot`"), "{out}");
+    // the four objects of the recordings have no entry: defaults place them, said as notes
+    let defaulted: Vec<&str> = out.lines().filter(|l| l.trim_start().starts_with("note    layout-default")).collect();
+    assert_eq!(defaulted.len(), 4, "{out}");
+    assert!(defaulted.iter().any(|l| l.contains("object `sewing_needle` has no entry in")), "{out}");
     // the three unused channels, within what a joint reaches, are notes, not warnings
     assert_eq!(out.lines().filter(|l| l.trim_start().starts_with("note    unused-channel")).count(), 3, "{out}");
 

@@ -13,7 +13,8 @@
 //!   when no joint could take such a value;
 //! - `short-trial`: a trial shorter than the final-window rule's window;
 //! - `degenerate`: fewer independent postures than joints;
-//! - `layout-without-trials`: an object of objects.toml the recordings never show.
+//! - `layout-without-trials`: an object of objects.toml the recordings never show;
+//!   `layout-default`: an object of the recordings objects.toml does not name.
 
 use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
@@ -528,19 +529,24 @@ fn trial_findings(trials: &HashMap<(String, String, String), (u64, f64, f64, Loc
 fn layout_findings(trials: &HashMap<(String, String, String), (u64, f64, f64, Location)>, dataset: &Dataset) -> Vec<Finding> {
     let seen: BTreeSet<&str> = trials.keys().map(|k| k.1.as_str()).collect();
     let Some(path) = dataset.layouts.path.as_ref().filter(|_| !dataset.recordings.is_empty()) else { return Vec::new() };
-    dataset
-        .layouts
-        .named_objects()
-        .filter(|o| !seen.contains(o))
-        .map(|o| Finding {
-            severity: Severity::Warning,
-            kind: "layout-without-trials",
-            subject: Some(o.to_string()),
-            count: 0,
-            worst: None,
-            message: format!("{} lays out object `{o}`, which the recordings never show (a misspelt name?)", path.display()),
-        })
-        .collect()
+    let named: BTreeSet<&str> = dataset.layouts.named_objects().collect();
+    let stray = named.iter().filter(|o| !seen.contains(*o)).map(|o| Finding {
+        severity: Severity::Warning,
+        kind: "layout-without-trials",
+        subject: Some(o.to_string()),
+        count: 0,
+        worst: None,
+        message: format!("{} lays out object `{o}`, which the recordings never show (a misspelt name?)", path.display()),
+    });
+    let defaulted = seen.iter().filter(|o| !named.contains(*o)).map(|o| Finding {
+        severity: Severity::Note,
+        kind: "layout-default",
+        subject: Some(o.to_string()),
+        count: 0,
+        worst: None,
+        message: format!("object `{o}` has no entry in {}: its `[defaults]` and the automatic rules place its grasp", path.display()),
+    });
+    stray.chain(defaulted).collect()
 }
 
 /// Fewer independent postures than joints: PCA then leaves directions no posture visits.
