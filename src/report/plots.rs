@@ -308,14 +308,18 @@ pub struct Grid {
     pub no: String,
 }
 
+/// Width of the strip right of a grid that holds its legend, outside every cell.
+const GRID_LEGEND_WIDTH: u32 = 150;
+
 impl Plot for Grid {
     fn size(&self) -> (u32, u32) {
-        (760, (120 + 14 * self.rows.len()).max(300) as u32)
+        (760 + GRID_LEGEND_WIDTH, (120 + 14 * self.rows.len()).max(300) as u32)
     }
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         area.fill(&WHITE)?;
         let (nr, nc) = (self.rows.len().max(1), self.cols.len().max(1));
-        let mut chart = ChartBuilder::on(area)
+        let (grid_area, legend_area) = area.split_horizontally(self.size().0 - GRID_LEGEND_WIDTH);
+        let mut chart = ChartBuilder::on(&grid_area)
             .caption(&self.title, font(20.0))
             .margin(12)
             .x_label_area_size(40)
@@ -361,27 +365,12 @@ impl Plot for Grid {
                 )
             }))?;
         }
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, 0.0), (0.0, 0.0)],
-                yes.filled(),
-            )))?
-            .label(self.yes.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], yes.filled()));
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, 0.0), (0.0, 0.0)],
-                no.filled(),
-            )))?
-            .label(self.no.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], no.filled()));
-        chart
-            .configure_series_labels()
-            .label_font(font(12.0))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.3))
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()?;
+        // the legend in its own strip, level with the first rows
+        for (k, (text, c)) in [(&self.yes, yes), (&self.no, no)].into_iter().enumerate() {
+            let y = 56 + 20 * k as i32;
+            legend_area.draw(&Rectangle::new([(6, y - 6), (18, y + 6)], c.filled()))?;
+            legend_area.draw(&Text::new(text.clone(), (24, y - 7), font(12.0)))?;
+        }
         Ok(())
     }
 }
@@ -474,5 +463,56 @@ impl Plot for Sticks {
                 .draw()?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x of every `<text>` holding `needle` in an SVG.
+    fn xs(svg: &str, needle: &str) -> Vec<f64> {
+        let attr = |tag: &str, name: &str| -> Option<f64> {
+            let at = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+            tag[at..].split('"').next()?.parse().ok()
+        };
+        svg.split("<text")
+            .skip(1)
+            .filter(|t| t.split("</text>").next().is_some_and(|t| t.contains(needle)))
+            .filter_map(|t| attr(t, "x"))
+            .collect()
+    }
+
+    #[test]
+    fn a_grids_legend_stands_right_of_every_cell() {
+        let n = 40;
+        let grid = Grid {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            rows: (0..n).map(|i| format!("row{i}")).collect(),
+            cols: (0..15).map(|j| format!("S{}", j + 1)).collect(),
+            // every cell filled, the last rows too (where a legend inside would sit)
+            cells: vec![vec![Some(false); 15]; n],
+            yes: "LEGEND-YES".into(),
+            no: "LEGEND-NO".into(),
+        };
+        let (svg, _) = render(&grid).unwrap();
+        let (yes, no) = (xs(&svg, "LEGEND-YES"), xs(&svg, "LEGEND-NO"));
+        // cells: the rectangles left of the legend strip; the strip's own squares are right of it
+        let strip = (grid.size().0 - GRID_LEGEND_WIDTH) as f64;
+        let cells_right = svg
+            .split("<rect")
+            .skip(1)
+            .filter_map(|r| {
+                let x: f64 = r.split(" x=\"").nth(1)?.split('"').next()?.parse().ok()?;
+                let w: f64 = r.split(" width=\"").nth(1)?.split('"').next()?.parse().ok()?;
+                // (the page's white background spans the whole figure: not a cell)
+                (x < strip && w < strip).then_some(x + w)
+            })
+            .fold(0.0, f64::max);
+        assert!(cells_right <= strip, "a cell reaches into the legend strip: {cells_right} > {strip}");
+        assert_eq!((yes.len(), no.len()), (1, 1), "one label each");
+        assert!(yes[0] > strip && no[0] > strip, "legend at {yes:?}/{no:?}, strip from {strip}");
     }
 }
