@@ -22,7 +22,7 @@ use std::path::PathBuf;
 use faer::Mat;
 
 use super::config::{Dataset, PostureRule};
-use super::ingest::{csv_error, csv_reader, ingest, parse_number, FileLayout};
+use super::ingest::{csv_error, csv_reader, ingest, parse_number, FileLayout, Ingested};
 use super::profile::OnLimit;
 use crate::error::Result;
 
@@ -159,8 +159,10 @@ fn keep_worst(slot: &mut Option<(f64, Location)>, how_bad: f64, at: impl FnOnce(
 }
 
 /// Checks `dataset` (already loaded: its files parse and agree). An `Err` is a file that
-/// cannot be read as the run would read it; everything else is a finding.
-pub fn check(dataset: &Dataset) -> Result<CheckReport> {
+/// cannot be read as the run would read it; everything else is a finding. `ingested`: the
+/// dataset's ingest when the caller has it (the ingest stage), so that the postures are not
+/// read a second time; without it, check ingests for the degeneracy test.
+pub fn check(dataset: &Dataset, ingested: Option<&Ingested>) -> Result<CheckReport> {
     let hand = &dataset.hand;
     let joints: Vec<&crate::hand::DhJoint> = hand.joints().collect();
     let mut findings = Vec::new();
@@ -200,7 +202,15 @@ pub fn check(dataset: &Dataset) -> Result<CheckReport> {
     findings.extend(layout_findings(&trials, dataset));
     // (a dataset without recordings, for an `import` pipeline, has no postures to look at)
     if !dataset.recordings.is_empty() && findings.iter().all(|f| f.severity != Severity::Error) {
-        findings.extend(degenerate(dataset)?);
+        let own;
+        let ing = match ingested {
+            Some(ing) => ing,
+            None => {
+                own = ingest(dataset, &mut |_| {})?;
+                &own
+            }
+        };
+        findings.extend(degenerate(ing));
     }
     findings.sort_by(|a, b| a.severity.cmp(&b.severity).then(a.kind.cmp(b.kind)).then(a.subject.cmp(&b.subject)));
     let objects: BTreeSet<&String> = trials.keys().map(|k| &k.1).collect();
@@ -550,28 +560,27 @@ fn layout_findings(trials: &HashMap<(String, String, String), (u64, f64, f64, Lo
 }
 
 /// Fewer independent postures than joints: PCA then leaves directions no posture visits.
-fn degenerate(dataset: &Dataset) -> Result<Vec<Finding>> {
-    let ing = ingest(dataset, &mut |_| {})?;
+fn degenerate(ing: &Ingested) -> Vec<Finding> {
     let n = ing.joint_names.len();
     let x = ing.pca_postures();
     let m = x.len() / n.max(1);
     if m == 0 {
-        return Ok(Vec::new());
+        return Vec::new();
     }
     let mean: Vec<f64> = (0..n).map(|j| (0..m).map(|i| x[i * n + j]).sum::<f64>() / m as f64).collect();
     let centred = Mat::from_fn(m, n, |i, j| x[i * n + j] - mean[j]);
     let rank = crate::linalg::rank(&centred, 1e-9);
     if rank >= n {
-        return Ok(Vec::new());
+        return Vec::new();
     }
-    Ok(vec![Finding {
+    vec![Finding {
         severity: Severity::Warning,
         kind: "degenerate",
         subject: None,
         count: m as u64,
         worst: None,
         message: format!("the {m} postures that enter PCA span {rank} of the hand's {n} joint directions: S{}–S{n} would be arbitrary", rank + 1),
-    }])
+    }]
 }
 
 impl std::fmt::Display for CheckReport {

@@ -276,7 +276,7 @@ pub fn status(pipeline: &Pipeline, options: &RunOptions) -> Result<RunReport> {
 /// stage (see [`dataset::check`]).
 pub fn check(pipeline: &Pipeline, options: &RunOptions) -> Result<dataset::CheckReport> {
     let ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
-    dataset::check(&ds)
+    dataset::check(&ds, None)
 }
 
 /// The stage graph, for a person: each stage with its inputs, parameters and outputs.

@@ -243,8 +243,9 @@ impl Stage for IngestStage {
             .sum();
         let progress = &mut *io.progress;
         let ing = dataset::ingest(ds, &mut |done| progress(done, total))?;
-        // what `handsyn check` finds: an error stops the run, the rest goes into the reports
-        let quality = dataset::check(ds)?;
+        // what `handsyn check` finds (on the postures just read): an error stops the run, the
+        // rest goes into the reports
+        let quality = dataset::check(ds, Some(&ing))?;
         if let Some(e) = quality.findings.iter().find(|f| f.severity == dataset::Severity::Error) {
             return Err(Error::data(
                 "stage ingest",
