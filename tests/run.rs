@@ -1,5 +1,5 @@
-//! `handsyn run` end to end on the embedded default dataset: reports exist, polars reads them
-//! back, their schemas match reports/README.md, their numbers match the library, and a second
+//! `handsyn run` end to end on the embedded default dataset: reports exist, the `parquet`
+//! crate reads them back, their schemas match reports/README.md, their numbers match the library, and a second
 //! run in another folder writes the same bytes (lock file included).
 
 mod common;
@@ -10,7 +10,7 @@ use std::path::Path;
 use handsyn::dataset::{ingest, Dataset};
 use handsyn::report::read_parquet;
 use handsyn::synergy::pca;
-use polars::prelude::*;
+use handsyn::report::Kind;
 
 /// Column tables of reports/README.md: file → [(column, type)], with `<joint>` and `S<k>` rows
 /// expanded for the given hand joints.
@@ -48,16 +48,8 @@ fn documented(joints: &[&str]) -> BTreeMap<String, Vec<(String, String)>> {
     out
 }
 
-fn type_name(dt: &DataType) -> String {
-    match dt {
-        DataType::String => "str",
-        DataType::Float64 => "f64",
-        DataType::UInt32 => "u32",
-        DataType::UInt64 => "u64",
-        DataType::Boolean => "bool",
-        other => panic!("undocumented type {other:?}"),
-    }
-    .to_string()
+fn type_name(kind: &Kind) -> String {
+    kind.as_str().to_string()
 }
 
 /// The default dataset through the quick pipeline (the default one, fewer subsets).

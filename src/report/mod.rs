@@ -1,7 +1,13 @@
-//! Writing reports: Parquet tables, plots and pages, written atomically (temporary file, then
-//! rename), one at a time or staged and committed together.
+//! Writing reports: tables (`table.rs`, in memory) as Parquet, plots and pages, written
+//! atomically (temporary file, then rename), one at a time or staged and committed together
+//! (`files.rs`); Parquet tables read back.
 
-mod parquet;
+mod files;
 pub mod plots;
+pub mod table;
 
-pub use parquet::{commit, discard, read_parquet, write_temp, write_text_atomic, Content, Output};
+pub use files::{
+    commit, discard, read_parquet, read_parquet_columns, write_temp, write_text_atomic, Content,
+    Output,
+};
+pub use table::{Cells, Column, ColumnError, Kind, StrCells, Table, Values};

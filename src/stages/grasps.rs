@@ -1,7 +1,7 @@
 //! Stage `grasps`: per-object mean posture + layout → contacts, G, J, K and the counts
 //! rank G, c, h, e, p at one stiffness point → `grasps.parquet`.
 
-use polars::prelude::*;
+use crate::report::{Column, Table};
 
 use super::columns::joint_column;
 use super::ingest::read_postures;
@@ -94,7 +94,7 @@ pub fn object_grasps(
 
 /// `grasps.parquet`: one row per (object, contact); object-level columns repeat on each of its
 /// rows. Columns documented in `reports/README.md`.
-pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> DataFrame {
+pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> Table {
     let rows: usize = grasps.iter().map(|g| g.placed.contacts.len()).sum();
     let mut object = Vec::with_capacity(rows);
     let mut contact = Vec::with_capacity(rows);
@@ -138,36 +138,36 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> DataFrame
     }
     let xyz = ["x", "y", "z"];
     let mut cols = vec![
-        Column::new("object".into(), object),
-        Column::new("contact".into(), contact),
-        Column::new("limb".into(), limb),
+        Column::new("object", object),
+        Column::new("contact", contact),
+        Column::new("limb", limb),
     ];
     for (a, v) in pts.into_iter().enumerate() {
-        cols.push(Column::new(format!("point_{}_mm", xyz[a]).into(), v));
+        cols.push(Column::new(format!("point_{}_mm", xyz[a]), v));
     }
     for (a, v) in nrm.into_iter().enumerate() {
-        cols.push(Column::new(format!("normal_{}", xyz[a]).into(), v));
+        cols.push(Column::new(format!("normal_{}", xyz[a]), v));
     }
-    cols.push(Column::new("model".into(), model));
-    cols.push(Column::new("mu".into(), mu));
-    cols.push(Column::new("mu_torsion_mm".into(), mu_t));
+    cols.push(Column::new("model", model));
+    cols.push(Column::new("mu", mu));
+    cols.push(Column::new("mu_torsion_mm", mu_t));
     for (a, v) in ctr.into_iter().enumerate() {
-        cols.push(Column::new(format!("center_{}_mm", xyz[a]).into(), v));
+        cols.push(Column::new(format!("center_{}_mm", xyz[a]), v));
     }
     cols.extend([
-        Column::new("rank_g".into(), rank_g),
-        Column::new("c".into(), c),
-        Column::new("h".into(), h),
-        Column::new("e".into(), e),
-        Column::new("p".into(), p),
-        Column::new(super::columns::sweep::K_STRU.into(), k_stru),
-        Column::new(super::columns::sweep::K_SS.into(), k_ss),
-        Column::new("status".into(), status),
+        Column::new("rank_g", rank_g),
+        Column::new("c", c),
+        Column::new("h", h),
+        Column::new("e", e),
+        Column::new("p", p),
+        Column::new(super::columns::sweep::K_STRU, k_stru),
+        Column::new(super::columns::sweep::K_SS, k_ss),
+        Column::new("status", status),
     ]);
     for (name, a) in joint_names.iter().zip(angles) {
-        cols.push(Column::new(joint_column(name).into(), a));
+        cols.push(Column::new(joint_column(name), a));
     }
-    DataFrame::new(rows, cols).expect("columns have equal length")
+    Table::new(rows, cols)
 }
 
 /// A person's view of one object's grasp (for `handsyn inspect`).

@@ -1,6 +1,6 @@
 //! Stage `ingest`: recordings → `postures.parquet` (one row per trial and one per object).
 
-use polars::prelude::*;
+use crate::report::{Column, Table};
 
 use super::columns::joint_column;
 use super::stage::{Computed, Stage, StageIo};
@@ -26,7 +26,7 @@ pub struct PostureRow {
 /// `postures.parquet`: rows with `level = "trial"` (one per trial, the posture its rule gives),
 /// then rows with `level = "object"` (per-object mean over its trials). Columns documented in
 /// `reports/README.md`.
-pub fn postures_table(ing: &Ingested) -> DataFrame {
+pub fn postures_table(ing: &Ingested) -> Table {
     let mut rows: Vec<PostureRow> = ing
         .trials
         .iter()
@@ -65,60 +65,50 @@ pub fn postures_table(ing: &Ingested) -> DataFrame {
 }
 
 /// The `postures.parquet` table of these rows.
-pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> DataFrame {
+pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> Table {
     let mut cols = vec![
-        Column::new(
-            "level".into(),
+        Column::new("level",
             rows.iter().map(|r| r.level).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "subject".into(),
+        Column::new("subject",
             rows.iter().map(|r| r.subject.clone()).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "object".into(),
+        Column::new("object",
             rows.iter().map(|r| r.object.clone()).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "trial".into(),
+        Column::new("trial",
             rows.iter().map(|r| r.trial.clone()).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "n_trials".into(),
+        Column::new("n_trials",
             rows.iter().map(|r| r.n_trials).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "n_samples".into(),
+        Column::new("n_samples",
             rows.iter().map(|r| r.n_samples).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "t_start_s".into(),
+        Column::new("t_start_s",
             rows.iter().map(|r| r.t_start).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "t_end_s".into(),
+        Column::new("t_end_s",
             rows.iter().map(|r| r.t_end).collect::<Vec<_>>(),
         ),
     ];
     for (j, name) in joint_names.iter().enumerate() {
-        cols.push(Column::new(
-            joint_column(name).into(),
+        cols.push(Column::new(joint_column(name),
             rows.iter().map(|r| r.posture[j]).collect::<Vec<f64>>(),
         ));
     }
-    DataFrame::new(rows.len(), cols).expect("columns have equal length")
+    Table::new(rows.len(), cols)
 }
 
 /// `samples.parquet` (every-sample rule only): one row per sample, `<joint>_rad` columns.
-pub fn samples_table(samples: &[f64], joint_names: &[String]) -> DataFrame {
+pub fn samples_table(samples: &[f64], joint_names: &[String]) -> Table {
     let n = joint_names.len();
     let rows = samples.len() / n;
     let cols: Vec<Column> = joint_names
         .iter()
         .enumerate()
         .map(|(j, name)| {
-            Column::new(
-                joint_column(name).into(),
+            Column::new(joint_column(name),
                 samples
                     .iter()
                     .skip(j)
@@ -128,18 +118,18 @@ pub fn samples_table(samples: &[f64], joint_names: &[String]) -> DataFrame {
             )
         })
         .collect();
-    DataFrame::new(rows, cols).expect("columns have equal length")
+    Table::new(rows, cols)
 }
 
 /// Joint-angle rows of a report table (`<joint>_rad` columns), row-major, for rows where
 /// `keep(row)` holds.
 pub fn angle_rows(
-    df: &DataFrame,
+    df: &Table,
     path: &std::path::Path,
     joint_names: &[String],
     keep: &dyn Fn(usize) -> bool,
 ) -> crate::Result<Vec<f64>> {
-    let cols: Vec<&Float64Chunked> = joint_names
+    let cols: Vec<crate::report::Cells<f64>> = joint_names
         .iter()
         .map(|j| {
             df.column(&joint_column(j))
@@ -177,7 +167,7 @@ pub fn read_postures(
     joint_names: &[String],
 ) -> crate::Result<PostureSet> {
     let df = crate::report::read_parquet(postures)?;
-    let bad = |e: PolarsError| crate::Error::Parquet {
+    let bad = |e: crate::report::ColumnError| crate::Error::Parquet {
         path: postures.to_path_buf(),
         message: e.to_string(),
     };

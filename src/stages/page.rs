@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use polars::prelude::*;
+use crate::report::Table;
 
 use super::columns::sweep as C;
 use super::page_tables::{bad, bools, f64s, strs, u32s};
@@ -18,15 +18,15 @@ pub struct ReportInputs<'a> {
     pub dataset: &'a str,
     pub description: &'a str,
     pub hand: &'a Hand,
-    pub postures: &'a DataFrame,
-    pub synergies: &'a DataFrame,
+    pub postures: &'a Table,
+    pub synergies: &'a Table,
     /// None when the synergies were imported rather than computed by PCA.
-    pub variance: Option<&'a DataFrame>,
-    pub grasps: &'a DataFrame,
-    pub subsets: &'a DataFrame,
-    pub summary: &'a DataFrame,
+    pub variance: Option<&'a Table>,
+    pub grasps: &'a Table,
+    pub subsets: &'a Table,
+    pub summary: &'a Table,
     /// None when no stage checked recordings (an import pipeline reads none).
-    pub quality: Option<&'a DataFrame>,
+    pub quality: Option<&'a Table>,
     /// The profile's name and file, and the posture rule, as the dataset gives them.
     pub profile: String,
     pub posture_rule: &'a crate::dataset::PostureRule,

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use polars::prelude::*;
+use crate::report::Table;
 
 use super::columns::{quality as Q, sweep as S};
 use super::names::html_escape as esc;
@@ -15,32 +15,32 @@ pub(super) fn bad(what: &str, e: impl std::fmt::Display) -> crate::Error {
 }
 
 // Column readers: each value by row, a null as None (or "" and false).
-pub(super) fn f64s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<f64>>> {
+pub(super) fn f64s(df: &Table, c: &str) -> crate::Result<Vec<Option<f64>>> {
     let ca = df.column(c).and_then(|c| c.f64()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
-pub(super) fn strs(df: &DataFrame, c: &str) -> crate::Result<Vec<String>> {
+pub(super) fn strs(df: &Table, c: &str) -> crate::Result<Vec<String>> {
     let ca = df.column(c).and_then(|c| c.str()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len())
         .map(|i| ca.get(i).unwrap_or_default().to_string())
         .collect())
 }
-pub(super) fn bools(df: &DataFrame, c: &str) -> crate::Result<Vec<bool>> {
+pub(super) fn bools(df: &Table, c: &str) -> crate::Result<Vec<bool>> {
     let ca = df.column(c).and_then(|c| c.bool()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
 }
-pub(super) fn u32s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u32>>> {
+pub(super) fn u32s(df: &Table, c: &str) -> crate::Result<Vec<Option<u32>>> {
     let ca = df.column(c).and_then(|c| c.u32()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
-fn u64s(df: &DataFrame, c: &str) -> crate::Result<Vec<Option<u64>>> {
+fn u64s(df: &Table, c: &str) -> crate::Result<Vec<Option<u64>>> {
     let ca = df.column(c).and_then(|c| c.u64()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
 
 /// The "Data quality" section: counts by severity, errors and warnings in a table, notes
 /// folded. Without a quality table (an `import` pipeline reads no recordings): nothing.
-pub fn page_quality(page: &mut String, quality: Option<&DataFrame>) -> crate::Result<()> {
+pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result<()> {
     let Some(q) = quality else { return Ok(()) };
     let (sev, kind, joint, count) = (strs(q, Q::SEVERITY)?, strs(q, Q::KIND)?, strs(q, Q::JOINT)?, u64s(q, Q::COUNT)?);
     let (file, line, value, msg) = (strs(q, Q::FILE)?, u64s(q, Q::LINE)?, f64s(q, Q::WORST_VALUE)?, strs(q, Q::MESSAGE)?);
@@ -102,7 +102,7 @@ pub fn page_quality(page: &mut String, quality: Option<&DataFrame>) -> crate::Re
 /// The "Grasps" section: per object its contacts (limb, model, μ), the counts rank G, c, h,
 /// e, p, its status and the smallest force-closure subset (at the sweep's first stiffness
 /// point, which is the report order's first row of the object).
-pub fn page_grasps(page: &mut String, grasps: &DataFrame, summary: &DataFrame) -> crate::Result<()> {
+pub fn page_grasps(page: &mut String, grasps: &Table, summary: &Table) -> crate::Result<()> {
     let (object, limb, model) = (strs(grasps, "object")?, strs(grasps, "limb")?, strs(grasps, "model")?);
     let (mu, status) = (f64s(grasps, "mu")?, strs(grasps, "status")?);
     let counts: Vec<Vec<Option<u32>>> = ["rank_g", "c", "h", "e", "p"]

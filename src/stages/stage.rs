@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use polars::prelude::DataFrame;
+use crate::report::Table;
 
 use crate::dataset::{Dataset, LimitWarning};
 use crate::error::{Error, Result};
@@ -69,7 +69,7 @@ impl StageIo<'_> {
     }
 
     /// The output `key` holding `frame`.
-    pub fn table(&self, key: &str, frame: DataFrame) -> (String, Output) {
+    pub fn table(&self, key: &str, frame: Table) -> (String, Output) {
         let (rel, path) = self.output(key);
         (rel, Output::table(path, frame))
     }

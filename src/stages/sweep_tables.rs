@@ -2,7 +2,7 @@
 //! results and read back (the shard merge, the report); S̃ read from `synergies.parquet`.
 
 use faer::Mat;
-use polars::prelude::*;
+use crate::report::{Column, Table};
 
 use super::columns::sweep as C;
 
@@ -98,7 +98,7 @@ pub fn status_counts(sweeps: &[GraspSweep]) -> [u64; Status::ALL.len()] {
 }
 
 /// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.
-pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
+pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
     let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
     let mut object = Vec::with_capacity(rows);
     let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
@@ -151,32 +151,32 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
     let [v0, v1, v2] = val;
     let [s0, s1, s2] = st;
     let cols = vec![
-        Column::new(C::OBJECT.into(), object),
-        Column::new(C::K_SS.into(), kss),
-        Column::new(C::K_STRU.into(), kst),
-        Column::new(C::MASK.into(), mask),
-        Column::new(C::SYNERGIES.into(), name),
-        Column::new(C::SIZE.into(), size),
-        Column::new(C::E_S.into(), e_s),
-        Column::new(C::FORCE_CLOSURE.into(), fc),
-        Column::new(C::FC_MARGIN.into(), margin),
-        Column::new(C::FC_STATUS.into(), fc_status),
-        Column::new(C::COSTS[0].0.into(), v0),
-        Column::new(C::COSTS[0].1.into(), s0),
-        Column::new(C::COSTS[1].0.into(), v1),
-        Column::new(C::COSTS[1].1.into(), s1),
-        Column::new(C::COSTS[2].0.into(), v2),
-        Column::new(C::COSTS[2].1.into(), s2),
-        Column::new(C::NESTED_FORWARD.into(), fwd),
-        Column::new(C::NESTED_BACKWARD.into(), bwd),
-        Column::new(C::SINGLE.into(), single),
-        Column::new(C::ITERATIONS.into(), iterations),
+        Column::new(C::OBJECT, object),
+        Column::new(C::K_SS, kss),
+        Column::new(C::K_STRU, kst),
+        Column::new(C::MASK, mask),
+        Column::new(C::SYNERGIES, name),
+        Column::new(C::SIZE, size),
+        Column::new(C::E_S, e_s),
+        Column::new(C::FORCE_CLOSURE, fc),
+        Column::new(C::FC_MARGIN, margin),
+        Column::new(C::FC_STATUS, fc_status),
+        Column::new(C::COSTS[0].0, v0),
+        Column::new(C::COSTS[0].1, s0),
+        Column::new(C::COSTS[1].0, v1),
+        Column::new(C::COSTS[1].1, s1),
+        Column::new(C::COSTS[2].0, v2),
+        Column::new(C::COSTS[2].1, s2),
+        Column::new(C::NESTED_FORWARD, fwd),
+        Column::new(C::NESTED_BACKWARD, bwd),
+        Column::new(C::SINGLE, single),
+        Column::new(C::ITERATIONS, iterations),
     ];
-    DataFrame::new(rows, cols).expect("columns have equal length")
+    Table::new(rows, cols)
 }
 
 /// `summary.parquet`: per (object, k_ss, k_stru, subset size) over the visited subsets.
-pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
+pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> Table {
     let mut object = Vec::new();
     let (mut kss, mut kst, mut size, mut count, mut nfc) = (vec![], vec![], vec![], vec![], vec![]);
     let mut best: [Vec<Option<f64>>; 3] = Default::default();
@@ -224,19 +224,19 @@ pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> DataFrame {
     let rows = object.len();
     let [b0, b1, b2] = best;
     let cols = vec![
-        Column::new(C::OBJECT.into(), object),
-        Column::new(C::K_SS.into(), kss),
-        Column::new(C::K_STRU.into(), kst),
-        Column::new(C::SIZE.into(), size),
-        Column::new("n_subsets".into(), count),
-        Column::new("n_force_closure".into(), nfc),
-        Column::new("best_psi_f_N".into(), b0),
-        Column::new("best_psi_tau_Nmm".into(), b1),
-        Column::new("best_psi_eta_Nmm".into(), b2),
-        Column::new(C::MIN_FORCE_CLOSURE_SIZE.into(), min_size),
-        Column::new("minimal_force_closure_subsets".into(), minimal),
+        Column::new(C::OBJECT, object),
+        Column::new(C::K_SS, kss),
+        Column::new(C::K_STRU, kst),
+        Column::new(C::SIZE, size),
+        Column::new("n_subsets", count),
+        Column::new("n_force_closure", nfc),
+        Column::new("best_psi_f_N", b0),
+        Column::new("best_psi_tau_Nmm", b1),
+        Column::new("best_psi_eta_Nmm", b2),
+        Column::new(C::MIN_FORCE_CLOSURE_SIZE, min_size),
+        Column::new("minimal_force_closure_subsets", minimal),
     ];
-    DataFrame::new(rows, cols).expect("columns have equal length")
+    Table::new(rows, cols)
 }
 
 /// One row of a `subsets.parquet`-shaped table read back: which grasp, and its result.
