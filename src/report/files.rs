@@ -170,8 +170,8 @@ fn empty_values(desc: &ColumnDescriptor) -> std::result::Result<Values, String> 
         (Physical::DOUBLE, false) => Values::F64(Vec::new()),
         (Physical::DOUBLE, true) => Values::OptF64(Vec::new()),
         (Physical::BOOLEAN, false) => Values::Bool(Vec::new()),
-        (Physical::BYTE_ARRAY, false) => Values::Str(Vec::new()),
-        (Physical::BYTE_ARRAY, true) => Values::OptStr(Vec::new()),
+        (Physical::BYTE_ARRAY, false) => Values::Str(Default::default()),
+        (Physical::BYTE_ARRAY, true) => Values::OptStr(Default::default()),
         (Physical::INT32, false) if unsigned(32) => Values::U32(Vec::new()),
         (Physical::INT32, true) if unsigned(32) => Values::OptU32(Vec::new()),
         (Physical::INT64, false) if unsigned(64) => Values::U64(Vec::new()),
@@ -213,9 +213,9 @@ fn read_chunk(col: ColumnReader, rows: usize, values: &mut Values) -> std::resul
             .map(|&d| if d > 0 { it.next().map(&f) } else { None })
             .collect()
     }
-    let text = |b: ByteArray| -> std::result::Result<String, String> {
-        String::from_utf8(b.data().to_vec()).map_err(|_| "a string that is not UTF-8".to_string())
-    };
+    fn text(b: &ByteArray) -> std::result::Result<&str, String> {
+        std::str::from_utf8(b.data()).map_err(|_| "a string that is not UTF-8".to_string())
+    }
     match (col, values) {
         (ColumnReader::DoubleColumnReader(r), Values::F64(v)) => v.extend(read(r, rows, false)?.0),
         (ColumnReader::DoubleColumnReader(r), Values::OptF64(v)) => {
@@ -224,14 +224,18 @@ fn read_chunk(col: ColumnReader, rows: usize, values: &mut Values) -> std::resul
         }
         (ColumnReader::BoolColumnReader(r), Values::Bool(v)) => v.extend(read(r, rows, false)?.0),
         (ColumnReader::ByteArrayColumnReader(r), Values::Str(v)) => {
-            for b in read(r, rows, false)?.0 {
-                v.push(text(b)?);
+            for b in &read(r, rows, false)?.0 {
+                v.push(Some(text(b)?));
             }
         }
         (ColumnReader::ByteArrayColumnReader(r), Values::OptStr(v)) => {
             let (x, d) = read(r, rows, true)?;
-            for s in spread(x, &d, text) {
-                v.push(s.transpose()?);
+            let mut x = x.iter();
+            for &d in &d {
+                v.push(match (d > 0).then(|| x.next()).flatten() {
+                    Some(b) => Some(text(b)?),
+                    None => None,
+                });
             }
         }
         // unsigned integers travel in Parquet's signed physical types, bit for bit
@@ -333,15 +337,19 @@ fn write_values(
             let (x, d) = dense(&v[rows]);
             col.typed::<DoubleType>().write_batch(&x, Some(&d), None)?
         }
-        Values::Str(v) => {
-            let x: Vec<ByteArray> = v[rows].iter().map(|s| bytes(s)).collect();
-            col.typed::<ByteArrayType>().write_batch(&x, None, None)?
-        }
-        Values::OptStr(v) => {
-            let v = &v[rows];
-            let d: Vec<i16> = v.iter().map(|x| x.is_some() as i16).collect();
-            let x: Vec<ByteArray> = v.iter().flatten().map(|s| bytes(s)).collect();
-            col.typed::<ByteArrayType>().write_batch(&x, Some(&d), None)?
+        Values::Str(v) | Values::OptStr(v) => {
+            // each distinct string's bytes made once, shared by the rows that hold it; rows
+            // written a batch at a time so no column of byte arrays is ever whole in memory
+            let dict: Vec<ByteArray> = v.dict().iter().map(|s| bytes(s)).collect();
+            let optional = matches!(values, Values::OptStr(_));
+            let codes: Vec<Option<usize>> = v.codes().skip(rows.start).take(rows.len()).collect();
+            let w = col.typed::<ByteArrayType>();
+            for batch in codes.chunks(1 << 16) {
+                let x: Vec<ByteArray> = batch.iter().flatten().map(|&c| dict[c].clone()).collect();
+                let d: Vec<i16> = batch.iter().map(|c| c.is_some() as i16).collect();
+                w.write_batch(&x, optional.then_some(&d[..]), None)?;
+            }
+            codes.len()
         }
         Values::Bool(v) => col.typed::<BoolType>().write_batch(&v[rows], None, None)?,
         Values::U32(v) => {

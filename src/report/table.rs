@@ -7,8 +7,10 @@
 pub enum Values {
     F64(Vec<f64>),
     OptF64(Vec<Option<f64>>),
-    Str(Vec<String>),
-    OptStr(Vec<Option<String>>),
+    /// Strings without nulls.
+    Str(Strings),
+    /// Strings, some rows null.
+    OptStr(Strings),
     Bool(Vec<bool>),
     U32(Vec<u32>),
     OptU32(Vec<Option<u32>>),
@@ -78,12 +80,111 @@ macro_rules! values_from {
         })*
     };
 }
-values_from!(f64 => F64, Option<f64> => OptF64, String => Str, Option<String> => OptStr,
+values_from!(f64 => F64, Option<f64> => OptF64,
     bool => Bool, u32 => U32, Option<u32> => OptU32, u64 => U64, Option<u64> => OptU64);
 
 impl From<Vec<&str>> for Values {
     fn from(v: Vec<&str>) -> Values {
-        Values::Str(v.into_iter().map(str::to_string).collect())
+        Values::Str(v.into_iter().map(Some).collect())
+    }
+}
+
+impl From<Vec<String>> for Values {
+    fn from(v: Vec<String>) -> Values {
+        Values::Str(v.iter().map(|s| Some(s.as_str())).collect())
+    }
+}
+
+impl From<Vec<Option<String>>> for Values {
+    fn from(v: Vec<Option<String>>) -> Values {
+        Values::OptStr(v.iter().map(|s| s.as_deref()).collect())
+    }
+}
+
+impl From<Strings> for Values {
+    /// `Str` when no row is null, `OptStr` otherwise.
+    fn from(s: Strings) -> Values {
+        if s.codes.contains(&Strings::NULL) {
+            Values::OptStr(s)
+        } else {
+            Values::Str(s)
+        }
+    }
+}
+
+/// A column of strings, each distinct string stored once: row i is `dict[codes[i]]` (or null).
+/// Report columns repeat a few strings over millions of rows (objects, statuses, subset
+/// names), so this takes 4 bytes a row where a `String` per row takes 24 and an allocation.
+#[derive(Debug, Clone, Default)]
+pub struct Strings {
+    dict: Vec<String>,
+    codes: Vec<u32>,
+    index: std::collections::HashMap<String, u32>,
+}
+
+impl Strings {
+    const NULL: u32 = u32::MAX;
+
+    /// Appends a row (None: null).
+    pub fn push(&mut self, s: Option<&str>) {
+        let code = match s {
+            None => Self::NULL,
+            Some(s) => match self.index.get(s) {
+                Some(&c) => c,
+                None => {
+                    let c = self.dict.len() as u32;
+                    self.dict.push(s.to_string());
+                    self.index.insert(s.to_string(), c);
+                    c
+                }
+            },
+        };
+        self.codes.push(code);
+    }
+
+    pub fn len(&self) -> usize {
+        self.codes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.codes.is_empty()
+    }
+
+    /// Row `i`'s string; None for a null or a row past the end.
+    pub fn get(&self, i: usize) -> Option<&str> {
+        match self.codes.get(i) {
+            Some(&c) if c != Self::NULL => Some(&self.dict[c as usize]),
+            _ => None,
+        }
+    }
+
+    /// The distinct strings, in order of first appearance.
+    pub fn dict(&self) -> &[String] {
+        &self.dict
+    }
+
+    /// Each row's index into [`Strings::dict`], or None for a null.
+    pub fn codes(&self) -> impl Iterator<Item = Option<usize>> + '_ {
+        self.codes
+            .iter()
+            .map(|&c| (c != Self::NULL).then_some(c as usize))
+    }
+}
+
+impl<'a> FromIterator<Option<&'a str>> for Strings {
+    fn from_iter<I: IntoIterator<Item = Option<&'a str>>>(iter: I) -> Strings {
+        let mut s = Strings::default();
+        for x in iter {
+            s.push(x);
+        }
+        s
+    }
+}
+
+impl PartialEq for Strings {
+    /// Row by row: the same strings in the same rows, however they are coded.
+    fn eq(&self, other: &Strings) -> bool {
+        self.len() == other.len() && (0..self.len()).all(|i| self.get(i) == other.get(i))
     }
 }
 
@@ -143,29 +244,20 @@ impl<'a, T: Copy> Cells<'a, T> {
 
 /// A column of strings, with or without nulls.
 #[derive(Debug, Clone, Copy)]
-pub enum StrCells<'a> {
-    Required(&'a [String]),
-    Optional(&'a [Option<String>]),
-}
+pub struct StrCells<'a>(&'a Strings);
 
 impl<'a> StrCells<'a> {
     /// Row `i`'s string; None for a null or a row past the end.
     pub fn get(&self, i: usize) -> Option<&'a str> {
-        match *self {
-            StrCells::Required(v) => v.get(i).map(String::as_str),
-            StrCells::Optional(v) => v.get(i).and_then(|s| s.as_deref()),
-        }
+        self.0.get(i)
     }
 
     pub fn len(&self) -> usize {
-        match self {
-            StrCells::Required(v) => v.len(),
-            StrCells::Optional(v) => v.len(),
-        }
+        self.0.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.0.is_empty()
     }
 
     /// Every row's string (None for nulls), in order.
@@ -240,8 +332,7 @@ impl Column {
 
     pub fn str(&self) -> Result<StrCells<'_>, ColumnError> {
         match &self.values {
-            Values::Str(v) => Ok(StrCells::Required(v)),
-            Values::OptStr(v) => Ok(StrCells::Optional(v)),
+            Values::Str(v) | Values::OptStr(v) => Ok(StrCells(v)),
             _ => Err(self.wrong(Kind::Str)),
         }
     }

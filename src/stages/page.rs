@@ -119,27 +119,47 @@ fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
     })
 }
 
+/// The columns of `subsets.parquet` the page reads (the report stage reads only these: the
+/// table has millions of rows).
+pub const SUBSET_COLUMNS: [&str; 15] = [
+    C::OBJECT,
+    C::K_SS,
+    C::K_STRU,
+    C::SIZE,
+    C::NESTED_FORWARD,
+    C::SINGLE,
+    C::FORCE_CLOSURE,
+    C::SYNERGIES,
+    C::COSTS[0].0,
+    C::COSTS[2].0,
+    C::ITERATIONS,
+    C::FC_STATUS,
+    C::COSTS[0].1,
+    C::COSTS[1].1,
+    C::COSTS[2].1,
+];
+
 /// The columns of `subsets.parquet` the page reads, and its stiffness points in table order.
-struct SubsetRows {
-    obj: Vec<String>,
+struct SubsetRows<'a> {
+    obj: Vec<&'a str>,
     kss: Vec<Option<f64>>,
     kst: Vec<Option<f64>>,
     size: Vec<Option<u32>>,
     fwd: Vec<bool>,
     single: Vec<bool>,
     fc: Vec<bool>,
-    name: Vec<String>,
+    name: Vec<&'a str>,
     psi_f: Vec<Option<f64>>,
     psi_eta: Vec<Option<f64>>,
     iters: Vec<Option<u32>>,
-    statuses: Vec<(&'static str, Vec<String>)>,
+    statuses: Vec<(&'static str, Vec<&'a str>)>,
     points: Vec<(f64, f64)>,
     rows_by_object: std::collections::BTreeMap<String, Vec<usize>>,
 }
 
-impl SubsetRows {
+impl SubsetRows<'_> {
     /// The rows of object `o`, in table order.
-    fn rows_of<'a>(&'a self, o: &str) -> impl Iterator<Item = usize> + 'a {
+    fn rows_of<'b>(&'b self, o: &str) -> impl Iterator<Item = usize> + 'b {
         self.rows_by_object
             .get(o)
             .map(|v| v.as_slice())
@@ -149,7 +169,7 @@ impl SubsetRows {
     }
 }
 
-fn read_subset_rows(r: &ReportInputs) -> crate::Result<SubsetRows> {
+fn read_subset_rows<'a>(r: &ReportInputs<'a>) -> crate::Result<SubsetRows<'a>> {
     let obj = strs(r.subsets, C::OBJECT)?;
     let kss = f64s(r.subsets, C::K_SS)?;
     let kst = f64s(r.subsets, C::K_STRU)?;
@@ -161,7 +181,7 @@ fn read_subset_rows(r: &ReportInputs) -> crate::Result<SubsetRows> {
     let psi_f = f64s(r.subsets, C::COSTS[0].0)?;
     let psi_eta = f64s(r.subsets, C::COSTS[2].0)?;
     let iters = u32s(r.subsets, C::ITERATIONS)?;
-    let statuses: Vec<(&'static str, Vec<String>)> = vec![
+    let statuses: Vec<(&'static str, Vec<&str>)> = vec![
         ("force closure", strs(r.subsets, C::FC_STATUS)?),
         ("Ψ_f", strs(r.subsets, C::COSTS[0].1)?),
         ("Ψ_τ", strs(r.subsets, C::COSTS[1].1)?),
@@ -176,7 +196,7 @@ fn read_subset_rows(r: &ReportInputs) -> crate::Result<SubsetRows> {
     }
     let mut rows_by_object: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
     for (i, o) in obj.iter().enumerate() {
-        rows_by_object.entry(o.clone()).or_default().push(i);
+        rows_by_object.entry(o.to_string()).or_default().push(i);
     }
 
     Ok(SubsetRows {
@@ -202,12 +222,12 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let mut figs = Figures { files: Vec::new() };
     let mut page = String::new();
     let level = strs(r.postures, "level")?;
-    let trials = level.iter().filter(|l| *l == "trial").count();
+    let trials = level.iter().filter(|l| **l == "trial").count();
     let objects: Vec<String> = strs(r.postures, "object")?
         .into_iter()
         .zip(&level)
-        .filter(|(_, l)| *l == "object")
-        .map(|(o, _)| o)
+        .filter(|(_, l)| **l == "object")
+        .map(|(o, _)| o.to_string())
         .collect();
     let syn = read_synergy_data(r)?;
     let mut synergy_figs = synergy_figures(r, &syn, &mut figs)?;
@@ -423,7 +443,7 @@ fn fc_figures(
     let mut min_fc_of: Vec<(String, f64, f64, Option<u32>)> = Vec::new();
     for i in 0..sum_obj.len() {
         let key = (
-            sum_obj[i].clone(),
+            sum_obj[i].to_string(),
             sum_kss[i].unwrap_or(f64::NAN),
             sum_kst[i].unwrap_or(f64::NAN),
         );
@@ -637,15 +657,15 @@ fn page_solves(page: &mut String, rows: &SubsetRows) {
     let mut failed = Vec::new();
     for i in 0..obj.len() {
         for (what, st) in statuses {
-            if !matches!(st[i].as_str(), "optimal" | "infeasible" | "not-computed") {
-                failed.push((i, *what, st[i].clone()));
+            if !matches!(st[i], "optimal" | "infeasible" | "not-computed") {
+                failed.push((i, *what, st[i]));
             }
         }
     }
     let mut by_status: std::collections::BTreeMap<&str, usize> = Default::default();
     for (_, st) in statuses {
-        for s in st.iter().filter(|s| s.as_str() != "not-computed") {
-            *by_status.entry(s.as_str()).or_default() += 1;
+        for s in st.iter().filter(|s| **s != "not-computed") {
+            *by_status.entry(*s).or_default() += 1;
         }
     }
     let listed: Vec<String> = by_status.iter().map(|(s, c)| format!("{} {c}", esc(s))).collect();

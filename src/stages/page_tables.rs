@@ -19,11 +19,9 @@ pub(super) fn f64s(df: &Table, c: &str) -> crate::Result<Vec<Option<f64>>> {
     let ca = df.column(c).and_then(|c| c.f64()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
-pub(super) fn strs(df: &Table, c: &str) -> crate::Result<Vec<String>> {
+pub(super) fn strs<'a>(df: &'a Table, c: &str) -> crate::Result<Vec<&'a str>> {
     let ca = df.column(c).and_then(|c| c.str()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len())
-        .map(|i| ca.get(i).unwrap_or_default().to_string())
-        .collect())
+    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or_default()).collect())
 }
 pub(super) fn bools(df: &Table, c: &str) -> crate::Result<Vec<bool>> {
     let ca = df.column(c).and_then(|c| c.bool()).map_err(|e| bad(c, e))?;
@@ -45,7 +43,7 @@ pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result
     let (sev, kind, joint, count) = (strs(q, Q::SEVERITY)?, strs(q, Q::KIND)?, strs(q, Q::JOINT)?, u64s(q, Q::COUNT)?);
     let (file, line, value, msg) = (strs(q, Q::FILE)?, u64s(q, Q::LINE)?, f64s(q, Q::WORST_VALUE)?, strs(q, Q::MESSAGE)?);
     let (subject, object, trial) = (strs(q, Q::SUBJECT)?, strs(q, Q::OBJECT)?, strs(q, Q::TRIAL)?);
-    let n = |s: &str| sev.iter().filter(|x| *x == s).count();
+    let n = |s: &str| sev.iter().filter(|x| **x == s).count();
     writeln!(
         page,
         "<h2 id=\"quality\">Data quality</h2>\n<p>What <code>handsyn check</code> finds in the recordings (<code>quality.parquet</code>): {} warning(s), {} note(s). Joint angles are checked in rad against the hand's limits on every sample.</p>",
@@ -135,7 +133,7 @@ pub fn page_grasps(page: &mut String, grasps: &Table, summary: &Table) -> crate:
     .unwrap();
     let mut i = 0;
     while i < grasps.height() {
-        let o = object[i].clone();
+        let o = object[i];
         let rows: Vec<usize> = (i..grasps.height()).take_while(|&r| object[r] == o).collect();
         let contacts: Vec<String> = rows
             .iter()
@@ -145,7 +143,7 @@ pub fn page_grasps(page: &mut String, grasps: &Table, summary: &Table) -> crate:
             .iter()
             .map(|c| format!("<td>{}</td>", c[i].map(|v| v.to_string()).unwrap_or_default()))
             .collect();
-        let st = status[i].as_str();
+        let st = status[i];
         let st = if st == "ok" { "ok".to_string() } else { format!("<b>{}</b>", esc(st)) };
         writeln!(
             page,

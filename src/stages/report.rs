@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use super::page::{report_files, ReportInputs};
+use super::page::{report_files, ReportInputs, SUBSET_COLUMNS};
 use super::stage::{Computed, Stage, StageIo};
 use crate::error::Result;
-use crate::report::{read_parquet, Output};
+use crate::report::{read_parquet, read_parquet_columns, Output};
 
 /// Stage `report`.
 pub struct ReportStage;
@@ -29,7 +29,7 @@ impl Stage for ReportStage {
             read("postures")?,
             read("synergies")?,
             read("grasps")?,
-            read("subsets")?,
+            read_parquet_columns(&io.input("subsets")?, Some(&SUBSET_COLUMNS))?,
             read("summary")?,
         );
         let files = report_files(&ReportInputs {
