@@ -14,7 +14,7 @@ use std::time::Instant;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use handsyn::dataset::{ingest, Dataset};
-use handsyn::force::{force_closure, ContactCone, Solver};
+use handsyn::force::{force_closure, ContactCone, Solver, SolverSettings};
 use handsyn::grasp::{optimal_grasp_force, Cost};
 use handsyn::stages;
 use handsyn::sweep::{self, SubsetFamily, SweepSettings};
@@ -63,11 +63,11 @@ fn main() {
                 let run = |solver: Solver| {
                     timed(&mut || match cost {
                         None => {
-                            let fc = force_closure(&cones, &sub.e_s, g.matrices.rank_g, solver);
+                            let fc = force_closure(&cones, &sub.e_s, g.matrices.rank_g, &SolverSettings::with_backend(solver));
                             (fc.margin, fc.status)
                         }
                         Some(c) => {
-                            let o = optimal_grasp_force(&g.matrices, &sub, &cones, c, 0.1, solver);
+                            let o = optimal_grasp_force(&g.matrices, &sub, &cones, c, 0.1, &SolverSettings::with_backend(solver));
                             (o.value, o.status)
                         }
                     })
@@ -122,7 +122,7 @@ fn main() {
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
         shortcuts: true,
-        solver: handsyn::force::Solver::Dense,
+        solver: handsyn::force::SolverSettings::dense(),
     };
     let per_object = std::env::args().any(|a| a == "--per-object");
     // `--object NAME` (repeatable): those objects only, e.g. to profile one grasp class

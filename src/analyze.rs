@@ -12,7 +12,8 @@ use crate::error::{Error, Result};
 use crate::paths::read_toml;
 use crate::force::{
     check_friction,
-    force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver, Status,
+    force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver,
+    SolverSettings, Status,
 };
 use crate::grasp::{contact_frame, frame_with_tangent, grasp_matrix, Contact, ContactModel};
 use crate::linalg::{null_space, pinv, rank, RANK_RTOL};
@@ -213,7 +214,7 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
     };
     let at = solution.f.as_deref().unwrap_or(&f0);
     let residual = load_residual(&g, at, &resultant);
-    let fc = force_closure(&cones, &basis, rank_g, Solver::Clarabel);
+    let fc = force_closure(&cones, &basis, rank_g, &SolverSettings::clarabel());
     Ok(Analysis {
         load_residual: residual,
         h: c - rank_g,

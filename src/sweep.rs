@@ -13,7 +13,7 @@
 use faer::Mat;
 use rayon::prelude::*;
 
-use crate::force::{force_closure_many, ContactCone, Solver, Status, CERTIFIED_F_MIN};
+use crate::force::{force_closure_many, ContactCone, SolverSettings, Status, CERTIFIED_F_MIN};
 use crate::grasp::{optimal_costs, Cost, GraspMatrices};
 
 /// Which subsets of n synergies to visit.
@@ -126,8 +126,8 @@ pub struct SweepSettings {
     pub f_min: f64,
     /// Use the structure above (false: solve every subset independently; for tests).
     pub shortcuts: bool,
-    /// Which interior-point solver runs each program.
-    pub solver: Solver,
+    /// Which interior-point solver runs each program, and its stopping rules.
+    pub solver: SolverSettings,
 }
 
 /// Runs the chosen `masks` for one grasp (its matrices at one stiffness point), with the full
@@ -263,7 +263,7 @@ fn solve_subsets(
         .filter(|&i| !trivial[i] && shared(i).is_none())
         .collect();
     let fc_bases: Vec<&Mat<f64>> = fc_of.iter().map(|&i| &bases[i]).collect();
-    let mut fcs = force_closure_many(cones, &fc_bases, m.rank_g, settings.solver).into_iter();
+    let mut fcs = force_closure_many(cones, &fc_bases, m.rank_g, &settings.solver).into_iter();
     let mut out: Vec<SubsetResult> = Vec::with_capacity(masks.len());
     let mut certified_infeasible = vec![false; masks.len()];
     for i in 0..masks.len() {
@@ -285,7 +285,7 @@ fn solve_subsets(
         } else {
             let fc = fcs.next().expect("one answer per solved subset");
             r.iterations += fc.iterations;
-            r.fallbacks += (fc.backend != settings.solver) as u32;
+            r.fallbacks += (fc.backend != settings.solver.backend) as u32;
             // the force-closure dual proves every cost program infeasible (f_n ≥ f_min > 0
             // cannot hold): the status a solve would end with, without the solve
             certified_infeasible[i] = settings.shortcuts
@@ -315,10 +315,10 @@ fn solve_subsets(
         }
         let subsets: Vec<(&Mat<f64>, &Mat<f64>)> =
             solve.iter().map(|&i| (&s_mats[i], &bases[i])).collect();
-        let optima = optimal_costs(m, &subsets, cones, cost, settings.f_min, settings.solver);
+        let optima = optimal_costs(m, &subsets, cones, cost, settings.f_min, &settings.solver);
         for (&i, o) in solve.iter().zip(optima) {
             out[i].iterations += o.iterations;
-            out[i].fallbacks += (o.backend != settings.solver) as u32;
+            out[i].fallbacks += (o.backend != settings.solver.backend) as u32;
             out[i].costs[ci] = Some(CostOutcome {
                 value: o.objective,
                 status: o.status,

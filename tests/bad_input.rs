@@ -572,3 +572,24 @@ fn a_profile_may_narrow_the_hands_limits_but_not_widen_them() {
     f.set_field(9, 8, "1.2");
     fails_with(&f, &["rec.csv:9", "joint IM = 1.2 rad is outside the limits [0, 1]"]);
 }
+
+#[test]
+fn solver_tolerances_and_iterations_out_of_range_or_unknown_are_refused_naming_the_field() {
+    for (setting, needle) in [
+        ("tolerances = { feas = 0.0 }", "tolerances.feas"),
+        ("tolerances = { gap_rel = 1e-20 }", "1e-20 is not a tolerance in [1e-15, 1e-3]"),
+        ("tolerances = { infeas = nan }", "tolerances.infeas"),
+        ("tolerances = { gap_abs = 0.5 }", "5e-1 is not a tolerance"),
+        ("tolerances = { feasibility = 1e-9 }", "unknown field `feasibility`"),
+        ("max_iter = 0", "0 is not an iteration count in [1, 10000]"),
+        ("max_iter = -3", "max_iter"),
+    ] {
+        let f = Fixture::new();
+        f.edit(
+            "p.toml",
+            "name = \"grasps\"\n",
+            &format!("name = \"grasps\"\n[[stage]]\nname = \"sweep\"\nsubsets = [\"singles\"]\n{setting}\n"),
+        );
+        fails_with(&f, &["p.toml", needle]);
+    }
+}

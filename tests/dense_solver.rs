@@ -8,9 +8,11 @@ mod common;
 use faer::Mat;
 use handsyn::dataset::{ingest, Dataset};
 use handsyn::force::dense::{
-    self, Block, DenseProgram, DenseSettings, DenseSolution, DenseWorkspace,
+    self, Block, DenseProgram, DenseSolution, DenseWorkspace,
 };
-use handsyn::force::{force_closure, ContactCone, ForceProblem, Objective, Solver, Status};
+use handsyn::force::{
+    force_closure, ContactCone, ForceProblem, Objective, Solver, SolverSettings, Status,
+};
 use handsyn::grasp::{optimal_grasp_force, ContactModel, Cost};
 use handsyn::stages;
 
@@ -51,8 +53,8 @@ fn sweep_problems_agree_with_clarabel() {
                 continue;
             }
             let what = format!("{} mask {mask}", g.object);
-            let a = force_closure(&cones, &sub.e_s, g.matrices.rank_g, Solver::Dense);
-            let b = force_closure(&cones, &sub.e_s, g.matrices.rank_g, Solver::Clarabel);
+            let a = force_closure(&cones, &sub.e_s, g.matrices.rank_g, &SolverSettings::dense());
+            let b = force_closure(&cones, &sub.e_s, g.matrices.rank_g, &SolverSettings::clarabel());
             assert!(
                 same_outcome(a.status, b.status),
                 "{what} FC: {:?} vs {:?}",
@@ -70,8 +72,8 @@ fn sweep_problems_agree_with_clarabel() {
             );
             checked += 1;
             for cost in Cost::ALL {
-                let a = optimal_grasp_force(&g.matrices, &sub, &cones, cost, 0.1, Solver::Dense);
-                let b = optimal_grasp_force(&g.matrices, &sub, &cones, cost, 0.1, Solver::Clarabel);
+                let a = optimal_grasp_force(&g.matrices, &sub, &cones, cost, 0.1, &SolverSettings::dense());
+                let b = optimal_grasp_force(&g.matrices, &sub, &cones, cost, 0.1, &SolverSettings::clarabel());
                 assert!(
                     same_outcome(a.status, b.status),
                     "{what} {}: {:?} vs {:?}",
@@ -159,8 +161,8 @@ fn every_objective_and_contact_model_agrees_with_clarabel() {
             objectives.push(Objective::MaxMargin);
         }
         for objective in &objectives {
-            let a = problem.solve_with(objective, Solver::Dense);
-            let b = problem.solve_with(objective, Solver::Clarabel);
+            let a = problem.solve_with(objective, &SolverSettings::dense());
+            let b = problem.solve_with(objective, &SolverSettings::clarabel());
             let what = format!("trial {trial} {objective:?}");
             assert!(
                 same_outcome(a.status, b.status),
@@ -244,7 +246,7 @@ fn dense_solutions_satisfy_the_kkt_conditions() {
                 .collect(),
         };
         let p = random_program(&mut rng, n, &blocks);
-        dense::solve(&p, &mut ws, &DenseSettings::default(), &mut sol);
+        dense::solve(&p, &mut ws, &SolverSettings::default(), &mut sol);
         assert_eq!(sol.status, Some(Status::Optimal), "trial {trial}");
         let m = p.m();
         let scale = 1.0 + p.h.iter().chain(&p.c).fold(0.0f64, |a, v| a.max(v.abs()));
@@ -281,7 +283,7 @@ fn infeasible_and_unbounded_programs_give_certificates() {
     p.push_row(&[1.0], -1.0);
     p.push_row(&[-1.0], 0.0);
     p.close_block(Block::Nonneg(2));
-    dense::solve(&p, &mut ws, &DenseSettings::default(), &mut sol);
+    dense::solve(&p, &mut ws, &SolverSettings::default(), &mut sol);
     assert_eq!(sol.status, Some(Status::Infeasible));
     // certificate: z ≥ 0, Gᵀz = 0, hᵀz = −1
     let gz: f64 = (0..2).map(|i| p.g[i] * sol.z[i]).sum();
@@ -300,7 +302,7 @@ fn infeasible_and_unbounded_programs_give_certificates() {
     p.push_row(&[0.0, 1.0], 0.0);
     p.close_block(Block::Soc(3));
     p.c = vec![-1.0, 0.0];
-    dense::solve(&p, &mut ws, &DenseSettings::default(), &mut sol);
+    dense::solve(&p, &mut ws, &SolverSettings::default(), &mut sol);
     assert_eq!(sol.status, Some(Status::Unbounded));
     // certificate: cᵀx = −1 and −Gx in the cone (a recession direction)
     let cx = -sol.x[0];
@@ -358,7 +360,7 @@ fn lockstep_solves_equal_solving_each_program_alone() {
         }
         progs.push(p);
     }
-    let settings = DenseSettings::default();
+    let settings = SolverSettings::default();
     let mut ws = DenseWorkspace::default();
     let alone: Vec<DenseSolution> = progs
         .iter()

@@ -7,7 +7,7 @@ mod common;
 use faer::Mat;
 use handsyn::force::{
     cone_margin, force_closure, log_det, ContactCone, ForceProblem, JointLimits, Objective, Solver,
-    Status,
+    SolverSettings, Status,
 };
 use handsyn::grasp::{self, contact_frame, grasp_matrix, Contact, ContactModel};
 use handsyn::linalg::{null_space, pinv, rank, RANK_RTOL};
@@ -156,7 +156,7 @@ fn antipodal_pair_minimal_squeeze_has_its_closed_form() {
     let sol = p0.solve(&Objective::Norm(Mat::identity(6, 6)));
     assert!((sol.objective.unwrap() - 0.1 * 2f64.sqrt()).abs() < 1e-7);
     // an antipodal pair with friction cannot resist torque about its axis: not force closure
-    let fc = force_closure(&p0.cones, &p0.basis, rank(&g, RANK_RTOL), Solver::Clarabel);
+    let fc = force_closure(&p0.cones, &p0.basis, rank(&g, RANK_RTOL), &SolverSettings::clarabel());
     assert!(!fc.force_closure);
 }
 
@@ -174,7 +174,7 @@ fn grasps_that_are_not_force_closure() {
         .map(|p| contact(*p, Vector3::z(), ContactModel::Pcwf, 1.0))
         .collect();
     let (p, g) = problem(&cs, [0.0; 6]);
-    let fc = force_closure(&p.cones, &p.basis, rank(&g, RANK_RTOL), Solver::Clarabel);
+    let fc = force_closure(&p.cones, &p.basis, rank(&g, RANK_RTOL), &SolverSettings::clarabel());
     assert!(!fc.force_closure);
     assert!(fc.margin.unwrap() <= 1e-7, "margin {:?}", fc.margin);
     // contacts on a line (the x axis), normals toward the axis from around it: rank G < 6
@@ -190,7 +190,7 @@ fn grasps_that_are_not_force_closure() {
     let (p, g) = problem(&cs, [0.0; 6]);
     let r = rank(&g, RANK_RTOL);
     assert!(r < 6);
-    let fc = force_closure(&p.cones, &p.basis, r, Solver::Clarabel);
+    let fc = force_closure(&p.cones, &p.basis, r, &SolverSettings::clarabel());
     assert!(!fc.force_closure);
 }
 
@@ -216,7 +216,7 @@ fn tetrahedral_grasp_is_force_closure_for_every_model_with_friction() {
     for model in [ContactModel::Pcwf, ContactModel::Sfce, ContactModel::Sfcl] {
         let cs = tetrahedron(model);
         let (p, g) = problem(&cs, [0.0; 6]);
-        let fc = force_closure(&p.cones, &p.basis, rank(&g, RANK_RTOL), Solver::Clarabel);
+        let fc = force_closure(&p.cones, &p.basis, rank(&g, RANK_RTOL), &SolverSettings::clarabel());
         assert!(fc.force_closure, "{model:?}: {fc:?}");
         // the attained force has the reported margin and lies in N(G)
         let f = fc.f.unwrap();
@@ -237,7 +237,7 @@ fn tetrahedral_grasp_is_force_closure_for_every_model_with_friction() {
     let cs = tetrahedron(ContactModel::Fpc);
     let (p, g) = problem(&cs, [0.0; 6]);
     assert!(
-        !force_closure(&p.cones, &p.basis, rank(&g, RANK_RTOL), Solver::Clarabel).force_closure
+        !force_closure(&p.cones, &p.basis, rank(&g, RANK_RTOL), &SolverSettings::clarabel()).force_closure
     );
 }
 
@@ -449,7 +449,7 @@ fn growing_the_internal_force_subspace_helps_monotonically() {
     let mut prev_fc = false;
     for s in 1..=15 {
         let sub = m.synergy_subspace(&s_full.subcols(0, s).to_owned());
-        let fc = force_closure(&cones, &sub.e_s, m.rank_g, Solver::Clarabel);
+        let fc = force_closure(&cones, &sub.e_s, m.rank_g, &SolverSettings::clarabel());
         assert!(
             !prev_fc || fc.force_closure,
             "force closure lost at s = {s}"
@@ -484,7 +484,7 @@ fn growing_the_internal_force_subspace_helps_monotonically() {
     let sub = m.synergy_subspace(&s_full);
     let opt: Vec<_> = grasp::Cost::ALL
         .iter()
-        .map(|&c| grasp::optimal_grasp_force(&m, &sub, &cones, c, 0.1, Solver::Clarabel))
+        .map(|&c| grasp::optimal_grasp_force(&m, &sub, &cones, c, 0.1, &SolverSettings::clarabel()))
         .collect();
     for o in &opt {
         assert_eq!(o.status, Status::Optimal, "{:?}", o.cost);
@@ -529,19 +529,68 @@ fn at_least_one() -> handsyn::force::ConeProgram {
     p
 }
 
+/// min x₀ + x₁ subject to ‖(x₀, x₁)‖ ≤ 1: optimum −√2 at x = −(1, 1)/√2.
+fn on_the_unit_disc() -> handsyn::force::ConeProgram {
+    use handsyn::force::{Affine, ConeProgram};
+    let mut p = ConeProgram::new(2);
+    p.q = vec![1.0, 1.0];
+    p.soc(vec![Affine::constant(2, 1.0), Affine::var(2, 0), Affine::var(2, 1)]);
+    p
+}
+
+#[test]
+fn both_backends_stop_where_the_one_set_of_tolerances_says() {
+    let p = on_the_unit_disc();
+    let exact = -std::f64::consts::SQRT_2;
+    for backend in [Solver::Dense, Solver::Clarabel] {
+        let tight = p.solve_with(&SolverSettings::with_backend(backend));
+        let loose_rules = SolverSettings {
+            tol_feas: 1e-3,
+            tol_gap_abs: 1e-3,
+            tol_gap_rel: 1e-3,
+            ..SolverSettings::with_backend(backend)
+        };
+        let loose = p.solve_with(&loose_rules);
+        for s in [&tight, &loose] {
+            assert_eq!((s.status, s.backend), (Status::Optimal, backend));
+        }
+        // the default rules ask a gap of 1e-11 absolute: the optimum to that order
+        assert!((tight.objective - exact).abs() < 1e-9, "{backend:?}: {}", tight.objective);
+        // the loose rules stop earlier, and only as close as they ask
+        assert!(
+            loose.iterations < tight.iterations,
+            "{backend:?}: {} vs {} iterations",
+            loose.iterations,
+            tight.iterations
+        );
+        assert!((loose.objective - exact).abs() < 1e-2, "{backend:?}: {}", loose.objective);
+    }
+    // an iteration limit below what the solve needs reaches the dense solver: it stops
+    // unfinished and hands the program to clarabel (which, under the same cap, may need a
+    // retry's four times as many; the answer counts the attempts whose answer it keeps)
+    let capped = SolverSettings {
+        max_iter: 2,
+        ..SolverSettings::dense()
+    };
+    let c = p.solve_with(&capped);
+    assert_eq!(c.backend, Solver::Clarabel, "{c:?}");
+    assert!(c.iterations <= 2 + 8, "{c:?}");
+}
+
 #[test]
 fn every_answer_names_its_backend_and_what_the_dense_solver_cannot_settle_goes_to_clarabel() {
     let p = at_least_one();
-    let d = p.solve_with(Solver::Dense);
+    let d = p.solve_with(&SolverSettings::dense());
     assert_eq!((d.status, d.backend), (Status::Optimal, Solver::Dense));
     assert!((d.x[0] - 1.0).abs() < 1e-9, "{:?}", d.x);
-    let c = p.solve_with(Solver::Clarabel);
+    let c = p.solve_with(&SolverSettings::clarabel());
     assert_eq!((c.status, c.backend), (Status::Optimal, Solver::Clarabel));
-    assert!((c.x[0] - 1.0).abs() < 1e-7, "{:?}", c.x);
+    // the same stopping rules as the dense solver's
+    assert!((c.x[0] - 1.0).abs() < 1e-9, "{:?}", c.x);
     // a NaN in the data: the dense solver refuses it (setup error), clarabel has the last word
     let mut bad = at_least_one();
     bad.q[0] = f64::NAN;
-    let b = bad.solve_with(Solver::Dense);
+    let b = bad.solve_with(&SolverSettings::dense());
     assert_eq!(b.backend, Solver::Clarabel, "{:?}", b.status);
     // the same through the force layer: a force problem's answer carries its backend
     let cones = [ContactCone {
@@ -559,7 +608,7 @@ fn every_answer_names_its_backend_and_what_the_dense_solver_cannot_settle_goes_t
         joints: None,
     };
     for solver in [Solver::Dense, Solver::Clarabel] {
-        let s = problem.solve_with(&Objective::Feasibility, solver);
+        let s = problem.solve_with(&Objective::Feasibility, &SolverSettings::with_backend(solver));
         assert_eq!((s.status, s.backend), (Status::Optimal, solver));
     }
     // no internal forces at all (a program without variables): the dense solver does not take
@@ -569,7 +618,7 @@ fn every_answer_names_its_backend_and_what_the_dense_solver_cannot_settle_goes_t
         ..problem
     };
     for solver in [Solver::Dense, Solver::Clarabel] {
-        let s = fixed.solve_with(&Objective::Feasibility, solver);
+        let s = fixed.solve_with(&Objective::Feasibility, &SolverSettings::with_backend(solver));
         assert_eq!(s.backend, Solver::Clarabel, "{:?}", s.status);
     }
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use handsyn::force::{ContactCone, Solver};
+use handsyn::force::{ContactCone, Solver, SolverSettings};
 use handsyn::grasp::{
     self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, ContactKind, ContactRule, Cost,
     GraspMatrices, Layout,
@@ -63,7 +63,7 @@ fn study_with(
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
         shortcuts,
-        solver,
+        solver: SolverSettings::with_backend(solver),
     };
     let r = sweep_grasp(&m, &cones, &s, &masks, &settings);
     (m, r)

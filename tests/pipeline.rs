@@ -546,7 +546,7 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
         costs: handsyn::grasp::Cost::ALL.to_vec(),
         f_min: 0.1,
         shortcuts: true,
-        solver: handsyn::force::Solver::Dense,
+        solver: handsyn::force::SolverSettings::dense(),
     };
     let mut r = handsyn::sweep::sweep_grasp(
         &g.matrices,
@@ -742,4 +742,36 @@ fn a_run_that_fills_the_disk_fails_clearly_and_leaves_the_reports_and_no_checkpo
     p.run(&[]);
     assert!(p.snapshot() == changed, "after room is made, the rerun differs from a clean run");
     assert_eq!(all_files(&p), changed_files);
+}
+
+#[test]
+fn the_pipelines_solver_tolerances_reach_every_solve_and_rerun_the_sweep() {
+    let f = common::fixture::Fixture::new();
+    // force closure alone: the costs' solves depend on the force-closure duals' certificates,
+    // so their count would move with the tolerances too
+    let sweep = "name = \"grasps\"\n[[stage]]\nname = \"sweep\"\ncosts = []\nsubsets = [\"singles\", \"nested-forward\"]\n";
+    f.edit("p.toml", "name = \"grasps\"\n", sweep);
+    let iterations = |f: &common::fixture::Fixture| -> (u64, usize) {
+        let t = handsyn::report::read_parquet(&f.path("reports/bad/subsets.parquet")).unwrap();
+        let it = t.column("iterations").unwrap().u32().unwrap().clone();
+        let st = t.column("fc_status").unwrap().str().unwrap().clone();
+        let solved = (0..t.height()).filter(|&i| st.get(i) == Some("optimal")).count();
+        ((0..t.height()).map(|i| it.get(i).unwrap() as u64).sum(), solved)
+    };
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    let (tight, solved) = iterations(&f);
+    assert!(solved > 0, "no force-closure program solved");
+    // looser stopping rules: the sweep reruns (its fingerprint holds them) and every solve
+    // stops earlier, with the same statuses
+    f.edit(
+        "p.toml",
+        "subsets = [\"singles\", \"nested-forward\"]\n",
+        "subsets = [\"singles\", \"nested-forward\"]\ntolerances = { feas = 1e-5, gap_abs = 1e-5, gap_rel = 1e-5 }\n",
+    );
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    let (loose, solved_loose) = iterations(&f);
+    assert_eq!(solved_loose, solved);
+    assert!(loose < tight, "{loose} iterations at 1e-5 against {tight} at the defaults");
 }

@@ -47,7 +47,7 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
         shortcuts: true,
-        solver: handsyn::force::Solver::Dense,
+        solver: handsyn::force::SolverSettings::dense(),
     };
     let plain = SweepSettings {
         shortcuts: false,
@@ -130,7 +130,7 @@ fn results_have_the_structure_of_the_theory() {
         costs: vec![Cost::Force],
         f_min: 0.1,
         shortcuts: true,
-        solver: handsyn::force::Solver::Dense,
+        solver: handsyn::force::SolverSettings::dense(),
     };
     for name in ["cherry", "ashtray", "credit_card"] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
@@ -302,7 +302,7 @@ fn the_solves_clarabel_lost_at_its_defaults_are_settled_by_its_retries() {
         costs: Cost::ALL.to_vec(),
         f_min: 0.1,
         shortcuts: true,
-        solver: handsyn::force::Solver::Dense,
+        solver: handsyn::force::SolverSettings::dense(),
     };
     for (name, mask, cost) in [("softball", 30514u64, 1usize), ("milk_jug", 26098, 2)] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();

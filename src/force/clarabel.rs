@@ -6,6 +6,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 
 use super::backend::Solver;
 use super::program::{ConeProgram, ConeSolution, Kind};
+use super::settings::SolverSettings;
 use super::status::Status;
 
 impl From<SolverStatus> for Status {
@@ -27,7 +28,7 @@ impl From<SolverStatus> for Status {
 
 
 impl ConeProgram {
-    pub(super) fn solve_clarabel(&self) -> ConeSolution {
+    pub(super) fn solve_clarabel(&self, settings: &SolverSettings) -> ConeSolution {
         let m = self.rows.len();
         // clarabel: A x + s = b, s ∈ K; our rows are s = aᵀx + c, so A = −a, b = c
         let mut colptr = Vec::with_capacity(self.n + 1);
@@ -57,16 +58,17 @@ impl ConeProgram {
                 Kind::Exp => SupportedConeT::ExponentialConeT(),
             })
             .collect();
-        let mut answer = self.run_clarabel(&p, &a, &b, &cones, quiet());
-        // clarabel at its defaults lost its way (numerical error, stall, iteration limit):
-        // the same program again without equilibration, then with stronger regularisation —
-        // each a different route to the same answer, tried only where the first gave none
-        for retry in [retry_unequilibrated(), retry_regularised()] {
-            if !answer.status.failed() {
+        let mut answer = self.run_clarabel(&p, &a, &b, &cones, first_try(settings));
+        // clarabel lost its way (numerical error, stall, iteration limit) or met only its
+        // reduced tolerances ("almost"): the same program again without equilibration, then
+        // with stronger regularisation — each a different route to the same answer, tried only
+        // where the first did not meet the tolerances, and kept only where it does better
+        for retry in [retry_unequilibrated(settings), retry_regularised(settings)] {
+            if settled(answer.status) == 2 {
                 break;
             }
             let again = self.run_clarabel(&p, &a, &b, &cones, retry);
-            if !again.status.failed() {
+            if settled(again.status) > settled(answer.status) {
                 answer = ConeSolution { iterations: answer.iterations + again.iterations, ..again };
             }
         }
@@ -107,29 +109,46 @@ impl ConeProgram {
     }
 }
 
-/// clarabel's defaults, quiet.
-fn quiet() -> DefaultSettings<f64> {
+/// How well a solve ended: 2 within the tolerances (an optimum or a certificate), 1 within
+/// clarabel's reduced tolerances only, 0 neither.
+fn settled(status: Status) -> u8 {
+    match status {
+        Status::Optimal | Status::Infeasible | Status::Unbounded => 2,
+        Status::AlmostOptimal | Status::AlmostInfeasible | Status::AlmostUnbounded => 1,
+        _ => 0,
+    }
+}
+
+/// clarabel's defaults, quiet, with the shared stopping rules.
+fn first_try(st: &SolverSettings) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
+        max_iter: st.max_iter,
+        tol_feas: st.tol_feas,
+        tol_gap_abs: st.tol_gap_abs,
+        tol_gap_rel: st.tol_gap_rel,
+        tol_infeas_abs: st.tol_infeas,
+        tol_infeas_rel: st.tol_infeas,
         ..DefaultSettings::default()
     }
 }
 
-/// The defaults without equilibration (the scaling that can itself go wrong on badly
-/// scaled rows), and twice the iterations.
-fn retry_unequilibrated() -> DefaultSettings<f64> {
+/// The first try without equilibration (the scaling that can itself go wrong on badly
+/// scaled rows), and four times the iterations.
+fn retry_unequilibrated(st: &SolverSettings) -> DefaultSettings<f64> {
     DefaultSettings {
         equilibrate_enable: false,
-        max_iter: 400,
-        ..quiet()
+        max_iter: st.max_iter.saturating_mul(4),
+        ..first_try(st)
     }
 }
 
-/// The defaults with a hundred times the static regularisation and twice the iterations.
-fn retry_regularised() -> DefaultSettings<f64> {
+/// The first try with a hundred times the static regularisation and four times the
+/// iterations.
+fn retry_regularised(st: &SolverSettings) -> DefaultSettings<f64> {
     DefaultSettings {
         static_regularization_constant: 1e-6,
-        max_iter: 400,
-        ..quiet()
+        max_iter: st.max_iter.saturating_mul(4),
+        ..first_try(st)
     }
 }

@@ -5,8 +5,8 @@
 //! imports nothing from the rest of the crate.
 //!
 //! Files, bottom up: `status` (how a solve ended), `contact_model` (FPC, PCWF, SFCE, SFCL),
-//! `program` (the builder), `dense/` and `clarabel` (the backends), `solve` (backend choice and
-//! fallback), `cones` (contact cones as program rows), `problem` (force closure and the
+//! `program` (the builder), `settings` (stopping rules and backend, one set for both),
+//! `dense/` and `clarabel` (the backends), `solve` (backend choice and fallback), `cones` (contact cones as program rows), `problem` (force closure and the
 //! objectives).
 
 mod backend;
@@ -16,6 +16,7 @@ mod contact_model;
 pub mod dense;
 mod problem;
 mod program;
+mod settings;
 mod solve;
 mod status;
 
@@ -27,4 +28,5 @@ pub use problem::{
 };
 pub use program::{Affine, ConeProgram, ConeSolution};
 pub use backend::Solver;
+pub use settings::{SolverSettings, MAX_ITER_RANGE, TOLERANCE_RANGE};
 pub use status::Status;

@@ -7,6 +7,7 @@ use faer::Mat;
 use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
 use super::program::{Affine, ConeProgram, ConeSolution};
 use super::backend::Solver;
+use super::settings::SolverSettings;
 use super::status::Status;
 use super::contact_model::ContactModel;
 
@@ -181,22 +182,25 @@ impl ForceProblem {
             .sum()
     }
 
-    /// Solves `objective` over the admissible forces with clarabel.
+    /// Solves `objective` over the admissible forces with clarabel (the default stopping rules).
     pub fn solve(&self, objective: &Objective) -> ForceSolution {
-        self.solve_with(objective, Solver::Clarabel)
+        self.solve_with(objective, &SolverSettings::clarabel())
     }
 
-    /// Solves `objective` over the admissible forces with the chosen solver.
-    pub fn solve_with(&self, objective: &Objective, solver: Solver) -> ForceSolution {
-        let sol = self.program(objective).solve_with(solver);
+    /// Solves `objective` over the admissible forces with `settings`' backend and rules.
+    pub fn solve_with(&self, objective: &Objective, settings: &SolverSettings) -> ForceSolution {
+        let sol = self.program(objective).solve_with(settings);
         self.solution(objective, sol)
     }
 
     /// Solves each (problem, objective), every answer exactly what [`Self::solve_with`] gives
     /// for it alone; same-shaped programs run in lockstep ([`ConeProgram::solve_many`]).
-    pub fn solve_many(items: &[(&ForceProblem, &Objective)], solver: Solver) -> Vec<ForceSolution> {
+    pub fn solve_many(
+        items: &[(&ForceProblem, &Objective)],
+        settings: &SolverSettings,
+    ) -> Vec<ForceSolution> {
         let progs: Vec<ConeProgram> = items.iter().map(|(p, o)| p.program(o)).collect();
-        ConeProgram::solve_many(&progs, solver)
+        ConeProgram::solve_many(&progs, settings)
             .into_iter()
             .zip(items)
             .map(|(sol, (p, o))| p.solution(o, sol))
@@ -378,7 +382,7 @@ pub struct ForceClosure {
     /// positive, so every program asking f_n ≥ f_min > 0 of these forces is infeasible: cone
     /// and normal-row multipliers z with Σ zᵢ aᵢ = 0 over the basis coefficients and weight
     /// w = Σ z_normal > 0 on the normal rows (Farkas), to the solvers' infeasibility tolerance
-    /// ‖Σ zᵢ aᵢ‖ ≤ 1e-8 · f_min · w, checked for f_min = [`CERTIFIED_F_MIN`] and hence for any
+    /// ‖Σ zᵢ aᵢ‖ ≤ tol_infeas · f_min · w ([`SolverSettings::tol_infeas`], 1e-8), checked for f_min = [`CERTIFIED_F_MIN`] and hence for any
     /// larger f_min.
     pub normal_forces_infeasible: bool,
 }
@@ -392,9 +396,9 @@ pub fn force_closure(
     cones: &[ContactCone],
     basis: &Mat<f64>,
     rank_g: usize,
-    solver: Solver,
+    settings: &SolverSettings,
 ) -> ForceClosure {
-    force_closure_many(cones, &[basis], rank_g, solver)
+    force_closure_many(cones, &[basis], rank_g, settings)
         .pop()
         .expect("one answer per basis")
 }
@@ -405,7 +409,7 @@ pub fn force_closure_many(
     cones: &[ContactCone],
     bases: &[&Mat<f64>],
     rank_g: usize,
-    solver: Solver,
+    settings: &SolverSettings,
 ) -> Vec<ForceClosure> {
     let c: usize = cones.iter().map(|k| k.dims()).sum();
     let solved: Vec<usize> = (0..bases.len()).filter(|&i| bases[i].ncols() > 0).collect();
@@ -413,7 +417,7 @@ pub fn force_closure_many(
         .iter()
         .map(|&i| force_closure_program(cones, bases[i]))
         .unzip();
-    let mut sols = ConeProgram::solve_many(&progs, solver)
+    let mut sols = ConeProgram::solve_many(&progs, settings)
         .into_iter()
         .zip(progs.iter().zip(&problems));
     let mut out = Vec::with_capacity(bases.len());
@@ -427,13 +431,13 @@ pub fn force_closure_many(
                 status: Status::Optimal,
                 iterations: 0,
                 // nothing to solve: no backend ran, none fell back
-                backend: solver,
+                backend: settings.backend,
                 normal_forces_infeasible: true,
             });
             continue;
         }
         let (sol, (prog, problem)) = sols.next().expect("one solution per program");
-        out.push(force_closure_answer(problem, rank_g, prog, sol));
+        out.push(force_closure_answer(problem, rank_g, prog, sol, settings.tol_infeas));
     }
     out
 }
@@ -481,6 +485,7 @@ fn force_closure_answer(
     rank_g: usize,
     prog: &ConeProgram,
     sol: ConeSolution,
+    tol_infeas: f64,
 ) -> ForceClosure {
     let m = problem.basis.ncols();
     if !sol.status.solved() {
@@ -505,7 +510,7 @@ fn force_closure_answer(
     let w: f64 = sol.z[rows - 1 - k..rows - 1].iter().sum();
     let combination = prog.dual_combination(&sol.z, 0..rows - 1);
     let residual = combination[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
-    let normal_forces_infeasible = w > 0.0 && residual <= 1e-8 * CERTIFIED_F_MIN * w;
+    let normal_forces_infeasible = w > 0.0 && residual <= tol_infeas * CERTIFIED_F_MIN * w;
     ForceClosure {
         force_closure: rank_g == 6 && t_star > FORCE_CLOSURE_TOL,
         margin: Some(t_star),

@@ -1,7 +1,8 @@
 //! Solving a [`ConeProgram`]: the choice of backend, the dense solver's fast path (programs of
 //! one shape in lockstep) and the fallback to clarabel for what it does not settle cleanly.
 
-use super::dense::{self, Block, DenseProgram, DenseSettings, DenseSolution, DenseWorkspace};
+use super::dense::{self, Block, DenseProgram, DenseSolution, DenseWorkspace};
+use super::settings::SolverSettings;
 use super::program::{ConeProgram, ConeSolution, Kind};
 use super::backend::Solver;
 use super::status::Status;
@@ -12,20 +13,19 @@ thread_local! {
 }
 
 impl ConeProgram {
-    /// Solves with the chosen solver: the dense solver at its own tolerances ([`DenseSettings`],
-    /// 1e-10 feasibility), clarabel at its defaults (1e-8) for what the dense solver hands over
-    /// and for the clarabel backend (retried with other settings where those fail: see
-    /// `solve_clarabel`).
-    pub fn solve_with(&self, solver: Solver) -> ConeSolution {
-        ConeProgram::solve_many(std::slice::from_ref(self), solver)
+    /// Solves with `settings`' backend and stopping rules: the dense solver, and clarabel for
+    /// what it hands over, under the same tolerances; or clarabel alone (retried with other
+    /// internal settings where the first attempt fails: see `solve_clarabel`).
+    pub fn solve_with(&self, settings: &SolverSettings) -> ConeSolution {
+        ConeProgram::solve_many(std::slice::from_ref(self), settings)
             .pop()
             .expect("one solution per program")
     }
 
     /// Solves every program, each answer exactly what [`Self::solve_with`] gives for it alone;
     /// the dense solver runs programs of the same shape in lockstep ([`dense::solve_many`]).
-    pub fn solve_many(progs: &[ConeProgram], solver: Solver) -> Vec<ConeSolution> {
-        let dense: Vec<usize> = match solver {
+    pub fn solve_many(progs: &[ConeProgram], settings: &SolverSettings) -> Vec<ConeSolution> {
+        let dense: Vec<usize> = match settings.backend {
             Solver::Dense => (0..progs.len()).filter(|&i| progs[i].dense_ok()).collect(),
             Solver::Clarabel => Vec::new(),
         };
@@ -39,12 +39,7 @@ impl ConeProgram {
                     progs[i].to_dense(d);
                 }
                 let refs: Vec<&DenseProgram> = dps[..dense.len()].iter().collect();
-                dense::solve_many(
-                    &refs,
-                    ws,
-                    &DenseSettings::default(),
-                    &mut sols[..dense.len()],
-                );
+                dense::solve_many(&refs, ws, settings, &mut sols[..dense.len()]);
                 for (sol, &i) in sols.iter().zip(&dense) {
                     let status = sol.status.unwrap_or(Status::NumericalError);
                     // the fast path answers the well-posed programs of the sweep; anything it
@@ -61,7 +56,7 @@ impl ConeProgram {
         }
         out.into_iter()
             .enumerate()
-            .map(|(i, s)| s.unwrap_or_else(|| progs[i].solve_clarabel()))
+            .map(|(i, s)| s.unwrap_or_else(|| progs[i].solve_clarabel(settings)))
             .collect()
     }
 

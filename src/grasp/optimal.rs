@@ -4,7 +4,7 @@
 use faer::Mat;
 
 use super::matrices::{DerivedMotions, GraspMatrices, SynergySubspace};
-use crate::force::{ContactCone, ForceProblem, ForceSolution, Objective, Solver, Status};
+use crate::force::{ContactCone, ForceProblem, ForceSolution, Objective, Solver, SolverSettings, Status};
 
 /// Gabiccini's costs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -55,9 +55,9 @@ pub fn optimal_cost(
     cones: &[ContactCone],
     cost: Cost,
     f_min: f64,
-    solver: Solver,
+    settings: &SolverSettings,
 ) -> ForceSolution {
-    optimal_costs(m, &[(s, e_s)], cones, cost, f_min, solver)
+    optimal_costs(m, &[(s, e_s)], cones, cost, f_min, settings)
         .pop()
         .expect("one optimum per subset")
 }
@@ -70,7 +70,7 @@ pub fn optimal_costs(
     cones: &[ContactCone],
     cost: Cost,
     f_min: f64,
-    solver: Solver,
+    settings: &SolverSettings,
 ) -> Vec<ForceSolution> {
     let c = m.c();
     let problems: Vec<(ForceProblem, Objective)> = subsets
@@ -93,7 +93,7 @@ pub fn optimal_costs(
         })
         .collect();
     let items: Vec<(&ForceProblem, &Objective)> = problems.iter().map(|(p, o)| (p, o)).collect();
-    ForceProblem::solve_many(&items, solver)
+    ForceProblem::solve_many(&items, settings)
 }
 
 /// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N),
@@ -104,10 +104,10 @@ pub fn optimal_grasp_force(
     cones: &[ContactCone],
     cost: Cost,
     f_min: f64,
-    solver: Solver,
+    settings: &SolverSettings,
 ) -> SynergyOptimum {
     let c = m.c();
-    let sol = optimal_cost(m, &sub.s, &sub.e_s, cones, cost, f_min, solver);
+    let sol = optimal_cost(m, &sub.s, &sub.e_s, cones, cost, f_min, settings);
     let mut out = SynergyOptimum {
         cost,
         status: sol.status,

@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 use crate::error::{Error, Result};
 use crate::paths::read_toml;
-use crate::force::Solver;
+use crate::force::{Solver, SolverSettings};
 use crate::grasp::{Cost, Stiffness, NOMINAL_K_SS, NOMINAL_K_STRU};
 use crate::paths::join_normalized;
 use crate::sweep::SubsetFamily;
@@ -119,6 +119,9 @@ enum StageEntry {
         costs: Option<Vec<String>>,
         subsets: Option<Vec<SubsetFamily>>,
         solver: Option<Solver>,
+        tolerances: Option<Tolerances>,
+        // signed, so that a negative count is our message at its field, not serde's
+        max_iter: Option<i64>,
         stiffness: Option<StiffnessGrid>,
     },
     Report {
@@ -178,6 +181,17 @@ impl OneOrMany {
     }
 }
 
+/// The sweep's `tolerances = { … }`: any stopping tolerance of [`SolverSettings`], the rest
+/// at their defaults.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Tolerances {
+    feas: Option<f64>,
+    gap_abs: Option<f64>,
+    gap_rel: Option<f64>,
+    infeas: Option<f64>,
+}
+
 /// Which stiffness points the sweep visits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -212,7 +226,8 @@ pub struct SweepParams {
     pub f_min: f64,
     pub costs: Vec<Cost>,
     pub subsets: Vec<SubsetFamily>,
-    pub solver: Solver,
+    /// Backend and stopping rules of every solve (both backends under the same tolerances).
+    pub solver: SolverSettings,
     pub grid: StiffnessGrid,
 }
 
@@ -508,7 +523,14 @@ fn stage_params(at: &At, e: &StageEntry, dir: &Path) -> Result<Params> {
             params.insert("f_min".into(), format!("{:?}", sweep.f_min));
             params.insert("costs".into(), format!("{costs:?}"));
             params.insert("subsets".into(), format!("{:?}", sweep.subsets));
-            params.insert("solver".into(), sweep.solver.as_str().into());
+            params.insert("solver".into(), sweep.solver.backend.as_str().into());
+            // the stopping rules too, defaults or not: they decide the numbers, so a change
+            // of them (or of their defaults) reruns the sweep
+            let st = sweep.solver;
+            params.insert("solver_max_iter".into(), st.max_iter.to_string());
+            for (name, v) in st.tolerances() {
+                params.insert(format!("solver_tol_{name}"), format!("{v:?}"));
+            }
             params.insert("stiffness".into(), format!("{:?}", sweep.grid));
             StageParams::Sweep(sweep)
         }
@@ -525,6 +547,8 @@ fn sweep_params(at: &At, e: &StageEntry) -> Result<SweepParams> {
         costs: cost_names,
         subsets,
         solver,
+        tolerances,
+        max_iter,
         stiffness,
         ..
     } = e
@@ -576,9 +600,43 @@ fn sweep_params(at: &At, e: &StageEntry) -> Result<SweepParams> {
         f_min,
         costs,
         subsets,
-        solver: solver.unwrap_or_default(),
+        solver: solver_settings(at, *solver, tolerances.as_ref(), *max_iter)?,
         grid: stiffness.unwrap_or_default(),
     })
+}
+
+/// The sweep's backend and stopping rules: the defaults, with what the entry sets, each checked.
+fn solver_settings(
+    at: &At,
+    backend: Option<Solver>,
+    tolerances: Option<&Tolerances>,
+    max_iter: Option<i64>,
+) -> Result<SolverSettings> {
+    let mut st = SolverSettings::with_backend(backend.unwrap_or_default());
+    if let Some(t) = tolerances {
+        for (slot, v) in [
+            (&mut st.tol_feas, t.feas),
+            (&mut st.tol_gap_abs, t.gap_abs),
+            (&mut st.tol_gap_rel, t.gap_rel),
+            (&mut st.tol_infeas, t.infeas),
+        ] {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        }
+    }
+    if let Some(n) = max_iter {
+        let (lo, hi) = crate::force::MAX_ITER_RANGE;
+        st.max_iter = u32::try_from(n)
+            .ok()
+            .filter(|k| (lo..=hi).contains(k))
+            .ok_or_else(|| at.err("max_iter", format!("{n} is not an iteration count in [{lo}, {hi}]")))?;
+    }
+    match st.check() {
+        None => Ok(st),
+        Some(("max_iter", why)) => Err(at.err("max_iter", why)),
+        Some((name, why)) => Err(at.err(&format!("tolerances.{name}"), why)),
+    }
 }
 
 /// The stage's outputs: defaults, renamed where the entry says, each inside the reports

@@ -26,6 +26,8 @@
 //! costs = ["psi_f", "psi_tau", "psi_eta"]
 //! subsets = ["all"]                            # or "nested-forward", "nested-backward", "singles"
 //! solver = "dense"                             # or "clarabel" (the reference; slower)
+//! # tolerances = { feas = 1e-10, gap_abs = 1e-11, gap_rel = 1e-10, infeas = 1e-8 }  # both backends
+//! # max_iter = 100                             # per solve (clarabel's retries: 4×)
 //! stiffness = "grid"                           # every (k_ss, k_stru) pair; "cross": one varied at a time around nominal
 //! ```
 //!

@@ -56,7 +56,7 @@ impl Stage for SweepStage<'_> {
                 (sweeps, fallbacks)
             }
         };
-        notes.push(fallback_note(fallbacks, work.settings.solver));
+        notes.push(fallback_note(fallbacks, work.settings.solver.backend));
         notes.push(status_note(&sweeps)?);
         let n_fc = sweeps
             .iter()

@@ -3,7 +3,8 @@
 //! time.
 
 use super::ipm::run;
-use super::program::{Block, DenseProgram, DenseSettings, DenseSolution};
+use super::program::{Block, DenseProgram, DenseSolution};
+use super::super::settings::SolverSettings;
 use super::work::Work;
 
 /// Programs solved side by side by [`solve_many`]: two 256-bit vector registers of four f64
@@ -32,7 +33,7 @@ const FEW: usize = 4;
 pub fn solve(
     p: &DenseProgram,
     ws: &mut DenseWorkspace,
-    settings: &DenseSettings,
+    settings: &SolverSettings,
     out: &mut DenseSolution,
 ) {
     ws.one.load(&[p]);
@@ -50,7 +51,7 @@ pub fn solve(
 pub fn solve_many(
     progs: &[&DenseProgram],
     ws: &mut DenseWorkspace,
-    settings: &DenseSettings,
+    settings: &SolverSettings,
     outs: &mut [DenseSolution],
 ) {
     assert_eq!(progs.len(), outs.len(), "one solution per program");
@@ -102,7 +103,7 @@ fn batch<const L: usize>(
     work: &mut Work<L>,
     progs: &[&DenseProgram],
     chunk: &[usize],
-    settings: &DenseSettings,
+    settings: &SolverSettings,
     outs: &mut [DenseSolution],
     lanes: &mut [DenseSolution; L],
 ) {
@@ -128,7 +129,7 @@ fn run_fastest<const L: usize>(
     blocks: &[Block],
     n: usize,
     ws: &mut Work<L>,
-    st: &DenseSettings,
+    st: &SolverSettings,
     outs: &mut [DenseSolution],
 ) {
     #[cfg(target_arch = "x86_64")]
@@ -146,7 +147,7 @@ unsafe fn run_avx2<const L: usize>(
     blocks: &[Block],
     n: usize,
     ws: &mut Work<L>,
-    st: &DenseSettings,
+    st: &SolverSettings,
     outs: &mut [DenseSolution],
 ) {
     run(blocks, n, ws, st, outs)

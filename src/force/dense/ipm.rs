@@ -6,7 +6,8 @@
 
 use super::cones::*;
 use super::lanes::*;
-use super::program::{Block, DenseSettings, DenseSolution};
+use super::program::{Block, DenseSolution};
+use super::super::settings::SolverSettings;
 use super::work::{finish, Work};
 use super::super::status::Status;
 
@@ -17,7 +18,7 @@ pub(super) fn run<const L: usize>(
     blocks: &[Block],
     n: usize,
     ws: &mut Work<L>,
-    st: &DenseSettings,
+    st: &SolverSettings,
     outs: &mut [DenseSolution],
 ) {
     let m = ws.h.len();
@@ -179,7 +180,7 @@ struct Judged<'a, const L: usize> {
     n: usize,
     tau: Lanes<L>,
     kappa: Lanes<L>,
-    st: &'a DenseSettings,
+    st: &'a SolverSettings,
     it: u32,
 }
 
@@ -458,7 +459,7 @@ pub(super) fn assess<const L: usize>(
     ws: &Work<L>,
     n: usize,
     tau: Lanes<L>,
-    st: &DenseSettings,
+    st: &SolverSettings,
     relax: f64,
 ) -> [Option<Status>; L] {
     let m = ws.h.len();

@@ -33,4 +33,4 @@ mod program;
 mod work;
 
 pub use batch::{solve, solve_many, DenseWorkspace, LANES};
-pub use program::{Block, DenseProgram, DenseSettings, DenseSolution};
+pub use program::{Block, DenseProgram, DenseSolution};

@@ -1,5 +1,5 @@
-//! The dense solver's problem data (min cᵀx s.t. Gx + s = h, s in the cone blocks), its
-//! settings and its answer.
+//! The dense solver's problem data (min cᵀx s.t. Gx + s = h, s in the cone blocks) and its
+//! answer (its stopping rules are the shared [`SolverSettings`](super::super::settings::SolverSettings)).
 
 use super::super::status::Status;
 
@@ -67,33 +67,6 @@ impl DenseProgram {
             return;
         }
         self.blocks.push(block);
-    }
-}
-
-/// Stopping tolerances (the same meaning as clarabel's).
-#[derive(Debug, Clone, Copy)]
-pub struct DenseSettings {
-    pub max_iter: u32,
-    /// Primal and dual residuals, relative to max(1, ‖h‖) and max(1, ‖c‖).
-    pub tol_feas: f64,
-    /// |pcost − dcost| ≤ tol_gap_abs, or ≤ tol_gap_rel · min(|pcost|, |dcost|).
-    pub tol_gap_abs: f64,
-    pub tol_gap_rel: f64,
-    /// Certificate tolerance for infeasibility and unboundedness.
-    pub tol_infeas: f64,
-}
-
-impl Default for DenseSettings {
-    fn default() -> Self {
-        // tighter than clarabel's 1e-8: force-closure margins are often ~1e-3, where an
-        // absolute 1e-8 would be a relative 1e-5; the last interior-point steps are cheap
-        DenseSettings {
-            max_iter: 100,
-            tol_feas: 1e-10,
-            tol_gap_abs: 1e-11,
-            tol_gap_rel: 1e-10,
-            tol_infeas: 1e-8,
-        }
     }
 }
 
