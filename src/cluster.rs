@@ -85,7 +85,7 @@ fn check_partition(p: &str) -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::data("--partition", format!("`{p}` is not a Slurm partition name (letters, digits, '-', '_', '.', comma-separated)")))
+        Err(Error::flag("--partition", format!("`{p}` is not a Slurm partition name (letters, digits, '-', '_', '.', comma-separated)")))
     }
 }
 
@@ -105,7 +105,7 @@ fn check_time(t: &str) -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::data("--time", format!("`{t}` is not a Slurm time limit (minutes, M:S, H:M:S, D-H, D-H:M, D-H:M:S or UNLIMITED)")))
+        Err(Error::flag("--time", format!("`{t}` is not a Slurm time limit (minutes, M:S, H:M:S, D-H, D-H:M, D-H:M:S or UNLIMITED)")))
     }
 }
 
@@ -119,10 +119,10 @@ impl SlurmSpec {
     /// scripts calling this very binary.
     pub fn for_target(target: &SlurmTarget, jobs: SlurmJobs) -> Result<SlurmSpec> {
         if jobs.shards == 0 {
-            return Err(Error::data("--shards", "need at least one shard"));
+            return Err(Error::flag("--shards", "need at least one shard"));
         }
         if jobs.cpus == 0 {
-            return Err(Error::data("--cpus", "need at least one CPU per job"));
+            return Err(Error::flag("--cpus", "need at least one CPU per job"));
         }
         if let Some(p) = &jobs.partition {
             check_partition(p)?;
@@ -266,7 +266,7 @@ impl SlurmSpec {
     pub fn submit(&self) -> Result<Submission> {
         // before any script is written: without Slurm there is nothing to submit them to
         if !on_path("sbatch") {
-            return Err(Error::data("sbatch", "not found on PATH: is Slurm's client installed? (nothing was written; `--dry-run` prints the scripts)"));
+            return Err(Error::slurm("sbatch", "not found on PATH: is Slurm's client installed? (nothing was written; `--dry-run` prints the scripts)"));
         }
         let [prepare, shards, merge] = self.write_scripts()?;
         let p = sbatch(&[], &prepare)?;
@@ -286,7 +286,7 @@ impl SlurmSpec {
     fn record(&self, sub: &Submission) -> Result<()> {
         let path = self.dir().join("submission.json");
         let text = serde_json::to_string_pretty(sub)
-            .map_err(|e| Error::data(path.display().to_string(), e.to_string()))?;
+            .map_err(|e| Error::json(&path, "", e))?;
         crate::report::write_text_atomic(&path, &text)
     }
 
@@ -301,10 +301,7 @@ impl SlurmSpec {
             )
         })?;
         serde_json::from_str(&text).map_err(|e| {
-            Error::data(
-                path.display().to_string(),
-                format!("not a submission record: {e}"),
-            )
+            Error::json(&path, "not a submission record: ", e)
         })
     }
 
@@ -314,7 +311,7 @@ impl SlurmSpec {
     pub fn resubmit(&self, k: usize) -> Result<Submission> {
         let mut sub = self.submission()?;
         if k == 0 || k > sub.shards {
-            return Err(Error::data(
+            return Err(Error::flag(
                 "handsyn submit slurm --resubmit",
                 format!("shard {k} is not in 1..={}", sub.shards),
             ));
@@ -382,7 +379,7 @@ fn run_slurm(program: &str, args: &[String]) -> Result<String> {
     })?;
     // scancel of a job that is already gone is fine; anything else non-zero is an error
     if !out.status.success() && program != "scancel" {
-        return Err(Error::data(
+        return Err(Error::slurm(
             format!("{program} {}", args.join(" ")),
             format!(
                 "exit status {}: {}",
@@ -403,7 +400,7 @@ fn sbatch(args: &[String], script: &Path) -> Result<String> {
     // --parsable prints "jobid" or "jobid;cluster"
     let id = out.trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(Error::data(
+        return Err(Error::slurm(
             format!("sbatch {}", script.display()),
             format!("unexpected output `{}` (expected a job id)", out.trim()),
         ));

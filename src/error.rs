@@ -42,6 +42,61 @@ pub enum Error {
     #[error("{context}: {message}")]
     Data { context: String, message: String },
 
+    /// A command-line flag's value is wrong (`flag` as typed, e.g. `--time`).
+    #[error("{flag}: {message}")]
+    Flag { flag: String, message: String },
+
+    /// The reports folder cannot take this run: another run holds it, another dataset of the
+    /// same name claimed it, or the run's outputs collide there (nothing was written).
+    #[error("{}: {message}", path.display())]
+    ReportsFolder { path: PathBuf, message: String },
+
+    /// A sharded sweep's parts cannot be merged or a shard cannot run: missing, altered,
+    /// duplicated or stale parts, or stages not prepared (`context`: the file or folder).
+    #[error("{context}: {message}")]
+    Shards { context: String, message: String },
+
+    /// Slurm's client is missing or refused a command (`command` as run).
+    #[error("{command}: {message}")]
+    Slurm { command: String, message: String },
+
+    /// A JSON record handsyn writes and reads (a shard's manifest, a Slurm submission) could
+    /// not be written or does not parse (`what` says what the file should have been).
+    #[error("{}: {what}{source}", path.display())]
+    Json {
+        path: PathBuf,
+        what: &'static str,
+        #[source]
+        source: serde_json::Error,
+    },
+
+    /// A path handsyn was given to read is not a file it reads (a device, a pipe, a folder, a
+    /// configuration file too large to be one).
+    #[error("{}: {message}", path.display())]
+    NotAFile { path: PathBuf, message: String },
+
+    /// A grasp's matrices cannot be formed (shapes, non-finite entries, a singular compliance):
+    /// the source is a `grasp::GraspMatricesError` (boxed: this file sits below `grasp`).
+    #[error("grasp of object `{object}`: {source}")]
+    Grasp {
+        object: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+
+    /// The synergy subsets asked for cannot be enumerated for this hand: the source is a
+    /// `sweep::SubsetError`.
+    #[error("stage sweep, subsets of hand `{hand}`: {source}")]
+    Subsets {
+        hand: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+
+    /// Something handsyn itself should have ensured did not hold (a bug, not bad input).
+    #[error("{context}: {message} (a bug in handsyn: please report it)")]
+    Internal { context: String, message: String },
+
     /// Writing or reading a Parquet report failed.
     #[error("{path}: parquet: {message}")]
     Parquet { path: PathBuf, message: String },
@@ -96,6 +151,49 @@ impl Error {
 
     pub fn data(context: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Data {
+            context: context.into(),
+            message: message.into(),
+        }
+    }
+
+    pub fn flag(flag: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Flag {
+            flag: flag.into(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn reports_folder(path: &Path, message: impl Into<String>) -> Self {
+        Error::ReportsFolder {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn shards(context: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Shards {
+            context: context.into(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn slurm(command: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Slurm {
+            command: command.into(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn json(path: &Path, what: &'static str, source: serde_json::Error) -> Self {
+        Error::Json {
+            path: path.to_path_buf(),
+            what,
+            source,
+        }
+    }
+
+    pub(crate) fn internal(context: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Internal {
             context: context.into(),
             message: message.into(),
         }

@@ -450,7 +450,7 @@ fn execute(command: Command) -> Outcome {
             k_ss,
         } => {
             let stiffness = handsyn::grasp::Stiffness::new(k_stru, k_ss).map_err(|e| {
-                handsyn::Error::data(format!("--{}", e.name.replace('_', "-")), e.to_string())
+                handsyn::Error::flag(format!("--{}", e.name.replace('_', "-")), e.to_string())
             })?;
             let (joints, grasps) = pipeline::inspect(&dataset, object.as_deref(), stiffness)?;
             for g in &grasps {
@@ -511,7 +511,7 @@ fn sweep(
         return say(&text);
     }
     if !prepare && !merge {
-        return Err(handsyn::Error::data(
+        return Err(handsyn::Error::flag(
             "handsyn sweep",
             "say what to do: --prepare, --shard K/N or --merge (or `handsyn run` for the whole pipeline here)",
         )

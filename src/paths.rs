@@ -40,10 +40,10 @@ pub fn open_regular(path: &Path) -> crate::Result<std::fs::File> {
         .metadata()
         .map_err(|e| crate::Error::io(path, "cannot read", e))?;
     if !meta.is_file() {
-        return Err(crate::Error::data(
-            path.display().to_string(),
-            "is not a regular file (a device, a pipe or a folder): handsyn reads only files",
-        ));
+        return Err(crate::Error::NotAFile {
+            path: path.to_path_buf(),
+            message: "is not a regular file (a device, a pipe or a folder): handsyn reads only files".into(),
+        });
     }
     Ok(file)
 }
@@ -58,10 +58,10 @@ pub fn read_text(path: &Path) -> crate::Result<String> {
         .read_to_string(&mut text)
         .map_err(|e| crate::Error::io(path, "cannot read", e))?;
     if n as u64 > MAX_TEXT_BYTES {
-        return Err(crate::Error::data(
-            path.display().to_string(),
-            format!("is larger than {} MiB: not a configuration file", MAX_TEXT_BYTES >> 20),
-        ));
+        return Err(crate::Error::NotAFile {
+            path: path.to_path_buf(),
+            message: format!("is larger than {} MiB: not a configuration file", MAX_TEXT_BYTES >> 20),
+        });
     }
     Ok(text)
 }

@@ -92,14 +92,14 @@ pub fn subset_name(mask: Mask) -> String {
 }
 
 /// One cost's outcome.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostOutcome {
     pub value: Option<f64>,
     pub status: Status,
 }
 
 /// One subset's results.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SubsetResult {
     pub mask: Mask,
     pub e_s: usize,
@@ -114,7 +114,6 @@ pub struct SubsetResult {
     pub iterations: u32,
     /// How many of this subset's own solves the dense solver handed to clarabel (it did not
     /// end them as optimal, infeasible or unbounded); 0 with the clarabel backend.
-    #[serde(default)]
     pub fallbacks: u32,
 }
 

@@ -40,7 +40,8 @@ impl GraspKind {
             GraspKind::Power => "power",
         }
     }
-    fn g(self) -> f64 {
+    /// The grasp-kind coordinate g: 0 precision, ½ intermediate, 1 power.
+    pub fn g(self) -> f64 {
         match self {
             GraspKind::Precision => 0.0,
             GraspKind::Intermediate => 0.5,
@@ -122,21 +123,23 @@ pub const JOINTS: [&str; 15] = [
 ];
 
 /// q̄, rad: SynGrasp's mean of Santello's data (SPEC §7), 3 decimals.
-const MEAN: [f64; 15] = [
+pub const MEAN: [f64; 15] = [
     -0.983, 1.760, -0.430, 0.092, 0.453, 0.467, 1.060, 0.495, 1.060, -0.223, 0.591, 1.268, -0.528,
     0.839, 1.151,
 ];
 /// d_aperture, rad per unit z: a larger object opens the hand.
-const D_APERTURE: [f64; 15] = [
+pub const D_APERTURE: [f64; 15] = [
     -0.20, -0.25, -0.20, -0.25, 0.15, -0.35, -0.45, -0.35, -0.45, -0.10, -0.30, -0.40, -0.15,
     -0.30, -0.35,
 ];
 /// d_power, rad per unit g: a power wrap flexes the MCPs and curls ring and little.
-const D_POWER: [f64; 15] = [
+pub const D_POWER: [f64; 15] = [
     0.30, -0.20, 0.25, -0.20, -0.15, 0.25, -0.10, 0.30, 0.00, 0.10, 0.35, 0.10, 0.20, 0.40, 0.15,
 ];
-const SIGMA_OBJECT: f64 = 0.08;
-const SIGMA_TRIAL: f64 = 0.04;
+/// SD of an object's own offset from the model, per joint, rad (drawn once per object).
+pub const SIGMA_OBJECT: f64 = 0.08;
+/// SD of a trial's scatter around its object, per joint, rad.
+pub const SIGMA_TRIAL: f64 = 0.04;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): tiny, fast, and fixed forever (also the tests'
 /// source of reproducible random problems).

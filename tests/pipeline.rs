@@ -72,14 +72,14 @@ impl Project {
     fn reports(&self) -> PathBuf {
         self.path("reports/santello-synthetic")
     }
-    /// Bytes of every report file (lock included), by name.
+    /// Bytes of every report file (lock included), by path inside the reports folder.
     fn snapshot(&self) -> Vec<(String, Vec<u8>)> {
         let mut v: Vec<(String, Vec<u8>)> = common::files_below(&self.reports())
             .into_iter()
             .filter(|p| !p.ends_with(".handsyn.run"))
             .map(|p| {
                 (
-                    p.file_name().unwrap().to_string_lossy().into_owned(),
+                    p.strip_prefix(self.reports()).unwrap().to_string_lossy().into_owned(),
                     fs::read(&p).unwrap(),
                 )
             })
@@ -558,7 +558,20 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
     r[0].margin = Some(12345.0);
     let dir = p.reports().join(".checkpoints").join(&fp[..16]);
     fs::create_dir_all(&dir).unwrap();
-    fs::write(dir.join("0-0.json"), serde_json::to_string(&r).unwrap()).unwrap();
+    // written as the sweep writes it: a subsets table of that one grasp; the same results under
+    // the name of the second grasp are another grasp's, and are not taken
+    let grasp = handsyn::stages::sweep_tables::GraspSweep {
+        object: g.object.clone(),
+        k_ss: 100.0,
+        k_stru: 1.0,
+        results: r,
+    };
+    for name in ["0-0.parquet", "0-1.parquet"] {
+        let table = handsyn::stages::sweep_tables::subsets_table(std::slice::from_ref(&grasp), 15);
+        let mut out = handsyn::report::Output::table(dir.join(name), table);
+        let tmp = handsyn::report::write_temp(&mut out).unwrap();
+        handsyn::report::commit(&[(tmp, dir.join(name))]).unwrap();
+    }
     let out = p.run(&["--force", "sweep"]);
     assert!(
         out.contains("resumed 1 of 57 grasps from checkpoints"),
@@ -613,7 +626,7 @@ fn a_run_aborted_at_each_fragile_moment_of_its_commit_ends_after_one_rerun_as_if
             let reports: Vec<_> = q
                 .snapshot()
                 .into_iter()
-                .filter(|(name, _)| !name.contains(".tmp-") && !name.ends_with(".json"))
+                .filter(|(name, _)| !name.contains(".tmp-") && !name.contains(".checkpoints"))
                 .collect();
             assert!(reports == expected, "staging: the aborted run changed a report");
         }
@@ -634,7 +647,7 @@ fn a_run_removes_what_the_lock_does_not_own_and_keeps_what_it_does() {
     p.run(&[]);
     let expected_files = all_files(&p);
     let dir = p.reports();
-    for f in ["plots/.psi_f-x.svg.tmp-4242", ".subsets.parquet.tmp-77", "plots/psi_f-gone.svg", "old.parquet", ".checkpoints/0123456789abcdef/0-0.json"] {
+    for f in ["plots/.psi_f-x.svg.tmp-4242", ".subsets.parquet.tmp-77", "plots/psi_f-gone.svg", "old.parquet", ".checkpoints/0123456789abcdef/0-0.parquet"] {
         fs::create_dir_all(dir.join(f).parent().unwrap()).unwrap();
         fs::write(dir.join(f), "x").unwrap();
     }

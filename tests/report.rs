@@ -45,7 +45,17 @@ fn page_shows_every_plot_and_every_plot_is_a_real_image() {
         assert!(!page.contains(needle), "the page refers to {needle}");
     }
     let srcs = attrs(&page, "src");
-    assert!(srcs.len() > 100, "{} images", srcs.len());
+    // every plot written is on the page once, and every image of the page is a plot written
+    let mut shown = srcs.clone();
+    shown.sort();
+    let mut written: Vec<String> = std::fs::read_dir(dir.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f.ends_with(".svg"))
+        .map(|f| format!("plots/{f}"))
+        .collect();
+    written.sort();
+    assert_eq!(shown, written);
     for s in [
         "plots/scree.svg",
         "plots/synergy-S1.svg",

@@ -19,9 +19,13 @@ fn setup() -> (Dataset, Vec<stages::grasps::ObjectGrasp>, faer::Mat<f64>) {
     (ds, grasps, s)
 }
 
+/// Equal to the solver's tolerance: a shortcut row holds either its own solve's answer (bit for
+/// bit), the full set's at e_s = e (the same subspace in another basis: equal to the 1e-10 gap
+/// tolerance) or an inherited margin of exactly 0 (the solver's own is within its 1e-10
+/// feasibility tolerance of 0). 1e-9 leaves a factor of ten.
 fn close(a: Option<f64>, b: Option<f64>) -> bool {
     match (a, b) {
-        (Some(x), Some(y)) => (x - y).abs() <= 1e-6 * (1.0 + x.abs().max(y.abs())),
+        (Some(x), Some(y)) => (x - y).abs() <= 1e-9 * (1.0 + x.abs().max(y.abs())),
         (None, None) => true,
         _ => false,
     }

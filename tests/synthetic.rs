@@ -51,12 +51,51 @@ fn fifty_seven_objects_five_trials_within_limits() {
     assert!(ing.warnings.is_empty());
 }
 
+/// The share of the total variance on the two largest eigenvalues of a covariance matrix.
+fn two_largest_share(c: &faer::Mat<f64>) -> f64 {
+    let mut ev: Vec<f64> = c.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+    ev.sort_by(|a, b| b.total_cmp(a));
+    (ev[0] + ev[1]) / ev.iter().sum::<f64>()
+}
+
+/// The sample covariance (over trials, mean removed) of generated postures.
+fn sample_covariance(rows: &[[f64; 15]]) -> faer::Mat<f64> {
+    let n = rows.len() as f64;
+    let mean: [f64; 15] = std::array::from_fn(|j| rows.iter().map(|r| r[j]).sum::<f64>() / n);
+    faer::Mat::from_fn(15, 15, |i, j| {
+        rows.iter().map(|r| (r[i] - mean[i]) * (r[j] - mean[j])).sum::<f64>() / (n - 1.0)
+    })
+}
+
 #[test]
-fn first_two_synergies_explain_sixty_to_ninety_percent() {
+fn the_first_two_synergies_explain_what_a_second_route_and_the_generator_say() {
     let ing = ingest(&dataset(), &mut |_| {}).unwrap();
-    let p = pca(&ing.pca_postures(), 15).unwrap();
+    let postures = ing.pca_postures();
+    let p = pca(&postures, 15).unwrap();
     let two = p.cumulative()[1];
-    assert!((0.60..=0.90).contains(&two), "S1+S2 explain {two}");
+    // a second route to the same number: the sample covariance and its eigenvalues, here
+    let rows: Vec<[f64; 15]> = postures
+        .chunks(15)
+        .map(|r| std::array::from_fn(|j| r[j]))
+        .collect();
+    assert_eq!(rows.len(), 57 * 5);
+    let here = two_largest_share(&sample_covariance(&rows));
+    assert!((two - here).abs() < 1e-12, "PCA {two}, covariance eigenvalues {here}");
+    // what datasets of this size from the same generator give (other seeds): the committed one
+    // is a typical draw, not an outlier of its seed
+    let hand = Hand::load(&common::root().join("datasets/hands/paradigmatic.toml")).unwrap();
+    let shares: Vec<f64> = (1..=24u64)
+        .map(|seed| {
+            let rows: Vec<[f64; 15]> = synth::postures(&hand, seed).into_iter().map(|r| r.2).collect();
+            two_largest_share(&sample_covariance(&rows))
+        })
+        .collect();
+    let k = shares.len() as f64;
+    let mean = shares.iter().sum::<f64>() / k;
+    let sd = (shares.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt();
+    assert!((two - mean).abs() <= 4.0 * sd, "S1+S2 explain {two}; other seeds {mean} ± {sd}");
+    // and as in Santello et al. (1998), where the first two explained more than 80 %
+    assert!(two > 0.8, "S1+S2 explain {two}");
 }
 
 fn pearson(x: &[f64], y: &[f64]) -> f64 {
@@ -127,9 +166,14 @@ fn trials_scatter_around_their_object() {
         }
     }
     let within_sd = (within / (count * 15.0)).sqrt();
+    // E[Σ (x − x̄)²] = (T − 1) σ² for T trials of an object: SD σ_trial √((T − 1)/T); the
+    // estimate's relative standard error is 1/√(2 · dof), dof = 57 · 4 · 15
+    let t = synth::TRIALS as f64;
+    let expected = synth::SIGMA_TRIAL * ((t - 1.0) / t).sqrt();
+    let se = 1.0 / (2.0 * means.len() as f64 * (t - 1.0) * 15.0).sqrt();
     assert!(
-        (0.02..0.08).contains(&within_sd),
-        "within-object SD {within_sd} rad"
+        (within_sd / expected - 1.0).abs() <= 4.0 * se,
+        "within-object SD {within_sd} rad, the generator's {expected} (relative SE {se})"
     );
     let (grand, _) = common::two_pass(
         &means.iter().flat_map(|m| m.2.clone()).collect::<Vec<_>>(),

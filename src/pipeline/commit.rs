@@ -112,20 +112,20 @@ fn check_destinations(dir: &Path, staged: &[(PathBuf, PathBuf)]) -> Result<()> {
     for (_, dest) in staged {
         let rel = dest.strip_prefix(dir).unwrap_or(dest).display().to_string();
         if !seen.insert(dest.clone()) {
-            return Err(Error::data(
-                dir.display().to_string(),
+            return Err(Error::reports_folder(
+                dir,
                 format!("two outputs of this run would both be written to {rel}; nothing was written"),
             ));
         }
         if rel.contains(['\t', '\n', '\r']) {
-            return Err(Error::data(
-                dir.display().to_string(),
+            return Err(Error::reports_folder(
+                dir,
                 format!("output {rel:?} has a tab or a line break in its name; nothing was written"),
             ));
         }
         if dest.is_dir() {
-            return Err(Error::data(
-                dest.display().to_string(),
+            return Err(Error::reports_folder(
+                dest,
                 "is a folder where this run writes a file; move it away; nothing was written",
             ));
         }

@@ -28,8 +28,8 @@ impl RunLock {
             let same_name = crate::dataset::Dataset::load(other)
                 .is_ok_and(|d| d.name == name);
             if same_name {
-                return Err(Error::data(
-                    dir.display().to_string(),
+                return Err(Error::reports_folder(
+                    dir,
                     format!("holds the reports of another dataset named `{name}` ({}); two datasets of one name would overwrite each other's reports: rename one (`name` in its dataset.toml) or give --reports", other.display()),
                 ));
             }
@@ -86,7 +86,7 @@ fn take(dir: &Path, wait: bool, on_wait: Option<fn(&Path)>, shared: bool, busy: 
             locked.map_err(|e| Error::io(&path, "cannot lock", e))?;
             Ok(RunLock { file, path })
         }
-        Err(std::fs::TryLockError::WouldBlock) => Err(Error::data(dir.display().to_string(), busy)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::reports_folder(dir, busy)),
         Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, "cannot lock", e)),
     }
 }

@@ -122,9 +122,8 @@ fn manifests(dir: &Path) -> Result<Vec<(PathBuf, PartManifest)>> {
         .into_iter()
         .map(|p| {
             let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, "cannot read", e))?;
-            let m: PartManifest = serde_json::from_str(&text).map_err(|e| {
-                Error::data(p.display().to_string(), format!("not a part manifest: {e}"))
-            })?;
+            let m: PartManifest = serde_json::from_str(&text)
+                .map_err(|e| Error::json(&p, "not a part manifest: ", e))?;
             Ok((p, m))
         })
         .collect()
@@ -146,7 +145,7 @@ pub(super) fn gather(dir: &Path, fingerprint: &str, work: &SweepWork) -> Result<
         // the plan's units of this shard, by index into `units`
         let mine: Vec<usize> = (0..units.len()).filter(|&i| of[i] == k).collect();
         let expected: Vec<WorkUnit> = mine.iter().map(|&i| units[i]).collect();
-        let bad = |msg: String| Error::data(mpath.display().to_string(), msg);
+        let bad = |msg: String| Error::shards(mpath.display().to_string(), msg);
         if m.units != expected {
             return Err(bad(format!(
                 "shard {} of {n} holds other work units than the plan gives it: rerun it",
@@ -190,7 +189,7 @@ pub(super) fn gather(dir: &Path, fingerprint: &str, work: &SweepWork) -> Result<
                 object: work.objects[u.object].clone(),
                 k_ss,
                 k_stru,
-                results: r.ok_or_else(|| Error::data(SHARDS_DIR, "a work unit has no part"))?,
+                results: r.ok_or_else(|| Error::internal(SHARDS_DIR, "a work unit has no part"))?,
             })
         })
         .collect::<Result<Vec<_>>>()
@@ -209,7 +208,7 @@ fn one_part_per_shard<'a>(
     context: &str,
 ) -> Result<Vec<&'a (PathBuf, PartManifest)>> {
     let Some((_, first)) = found.first() else {
-        return Err(Error::data(
+        return Err(Error::shards(
             context,
             "no parts to merge: run the shards first (`handsyn sweep --shard K/N`, or `handsyn submit slurm`)",
         ));
@@ -217,7 +216,7 @@ fn one_part_per_shard<'a>(
     let n = first.shards;
     for (p, m) in found {
         if m.fingerprint != fingerprint {
-            return Err(Error::data(
+            return Err(Error::shards(
                 p.display().to_string(),
                 format!(
                     "shard {} of {} was computed from different inputs or parameters than this run's sweep (fingerprint {}…, now {}…): rerun it with `handsyn sweep --shard {}/{}`",
@@ -231,7 +230,7 @@ fn one_part_per_shard<'a>(
             ));
         }
         if m.shards != n {
-            return Err(Error::data(
+            return Err(Error::shards(
                 context,
                 format!(
                     "parts of different shard counts ({} of {n}, {} of {}): remove the parts of the run you do not want",
@@ -246,13 +245,13 @@ fn one_part_per_shard<'a>(
     for f in found {
         let k = f.1.shard;
         if k == 0 || k > n {
-            return Err(Error::data(
+            return Err(Error::shards(
                 f.0.display().to_string(),
                 format!("shard index {k} is not in 1..={n}"),
             ));
         }
         if let Some(other) = by_shard[k - 1] {
-            return Err(Error::data(
+            return Err(Error::shards(
                 context,
                 format!(
                     "shard {k} of {n} is duplicated: {} and {}; keep one",
@@ -268,7 +267,7 @@ fn one_part_per_shard<'a>(
         .map(|k| k.to_string())
         .collect();
     if !missing.is_empty() {
-        return Err(Error::data(
+        return Err(Error::shards(
             context,
             format!(
                 "missing parts: shard {} of {n}; run `handsyn sweep --shard K/{n}` for each (or resubmit them)",
@@ -349,7 +348,7 @@ pub fn run_shard(
         ));
     };
     if k == 0 || k > n {
-        return Err(Error::data(format!("shard {k}/{n}"), "need 1 ≤ K ≤ N"));
+        return Err(Error::flag(format!("shard {k}/{n}"), "need 1 ≤ K ≤ N"));
     }
     let mut guard = acquire_shared(&cx.dir, options.wait, options.on_wait)?;
     guard.claim(&cx.dir, &cx.ds.name, &cx.ds.config_path, false)?;
@@ -364,7 +363,7 @@ pub fn run_shard(
             Ok(p) => staleness(&p, lock.stage.get(stage.kind.name()), &cx.dir)?,
         };
         if let Some(why) = why {
-            return Err(Error::data(
+            return Err(Error::shards(
                 cx.dir.display().to_string(),
                 format!(
                     "stage {} is not up to date ({why}): run the stages before the sweep once, with `handsyn sweep --prepare`, before the shards",
@@ -375,7 +374,7 @@ pub fn run_shard(
     }
     let fingerprint = match plan(sweep, &cx, &lock)? {
         Ok(p) => p.fingerprint,
-        Err(why) => return Err(Error::data(cx.dir.display().to_string(), why)),
+        Err(why) => return Err(Error::shards(cx.dir.display().to_string(), why)),
     };
     let upstream_output = |key: &str| -> Result<PathBuf> {
         let up = sweep
@@ -383,7 +382,7 @@ pub fn run_shard(
             .iter()
             .filter_map(|u| pipeline.stage(*u))
             .find(|s| s.outputs.contains_key(key))
-            .ok_or_else(|| Error::data("sweep", format!("no earlier stage writes `{key}`")))?;
+            .ok_or_else(|| Error::internal("sweep", format!("no earlier stage writes `{key}`")))?;
         Ok(cx.dir.join(&up.outputs[key]))
     };
     let work = SweepWork::new(&cx.ds, sweep, &upstream_output("postures")?, &upstream_output("synergies")?)?;
@@ -413,7 +412,7 @@ pub fn run_shard(
     };
     let manifest_path = dir.join(format!("{stem}.json"));
     let text = serde_json::to_string_pretty(&manifest)
-        .map_err(|e| Error::data(manifest_path.display().to_string(), e.to_string()))?;
+        .map_err(|e| Error::json(&manifest_path, "", e))?;
     crate::report::write_text_atomic(&manifest_path, &text)?;
     Ok(ShardReport {
         dataset: cx.ds.name.clone(),

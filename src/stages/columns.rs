@@ -31,6 +31,7 @@ pub mod sweep {
     pub const NESTED_BACKWARD: &str = "nested_backward";
     pub const SINGLE: &str = "single";
     pub const ITERATIONS: &str = "iterations";
+    pub const FALLBACKS: &str = "fallbacks";
     /// summary.parquet: the smallest force-closure subset size.
     pub const MIN_FORCE_CLOSURE_SIZE: &str = "min_force_closure_size";
 }

@@ -53,7 +53,7 @@ pub fn object_grasps(
         let g = grasp_matrix(&placed.contacts, &placed.center);
         let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
         let matrices = GraspMatrices::new(g, j, stiffness, RANK_RTOL)
-            .map_err(|e| Error::data(format!("grasp of object `{object}`"), e.to_string()))?;
+            .map_err(|e| Error::Grasp { object: object.clone(), source: Box::new(e) })?;
         let mut notes = Vec::new();
         if matrices.rank_g < 6 {
             notes.push(format!(

@@ -15,13 +15,13 @@ impl Stage for ImportStage {
         let ds = io.ds;
         let joints = ds.hand.joint_names_owned();
         let Some(dir) = io.import_dir else {
-            return Err(Error::data("import", "no folder for the import stage"));
+            return Err(Error::internal("import", "no folder for the import stage"));
         };
         let tol = io
             .config
             .import()
             .map(|p| p.tolerance)
-            .ok_or_else(|| Error::data("import", "no import parameters"))?;
+            .ok_or_else(|| Error::internal("import", "no import parameters"))?;
         let s = synergy::read_synergies_csv(&dir.join("synergies.csv"), &joints, tol)?;
         let q = synergy::read_posture_csv(&dir.join("mean_posture.csv"), &joints)?;
         let columns: Vec<Vec<f64>> = (0..s.ncols())

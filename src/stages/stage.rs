@@ -55,7 +55,7 @@ impl StageIo<'_> {
     /// guarantees for every key the stage needs.
     pub fn input(&self, key: &str) -> Result<PathBuf> {
         (self.input)(key).ok_or_else(|| {
-            Error::data(
+            Error::internal(
                 self.config.kind.name(),
                 format!("no earlier stage writes `{key}`"),
             )

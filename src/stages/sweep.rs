@@ -8,12 +8,14 @@ use rayon::prelude::*;
 
 use super::stage::{Computed, Stage, StageIo};
 use super::sweep_tables::{
-    count_fallbacks, status_counts, subsets_table, summary_table, GraspSweep, Merged,
+    count_fallbacks, read_results, status_counts, subsets_table, summary_table, GraspSweep,
+    Merged,
 };
 use super::sweep_work::SweepWork;
 use crate::error::{Error, Result};
 use crate::force::{Solver, Status};
 use crate::pipeline::SweepMode;
+use crate::report::{commit, write_temp, Output};
 use crate::sweep::{Mask, SubsetResult};
 
 /// The merge of a sharded sweep's parts.
@@ -127,14 +129,17 @@ pub fn checkpoint_dir(dir: &Path, fingerprint: &str) -> std::path::PathBuf {
 
 /// Every grasp of `work` solved, a few side by side (each parallel inside: a thread idle at
 /// one grasp's small levels helps another), each written as a checkpoint in `parts` when done
-/// and read back from there instead when a checkpoint of the same subsets exists. Returns the
-/// grasps' results in (point, object) order and how many came from checkpoints.
+/// and read back from there instead when a checkpoint of the same grasp and subsets exists.
+/// A checkpoint is a `subsets.parquet` of its one grasp, written and read by the same code as
+/// the final table and a shard's part. Returns the grasps' results in (point, object) order
+/// and how many came from checkpoints.
 fn solve_with_checkpoints(
     work: &SweepWork,
     parts: &Path,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<(Vec<GraspSweep>, usize)> {
     let masks = &work.masks;
+    let n = work.s_full.ncols();
     let total = (work.points.len() * work.objects.len()) as u64;
     let units: Vec<(usize, usize)> = (0..work.points.len())
         .flat_map(|pi| (0..work.grasps[pi].len()).map(move |oi| (pi, oi)))
@@ -143,43 +148,50 @@ fn solve_with_checkpoints(
     let mut resumed = 0usize;
     let mut sweeps = Vec::with_capacity(units.len());
     for (b, chunk) in units.chunks(batch).enumerate() {
-        let results: Vec<(Vec<SubsetResult>, bool)> = chunk
+        let results: Vec<(GraspSweep, bool)> = chunk
             .par_iter()
             .map(|&(pi, oi)| -> Result<_, Error> {
-                let part = parts.join(format!("{pi}-{oi}.json"));
-                if let Some(r) = read_checkpoint(&part, masks) {
-                    return Ok((r, true));
+                let part = parts.join(format!("{pi}-{oi}.parquet"));
+                let mut sweep = GraspSweep {
+                    object: work.grasps[pi][oi].object.clone(),
+                    k_ss: work.points[pi].k_ss(),
+                    k_stru: work.points[pi].k_stru(),
+                    results: Vec::new(),
+                };
+                if let Some(r) = read_checkpoint(&part, &sweep, masks) {
+                    sweep.results = r;
+                    return Ok((sweep, true));
                 }
-                let r = work.solve(pi, oi, masks);
+                sweep.results = work.solve(pi, oi, masks);
                 std::fs::create_dir_all(parts)
                     .map_err(|e| Error::io(parts, "cannot create folder", e))?;
-                let text = serde_json::to_string(&r)
-                    .map_err(|e| Error::data(part.display().to_string(), e.to_string()))?;
-                crate::report::write_text_atomic(&part, &text)?;
-                Ok((r, false))
+                let mut out = Output::table(part.clone(), subsets_table(std::slice::from_ref(&sweep), n));
+                let tmp = write_temp(&mut out)?;
+                commit(&[(tmp, part)])?;
+                Ok((sweep, false))
             })
             .collect::<Result<_, Error>>()?;
-        for (&(pi, oi), (results, from_checkpoint)) in chunk.iter().zip(results) {
+        for (sweep, from_checkpoint) in results {
             resumed += from_checkpoint as usize;
-            let (k_ss, k_stru) = (work.points[pi].k_ss(), work.points[pi].k_stru());
-            sweeps.push(GraspSweep {
-                object: work.grasps[pi][oi].object.clone(),
-                k_ss,
-                k_stru,
-                results,
-            });
+            sweeps.push(sweep);
         }
         progress(((b * batch + chunk.len()) as u64).min(total), total);
     }
     Ok((sweeps, resumed))
 }
 
-/// A grasp's checkpoint, if it exists, parses and holds exactly these subsets.
-fn read_checkpoint(part: &Path, masks: &[Mask]) -> Option<Vec<SubsetResult>> {
-    std::fs::read_to_string(part)
-        .ok()
-        .and_then(|t| serde_json::from_str::<Vec<SubsetResult>>(&t).ok())
-        .filter(|r| r.len() == masks.len() && r.iter().zip(masks).all(|(x, m)| x.mask == *m))
+/// A grasp's checkpoint, if it exists, reads and holds exactly this grasp's `masks` (anything
+/// else — missing, unreadable, another grasp or other subsets — is solved again).
+fn read_checkpoint(part: &Path, sweep: &GraspSweep, masks: &[Mask]) -> Option<Vec<SubsetResult>> {
+    let rows = read_results(part).ok()?;
+    let same = rows.len() == masks.len()
+        && rows.iter().zip(masks).all(|(x, m)| {
+            x.result.mask == *m
+                && x.object == sweep.object
+                && x.k_ss == sweep.k_ss
+                && x.k_stru == sweep.k_stru
+        });
+    same.then(|| rows.into_iter().map(|x| x.result).collect())
 }
 
 #[cfg(test)]

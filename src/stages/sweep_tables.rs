@@ -121,6 +121,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
         Vec::with_capacity(rows),
     );
     let mut iterations: Vec<u32> = Vec::with_capacity(rows);
+    let mut fallbacks: Vec<u32> = Vec::with_capacity(rows);
     for s in sweeps {
         for r in &s.results {
             object.push(s.object.clone());
@@ -146,6 +147,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
             bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
             single.push(k == 1);
             iterations.push(r.iterations);
+            fallbacks.push(r.fallbacks);
         }
     }
     let [v0, v1, v2] = val;
@@ -171,6 +173,7 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
         Column::new(C::NESTED_BACKWARD, bwd),
         Column::new(C::SINGLE, single),
         Column::new(C::ITERATIONS, iterations),
+        Column::new(C::FALLBACKS, fallbacks),
     ];
     Table::new(rows, cols)
 }
@@ -249,7 +252,8 @@ pub struct ResultRow {
 }
 
 /// Reads a table written by [`subsets_table`] back into results (exactly: every value is
-/// stored as it was computed), for merging the parts of a sharded sweep.
+/// stored as it was computed): the one reader of a sweep's results, for the parts of a
+/// sharded sweep and for its checkpoints.
 pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
     use crate::force::Status;
     use crate::sweep::CostOutcome;
@@ -274,6 +278,7 @@ pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
     let margin = col(C::FC_MARGIN)?.f64().map_err(|e| bad(e.to_string()))?;
     let fc_status = col(C::FC_STATUS)?.str().map_err(|e| bad(e.to_string()))?;
     let iterations = col(C::ITERATIONS)?.u32().map_err(|e| bad(e.to_string()))?;
+    let fallbacks = col(C::FALLBACKS)?.u32().map_err(|e| bad(e.to_string()))?;
     let names = C::COSTS;
     let mut values = Vec::new();
     let mut statuses = Vec::new();
@@ -310,8 +315,7 @@ pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
                 fc_status: status(fc_status.get(i), i, C::FC_STATUS)?,
                 costs,
                 iterations: iterations.get(i).ok_or_else(|| missing(C::ITERATIONS))?,
-                // not a column: the part's manifest counts its fallbacks
-                fallbacks: 0,
+                fallbacks: fallbacks.get(i).ok_or_else(|| missing(C::FALLBACKS))?,
             },
         });
     }

@@ -47,10 +47,9 @@ impl SweepWork {
         let s_full = read_synergies(synergies, &joints)?;
         let sp = config
             .sweep()
-            .ok_or_else(|| Error::data("sweep", "no sweep parameters"))?;
-        let masks = sweep::subsets(s_full.ncols(), &sp.subsets).map_err(|e| {
-            Error::data(format!("stage sweep, subsets of hand `{}`", ds.hand.name), e.to_string())
-        })?;
+            .ok_or_else(|| Error::internal("sweep", "no sweep parameters"))?;
+        let masks = sweep::subsets(s_full.ncols(), &sp.subsets)
+            .map_err(|e| Error::Subsets { hand: ds.hand.name.clone(), source: Box::new(e) })?;
         let settings = SweepSettings {
             costs: sp.costs.clone(),
             f_min: sp.f_min,
