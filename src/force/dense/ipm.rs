@@ -8,7 +8,7 @@ use super::cones::*;
 use super::lanes::*;
 use super::program::{Block, DenseSolution};
 use super::super::settings::SolverSettings;
-use super::work::{finish, Work};
+use super::work::{finish, Data, Direction, Iterate, Kkt, Scaling, Scratch, Work};
 use super::super::status::Status;
 
 /// The interior-point iterations of L programs of one shape (`blocks`, `n` variables) loaded
@@ -21,7 +21,7 @@ pub(super) fn run<const L: usize>(
     st: &SolverSettings,
     outs: &mut [DenseSolution],
 ) {
-    let m = ws.h.len();
+    let m = ws.data.h.len();
     let degree: usize = blocks.iter().map(|b| b.degree()).sum();
     let mut done = [false; L];
     let mut iters = [0u32; L];
@@ -41,17 +41,15 @@ pub(super) fn run<const L: usize>(
         if done.iter().all(|&d| d) {
             return;
         }
-        let ok = ws.nt_scaling(blocks);
+        let ok = ws.scaling.update(blocks, &ws.it.s, &ws.it.z);
         judged.give_up(ws, ok, &mut done, &mut relaxed, outs);
-        let mut lambda = std::mem::take(&mut ws.lambda);
-        ws.apply_w(blocks, &ws.z, &mut lambda, false);
-        let ok = ws.factor(blocks, n, m);
+        ws.scaling.apply(blocks, &ws.it.z, &mut ws.it.lambda, false);
+        let ok = ws.kkt.factor(&ws.scaling, &ws.data.g, blocks, n, m);
         judged.give_up(ws, ok, &mut done, &mut relaxed, outs);
         if done.iter().all(|&d| d) {
-            ws.lambda = lambda;
             return;
         }
-        let (alpha, dtau, dkappa) = advance(blocks, n, m, ws, &lambda, rt, mu, tau, kappa);
+        let (alpha, dtau, dkappa) = advance(blocks, n, m, ws, rt, mu, tau, kappa);
         // a finished lane does not move
         let alpha = Lanes::select(done, Lanes::default(), (alpha * 0.99).map(|a| a.min(1.0)));
         for l in 0..L {
@@ -59,18 +57,18 @@ pub(super) fn run<const L: usize>(
                 continue;
             }
             let a = alpha.0[l];
+            let (it, d) = (&mut ws.it, &ws.combined);
             for j in 0..n {
-                ws.x[j].0[l] += a * ws.dx[j].0[l];
+                it.x[j].0[l] += a * d.dx[j].0[l];
             }
             for i in 0..m {
-                ws.s[i].0[l] += a * ws.ds[i].0[l];
-                ws.z[i].0[l] += a * ws.dz[i].0[l];
+                it.s[i].0[l] += a * d.ds[i].0[l];
+                it.z[i].0[l] += a * d.dz[i].0[l];
             }
             tau.0[l] += a * dtau.0[l];
             kappa.0[l] += a * dkappa.0[l];
             stalled[l] = !(tau.0[l].is_finite() && kappa.0[l].is_finite()) || a < 1e-12;
         }
-        ws.lambda = lambda;
     }
 }
 
@@ -99,7 +97,7 @@ fn reject_non_finite<const L: usize>(
 ) {
     for l in 0..L {
         let finite = |v: &[Lanes<L>]| v.iter().all(|x| x.0[l].is_finite());
-        if !(finite(&ws.g) && finite(&ws.h) && finite(&ws.c)) {
+        if !(finite(&ws.data.g) && finite(&ws.data.h) && finite(&ws.data.c)) {
             end_lane(ws, l, Status::SetupError, 1.0, 0, &mut outs[l], &mut done[l]);
         }
     }
@@ -117,9 +115,10 @@ fn start<const L: usize>(
     done: &mut Mask<L>,
     outs: &mut [DenseSolution],
 ) {
-    ws.w.iter_mut().for_each(|v| *v = Lanes::splat(1.0));
-    ws.eta.clear();
-    ws.eta.extend(
+    let sc = &mut ws.scaling;
+    sc.w.iter_mut().for_each(|v| *v = Lanes::splat(1.0));
+    sc.eta.clear();
+    sc.eta.extend(
         blocks
             .iter()
             .filter(|b| matches!(b, Block::Soc(_)))
@@ -128,13 +127,13 @@ fn start<const L: usize>(
     // with W = I the SOC w̄ must be e
     for (b, o) in block_rows(blocks) {
         if let Block::Soc(k) = b {
-            ws.w[o] = Lanes::splat(1.0);
-            ws.w[o + 1..o + k]
+            sc.w[o] = Lanes::splat(1.0);
+            sc.w[o + 1..o + k]
                 .iter_mut()
                 .for_each(|v| *v = Lanes::default());
         }
     }
-    let ok = ws.factor(blocks, n, m);
+    let ok = ws.kkt.factor(&ws.scaling, &ws.data.g, blocks, n, m);
     for l in 0..L {
         if !ok[l] && !done[l] {
             end_lane(ws, l, Status::NumericalError, 1.0, 0, &mut outs[l], &mut done[l]);
@@ -143,36 +142,21 @@ fn start<const L: usize>(
     if done.iter().all(|&d| d) {
         return;
     }
-    let zeros_n = std::mem::take(&mut ws.zeros_n);
-    let zeros_m = std::mem::take(&mut ws.zeros_m);
-    let mut neg_c = std::mem::take(&mut ws.neg_c);
-    let mut xd = std::mem::take(&mut ws.xd);
-    let mut x = std::mem::take(&mut ws.x);
-    let mut z = std::mem::take(&mut ws.z);
-    let h = std::mem::take(&mut ws.h);
-    ws.solve_kkt(blocks, n, &zeros_n, &h, &mut x, &mut z, 2);
+    let Work { data, it, scaling, kkt, scratch, .. } = ws;
+    kkt.solve(scaling, blocks, n, &data.zeros_n, &data.h, &mut it.x, &mut it.z, 2);
     // [0 Gᵀ; G −I][x; z] = [0; h] gives Gᵀz = 0, Gx − z = h: x least squares, s = −z = h − Gx
-    let mut s = std::mem::take(&mut ws.s);
     for i in 0..m {
-        s[i] = -z[i];
+        it.s[i] = -it.z[i];
     }
-    for (a, v) in neg_c.iter_mut().zip(&ws.c) {
+    for (a, v) in data.neg_c.iter_mut().zip(&data.c) {
         *a = -*v;
     }
-    ws.solve_kkt(blocks, n, &neg_c, &zeros_m, &mut xd, &mut z, 2);
-    ws.h = h;
-    ws.zeros_n = zeros_n;
-    ws.zeros_m = zeros_m;
-    ws.xd = xd;
-    ws.neg_c = neg_c;
-    for (u, scale) in [(&mut s, norm(&ws.h)), (&mut z, norm(&ws.c))] {
+    kkt.solve(scaling, blocks, n, &data.neg_c, &data.zeros_m, &mut scratch.xd, &mut it.z, 2);
+    for (u, scale) in [(&mut it.s, norm(&data.h)), (&mut it.z, norm(&data.c))] {
         let lo = min_eig(blocks, u);
         let push = lo.test(scale.map(|v| v.max(1.0)) * 1e-8, |a, b| a <= b);
         add_identity(blocks, u, Lanes::select(push, 1.0 - lo, Lanes::default()));
     }
-    ws.x = x;
-    ws.s = s;
-    ws.z = z;
 }
 
 /// One iteration's iterate as the stopping rules see it.
@@ -249,8 +233,8 @@ impl<const L: usize> Judged<'_, L> {
     }
 }
 
-/// The Mehrotra predictor and corrector from the scaled point λ: the direction into ws.dx,
-/// ws.ds, ws.dz and (step length to the boundary, Δτ, Δκ) per lane.
+/// The Mehrotra predictor and corrector from the scaled point λ: the direction into
+/// `ws.combined` and (step length to the boundary, Δτ, Δκ) per lane.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn advance<const L: usize>(
@@ -258,79 +242,57 @@ fn advance<const L: usize>(
     n: usize,
     m: usize,
     ws: &mut Work<L>,
-    lambda: &[Lanes<L>],
     rt: Lanes<L>,
     mu: Lanes<L>,
     tau: Lanes<L>,
     kappa: Lanes<L>,
 ) -> (Lanes<L>, Lanes<L>, Lanes<L>) {
+    let Work { data, it, scaling, kkt, affine, combined, scratch } = ws;
     // [x1; z1] solves K [x1; z1] = [−c; h]
-    let (mut x1, mut z1) = (std::mem::take(&mut ws.x1), std::mem::take(&mut ws.z1));
-    let neg_c = std::mem::take(&mut ws.neg_c);
-    let h = std::mem::take(&mut ws.h);
-    ws.solve_kkt(blocks, n, &neg_c, &h, &mut x1, &mut z1, 1);
-    ws.neg_c = neg_c;
-    ws.h = h;
-    let denom = kappa - tau * (dot(&ws.c, &x1) + dot(&ws.h, &z1));
+    let Scratch { x1, z1, d_s, a1, a2, corr, .. } = scratch;
+    kkt.solve(scaling, blocks, n, &data.neg_c, &data.h, x1, z1, 1);
+    let denom = kappa - tau * (dot(&data.c, x1) + dot(&data.h, z1));
 
     let step = Step {
         blocks,
         n,
-        lambda,
-        x1: &x1,
-        z1: &z1,
+        lambda: &it.lambda,
+        x1,
+        z1,
         rt,
         tau,
         kappa,
         denom,
     };
+    let mut rhs = Rhs {
+        r1: &mut scratch.r1,
+        r2: &mut scratch.r2,
+        r4: &mut scratch.r4,
+        wr4: &mut scratch.wr4,
+        rx: &scratch.rx,
+        rz: &scratch.rz,
+    };
 
     // predictor
-    let mut d_s = std::mem::take(&mut ws.d_s);
-    jordan_product(blocks, lambda, lambda, &mut d_s);
+    jordan_product(blocks, &it.lambda, &it.lambda, d_s);
     d_s.iter_mut().for_each(|v| *v = -*v);
-    let (mut dx_a, mut dz_a, mut ds_a) = (
-        std::mem::take(&mut ws.dx_a),
-        std::mem::take(&mut ws.dz_a),
-        std::mem::take(&mut ws.ds_a),
-    );
     let (dtau_a, dkappa_a) =
         // the predictor only sets the centring and the second-order term: no refinement
-        step.direction(ws, 1, Lanes::splat(1.0), &d_s, -tau * kappa, &mut dx_a, &mut dz_a, &mut ds_a);
-    let alpha_a = step.to_boundary(ws, &ds_a, &dz_a, dtau_a, dkappa_a, 1.0);
+        step.direction(kkt, scaling, data, &mut rhs, 1, Lanes::splat(1.0), d_s, -tau * kappa, affine);
+    let alpha_a = step.to_boundary(it, affine, dtau_a, dkappa_a, 1.0);
     let sigma = alpha_a.map(|a| (1.0 - a).clamp(0.0, 1.0).powi(3));
 
     // corrector: d_s = −λ∘λ + σμe − (W⁻¹Δs_a)∘(WΔz_a)
-    let mut a1 = std::mem::take(&mut ws.a1);
-    let mut a2 = std::mem::take(&mut ws.a2);
-    let mut corr = std::mem::take(&mut ws.corr);
-    ws.apply_w(blocks, &ds_a, &mut a1, true);
-    ws.apply_w(blocks, &dz_a, &mut a2, false);
-    jordan_product(blocks, &a1, &a2, &mut corr);
-    add_identity(blocks, &mut d_s, sigma * mu);
+    scaling.apply(blocks, &affine.ds, a1, true);
+    scaling.apply(blocks, &affine.dz, a2, false);
+    jordan_product(blocks, a1, a2, corr);
+    add_identity(blocks, d_s, sigma * mu);
     for i in 0..m {
         d_s[i] -= corr[i];
     }
-    ws.a1 = a1;
-    ws.a2 = a2;
     let r5 = -tau * kappa + sigma * mu - dtau_a * dkappa_a;
-    let (mut dx, mut dz, mut ds) = (
-        std::mem::take(&mut ws.dx),
-        std::mem::take(&mut ws.dz),
-        std::mem::take(&mut ws.ds),
-    );
-    let (dtau, dkappa) = step.direction(ws, 2, 1.0 - sigma, &d_s, r5, &mut dx, &mut dz, &mut ds);
-    let alpha = step.to_boundary(ws, &ds, &dz, dtau, dkappa, f64::INFINITY);
-    ws.corr = corr;
-    ws.x1 = x1;
-    ws.z1 = z1;
-    ws.d_s = d_s;
-    ws.dx_a = dx_a;
-    ws.dz_a = dz_a;
-    ws.ds_a = ds_a;
-    ws.dx = dx;
-    ws.dz = dz;
-    ws.ds = ds;
+    let (dtau, dkappa) = step.direction(kkt, scaling, data, &mut rhs, 2, 1.0 - sigma, d_s, r5, combined);
+    let alpha = step.to_boundary(it, combined, dtau, dkappa, f64::INFINITY);
     (alpha, dtau, dkappa)
 }
 
@@ -348,38 +310,46 @@ pub(super) struct Step<'a, const L: usize> {
     denom: Lanes<L>,
 }
 
+/// The right-hand sides of a direction's Newton system, and the residuals they are made of.
+pub(super) struct Rhs<'a, const L: usize> {
+    r1: &'a mut [Lanes<L>],
+    r2: &'a mut [Lanes<L>],
+    r4: &'a mut [Lanes<L>],
+    wr4: &'a mut [Lanes<L>],
+    rx: &'a [Lanes<L>],
+    rz: &'a [Lanes<L>],
+}
+
 impl<const L: usize> Step<'_, L> {
-    /// One Newton direction for a given centring: η (residual reduction), d_s, r5; returns
-    /// (Δτ, Δκ).
+    /// One Newton direction for a given centring: η (residual reduction), d_s, r5; into `out`,
+    /// returning (Δτ, Δκ).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn direction(
         &self,
-        ws: &mut Work<L>,
+        kkt: &mut Kkt<L>,
+        scaling: &Scaling<L>,
+        data: &Data<L>,
+        rhs: &mut Rhs<'_, L>,
         passes: usize,
         eta: Lanes<L>,
         d_s: &[Lanes<L>],
         r5: Lanes<L>,
-        dx: &mut [Lanes<L>],
-        dz: &mut [Lanes<L>],
-        ds: &mut [Lanes<L>],
+        out: &mut Direction<L>,
     ) -> (Lanes<L>, Lanes<L>) {
-        let (blocks, n, m, tau) = (self.blocks, self.n, ws.h.len(), self.tau);
-        let mut r4 = std::mem::take(&mut ws.r4);
-        jordan_divide(blocks, self.lambda, d_s, &mut r4);
-        let mut r1 = std::mem::take(&mut ws.r1);
-        let mut r2 = std::mem::take(&mut ws.r2);
-        let mut wr4 = std::mem::take(&mut ws.wr4);
-        for (a, v) in r1.iter_mut().zip(&ws.rx) {
+        let (blocks, n, m, tau) = (self.blocks, self.n, data.h.len(), self.tau);
+        let Direction { dx, dz, ds } = out;
+        jordan_divide(blocks, self.lambda, d_s, rhs.r4);
+        for (a, v) in rhs.r1.iter_mut().zip(rhs.rx) {
             *a = -eta * *v;
         }
-        ws.apply_w(blocks, &r4, &mut wr4, false);
+        scaling.apply(blocks, rhs.r4, rhs.wr4, false);
         for i in 0..m {
-            r2[i] = -eta * ws.rz[i] - wr4[i];
+            rhs.r2[i] = -eta * rhs.rz[i] - rhs.wr4[i];
         }
         let r3 = -eta * self.rt;
-        ws.solve_kkt(blocks, n, &r1, &r2, dx, dz, passes);
-        let dtau = (r5 - tau * r3 + tau * (dot(&ws.c, dx) + dot(&ws.h, dz))) / self.denom;
+        kkt.solve(scaling, blocks, n, rhs.r1, rhs.r2, dx, dz, passes);
+        let dtau = (r5 - tau * r3 + tau * (dot(&data.c, dx) + dot(&data.h, dz))) / self.denom;
         for j in 0..n {
             dx[j] += dtau * self.x1[j];
         }
@@ -389,13 +359,9 @@ impl<const L: usize> Step<'_, L> {
         // ds from the linearised primal residual, G dx + ds − h dτ = −η r_z, exactly (not
         // from W (r4 − W dz): with extreme scalings that loses the primal residual)
         for i in 0..m {
-            ds[i] = -eta * ws.rz[i] - dot(&ws.g[i * n..(i + 1) * n], dx) + ws.h[i] * dtau;
+            ds[i] = -eta * rhs.rz[i] - dot(&data.g[i * n..(i + 1) * n], dx) + data.h[i] * dtau;
         }
-        let dkappa = r3 - dot(&ws.c, dx) - dot(&ws.h, dz);
-        ws.r4 = r4;
-        ws.r1 = r1;
-        ws.r2 = r2;
-        ws.wr4 = wr4;
+        let dkappa = r3 - dot(&data.c, dx) - dot(&data.h, dz);
         (dtau, dkappa)
     }
 
@@ -403,15 +369,14 @@ impl<const L: usize> Step<'_, L> {
     #[inline(always)]
     pub(super) fn to_boundary(
         &self,
-        ws: &Work<L>,
-        ds: &[Lanes<L>],
-        dz: &[Lanes<L>],
+        it: &Iterate<L>,
+        d: &Direction<L>,
         dtau: Lanes<L>,
         dkappa: Lanes<L>,
         cap: f64,
     ) -> Lanes<L> {
         let blocks = self.blocks;
-        let mut alpha = max_step(blocks, &ws.s, ds, cap).min(max_step(blocks, &ws.z, dz, cap));
+        let mut alpha = max_step(blocks, &it.s, &d.ds, cap).min(max_step(blocks, &it.z, &d.dz, cap));
         for l in 0..L {
             if dtau.0[l] < 0.0 {
                 alpha.0[l] = alpha.0[l].min(-self.tau.0[l] / dtau.0[l]);
@@ -424,7 +389,7 @@ impl<const L: usize> Step<'_, L> {
     }
 }
 
-/// The embedding's residuals into ws.rx = Gᵀz + cτ, ws.rz = s + Gx − hτ; returns
+/// The embedding's residuals into ws.scratch: r_x = Gᵀz + cτ, r_z = s + Gx − hτ; returns
 /// (r_τ = κ + cᵀx + hᵀz, μ = (sᵀz + τκ)/(degree + 1)).
 #[inline(always)]
 pub(super) fn residuals<const L: usize>(
@@ -434,20 +399,21 @@ pub(super) fn residuals<const L: usize>(
     kappa: Lanes<L>,
     degree: usize,
 ) -> (Lanes<L>, Lanes<L>) {
-    let m = ws.h.len();
+    let (d, it, sc) = (&ws.data, &ws.it, &mut ws.scratch);
+    let m = d.h.len();
     for j in 0..n {
-        ws.rx[j] = ws.c[j] * tau;
+        sc.rx[j] = d.c[j] * tau;
     }
     for i in 0..m {
-        let row = &ws.g[i * n..(i + 1) * n];
-        let zi = ws.z[i];
+        let row = &d.g[i * n..(i + 1) * n];
+        let zi = it.z[i];
         for j in 0..n {
-            ws.rx[j] += row[j] * zi;
+            sc.rx[j] += row[j] * zi;
         }
-        ws.rz[i] = ws.s[i] + dot(row, &ws.x) - ws.h[i] * tau;
+        sc.rz[i] = it.s[i] + dot(row, &it.x) - d.h[i] * tau;
     }
-    let rt = kappa + dot(&ws.c, &ws.x) + dot(&ws.h, &ws.z);
-    let mu = (dot(&ws.s, &ws.z) + tau * kappa) / (degree as f64 + 1.0);
+    let rt = kappa + dot(&d.c, &it.x) + dot(&d.h, &it.z);
+    let mu = (dot(&it.s, &it.z) + tau * kappa) / (degree as f64 + 1.0);
     (rt, mu)
 }
 
@@ -462,24 +428,25 @@ pub(super) fn assess<const L: usize>(
     st: &SolverSettings,
     relax: f64,
 ) -> [Option<Status>; L] {
-    let m = ws.h.len();
-    let (nx, ns, nz) = (norm(&ws.x) / tau, norm(&ws.s) / tau, norm(&ws.z) / tau);
-    let cx = dot(&ws.c, &ws.x);
-    let hz = dot(&ws.h, &ws.z);
-    let pres = norm(&ws.rz) / tau;
-    let dres = norm(&ws.rx) / tau;
-    let (nh, nc) = (norm(&ws.h), norm(&ws.c));
+    let (d, it, sc) = (&ws.data, &ws.it, &ws.scratch);
+    let m = d.h.len();
+    let (nx, ns, nz) = (norm(&it.x) / tau, norm(&it.s) / tau, norm(&it.z) / tau);
+    let cx = dot(&d.c, &it.x);
+    let hz = dot(&d.h, &it.z);
+    let pres = norm(&sc.rz) / tau;
+    let dres = norm(&sc.rx) / tau;
+    let (nh, nc) = (norm(&d.h), norm(&d.c));
     // certificates: Gᵀz = 0, hᵀz < 0 (primal infeasible); Gx + s = 0, cᵀx < 0 (unbounded)
     // Gᵀz = r_x − cτ and Gx + s = r_z + hτ, from the residuals already formed
     let mut gz = Lanes::<L>::default();
     for j in 0..n {
-        let v = ws.rx[j] - ws.c[j] * tau;
+        let v = sc.rx[j] - d.c[j] * tau;
         gz += v * v;
     }
     let gz = gz.sqrt();
     let mut gxs = Lanes::<L>::default();
     for i in 0..m {
-        let v = ws.rz[i] + ws.h[i] * tau;
+        let v = sc.rz[i] + d.h[i] * tau;
         gxs += v * v;
     }
     let gxs = gxs.sqrt();

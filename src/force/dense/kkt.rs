@@ -7,27 +7,27 @@
 use super::cones::*;
 use super::lanes::*;
 use super::program::Block;
-use super::work::Work;
+use super::work::{Kkt, Scaling};
 
-impl<const L: usize> Work<L> {
+impl<const L: usize> Scaling<L> {
     /// Nesterov–Todd scaling W of (s, z): W z = W⁻¹ s = λ. Nonneg: W = diag(√(s/z)).
     /// Second-order: W = η W̄, W̄ = [[w₀, w₁ᵀ], [w₁, I + w₁w₁ᵀ/(1 + w₀)]] with
     /// w̄ = (s̄ + J z̄)/(2γ), s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ² = (1 + s̄ᵀz̄)/2,
     /// η = (sᵀJs / zᵀJz)^{1/4}; then W̄² = 2w̄w̄ᵀ − J and W² z = s. False in a lane whose s or
     /// z has left the cone's interior.
     #[inline(always)]
-    pub(super) fn nt_scaling(&mut self, blocks: &[Block]) -> Mask<L> {
+    pub(super) fn update(&mut self, blocks: &[Block], s: &[Lanes<L>], z: &[Lanes<L>]) -> Mask<L> {
         let mut ok = [true; L];
         self.eta.clear();
         for (b, o) in block_rows(blocks) {
             match b {
                 Block::Nonneg(k) => {
                     for i in o..o + k {
-                        self.w[i] = (self.s[i] / self.z[i]).sqrt();
+                        self.w[i] = (s[i] / z[i]).sqrt();
                     }
                 }
                 Block::Soc(k) => {
-                    let (s, z) = (&self.s[o..o + k], &self.z[o..o + k]);
+                    let (s, z) = (&s[o..o + k], &z[o..o + k]);
                     // (u₀ − ‖u₁‖)(u₀ + ‖u₁‖): fewer cancellations than u₀² − ‖u₁‖²
                     let (n1s, n1z) = (norm(&s[1..]), norm(&z[1..]));
                     let sjs = (s[0] - n1s) * (s[0] + n1s);
@@ -51,7 +51,7 @@ impl<const L: usize> Work<L> {
 
     /// out = W v (inverse: W⁻¹ v), blockwise.
     #[inline(always)]
-    pub(super) fn apply_w(&self, blocks: &[Block], v: &[Lanes<L>], out: &mut [Lanes<L>], inverse: bool) {
+    pub(super) fn apply(&self, blocks: &[Block], v: &[Lanes<L>], out: &mut [Lanes<L>], inverse: bool) {
         let mut soc = 0;
         for (b, o) in block_rows(blocks) {
             match b {
@@ -92,16 +92,18 @@ impl<const L: usize> Work<L> {
         }
     }
 
+}
+
+impl<const L: usize> Kkt<L> {
     /// gs = W⁻¹ G for G row-major m × n, whole rows at a time.
     #[inline(always)]
-    pub(super) fn scale_rows(&mut self, blocks: &[Block], n: usize) {
-        let g = &self.g;
+    fn scale_rows(&mut self, sc: &Scaling<L>, g: &[Lanes<L>], blocks: &[Block], n: usize) {
         let mut soc = 0;
         for (b, o) in block_rows(blocks) {
             match b {
                 Block::Nonneg(k) => {
                     for i in o..o + k {
-                        let inv = Lanes::splat(1.0) / self.w[i];
+                        let inv = Lanes::splat(1.0) / sc.w[i];
                         for j in 0..n {
                             self.gs[i * n + j] = g[i * n + j] * inv;
                         }
@@ -110,9 +112,9 @@ impl<const L: usize> Work<L> {
                 Block::Soc(k) => {
                     // W⁻¹ = (1/η) J W̄ J: row₀ = (w₀ g₀ − Σ wᵢ gᵢ)/η,
                     // rowᵢ = (gᵢ + (−g₀ + (Σ wⱼ gⱼ)/(1 + w₀)) wᵢ)/η
-                    let inv_eta = Lanes::splat(1.0) / self.eta[soc];
+                    let inv_eta = Lanes::splat(1.0) / sc.eta[soc];
                     soc += 1;
-                    let w = &self.w[o..o + k];
+                    let w = &sc.w[o..o + k];
                     let sum = &mut self.tmp_n;
                     sum.iter_mut().for_each(|v| *v = Lanes::default());
                     for i in 1..k {
@@ -135,10 +137,17 @@ impl<const L: usize> Work<L> {
         }
     }
 
-    /// Forms W⁻¹G and the factor of Gᵀ W⁻² G. False in a lane with non-finite data.
+    /// Forms W⁻¹G (W: `sc`) and the factor of Gᵀ W⁻² G. False in a lane with non-finite data.
     #[inline(always)]
-    pub(super) fn factor(&mut self, blocks: &[Block], n: usize, m: usize) -> Mask<L> {
-        self.scale_rows(blocks, n);
+    pub(super) fn factor(
+        &mut self,
+        sc: &Scaling<L>,
+        g: &[Lanes<L>],
+        blocks: &[Block],
+        n: usize,
+        m: usize,
+    ) -> Mask<L> {
+        self.scale_rows(sc, g, blocks, n);
         // H = Gᵀ W⁻² G = (W⁻¹G)ᵀ (W⁻¹G) = Rᵀ R from a Householder QR of W⁻¹G: the factor of H
         // without forming H, whose condition number is the square of W⁻¹G's
         let qr = &mut self.qr;
@@ -199,32 +208,15 @@ impl<const L: usize> Work<L> {
         ok
     }
 
-    /// x ← H⁻¹ x with H = Rᵀ R (R upper triangular, row-major).
-    #[inline(always)]
-    pub(super) fn solve_normal(&self, n: usize, x: &mut [Lanes<L>]) {
-        let (r, inv) = (&self.chol, &self.r_inv);
-        // Rᵀ y = x, by columns of Rᵀ = rows of R
-        for k in 0..n {
-            let row = &r[k * n..(k + 1) * n];
-            let y = x[k] * inv[k];
-            x[k] = y;
-            axpy(-y, &row[k + 1..], &mut x[k + 1..]);
-        }
-        // R x = y, by rows
-        for i in (0..n).rev() {
-            let row = &r[i * n..(i + 1) * n];
-            x[i] = (x[i] - dot(&row[i + 1..], &x[i + 1..])) * inv[i];
-        }
-    }
-
     /// Solves [[0, Gᵀ], [G, −W²]] [x; z] = [a; b] with the current factorization: in scaled
     /// form Ĝᵀζ = a, Ĝx − ζ = W⁻¹b (Ĝ = W⁻¹G, ζ = Wz), with `passes` − 1 steps of iterative
     /// refinement (corrected semi-normal equations) on the first equation (the second holds by
     /// construction of ζ).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn solve_kkt(
+    pub(super) fn solve(
         &mut self,
+        sc: &Scaling<L>,
         blocks: &[Block],
         n: usize,
         a: &[Lanes<L>],
@@ -234,10 +226,8 @@ impl<const L: usize> Work<L> {
         passes: usize,
     ) {
         let m = b.len();
-        let mut t = std::mem::take(&mut self.tmp_m);
-        let mut zeta = std::mem::take(&mut self.tmp_m2);
-        let mut r = std::mem::take(&mut self.tmp_n);
-        self.apply_w(blocks, b, &mut t, true);
+        let Kkt { gs, chol, r_inv, tmp_m: t, tmp_m2: zeta, tmp_n: r, .. } = self;
+        sc.apply(blocks, b, t, true);
         for xj in x.iter_mut() {
             *xj = Lanes::default();
         }
@@ -248,19 +238,33 @@ impl<const L: usize> Work<L> {
             // r = a − Ĝᵀζ; x += H⁻¹ r; ζ = Ĝx − t
             r.copy_from_slice(a);
             for i in 0..m {
-                axpy(-zeta[i], &self.gs[i * n..(i + 1) * n], &mut r);
+                axpy(-zeta[i], &gs[i * n..(i + 1) * n], r);
             }
-            self.solve_normal(n, &mut r);
+            solve_normal(chol, r_inv, n, r);
             for j in 0..n {
                 x[j] += r[j];
             }
             for i in 0..m {
-                zeta[i] = dot(&self.gs[i * n..(i + 1) * n], x) - t[i];
+                zeta[i] = dot(&gs[i * n..(i + 1) * n], x) - t[i];
             }
         }
-        self.apply_w(blocks, &zeta, z, true);
-        self.tmp_m = t;
-        self.tmp_m2 = zeta;
-        self.tmp_n = r;
+        sc.apply(blocks, zeta, z, true);
+    }
+}
+
+/// x ← H⁻¹ x with H = Rᵀ R (R upper triangular, row-major; `inv` its reciprocal diagonal).
+#[inline(always)]
+fn solve_normal<const L: usize>(r: &[Lanes<L>], inv: &[Lanes<L>], n: usize, x: &mut [Lanes<L>]) {
+    // Rᵀ y = x, by columns of Rᵀ = rows of R
+    for k in 0..n {
+        let row = &r[k * n..(k + 1) * n];
+        let y = x[k] * inv[k];
+        x[k] = y;
+        axpy(-y, &row[k + 1..], &mut x[k + 1..]);
+    }
+    // R x = y, by rows
+    for i in (0..n).rev() {
+        let row = &r[i * n..(i + 1) * n];
+        x[i] = (x[i] - dot(&row[i + 1..], &x[i + 1..])) * inv[i];
     }
 }

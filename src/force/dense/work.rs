@@ -8,21 +8,40 @@ use super::lanes::{dot, lane_of, Lanes};
 use super::program::{DenseProgram, DenseSolution};
 use super::super::status::Status;
 
-/// The buffers of L programs solved in lockstep, lane l holding program l.
+/// The programs, interleaved (lane l holds program l): c, G row-major m × n, h, and the two
+/// right-hand sides the starting point and every iteration reuse.
 #[derive(Debug, Default)]
-pub(super) struct Work<const L: usize> {
-    // the programs, interleaved: G row-major m × n
+pub(super) struct Data<const L: usize> {
     pub(super) c: Vec<Lanes<L>>,
     pub(super) g: Vec<Lanes<L>>,
     pub(super) h: Vec<Lanes<L>>,
+    /// −c.
+    pub(super) neg_c: Vec<Lanes<L>>,
+    pub(super) zeros_n: Vec<Lanes<L>>,
+    pub(super) zeros_m: Vec<Lanes<L>>,
+}
+
+/// The iterate of the embedding (x, s, z; τ and κ live in the loop) and its scaled point
+/// λ = W z = W⁻¹ s.
+#[derive(Debug, Default)]
+pub(super) struct Iterate<const L: usize> {
     pub(super) x: Vec<Lanes<L>>,
     pub(super) s: Vec<Lanes<L>>,
     pub(super) z: Vec<Lanes<L>>,
     pub(super) lambda: Vec<Lanes<L>>,
-    /// Nesterov–Todd scaling: per non-negative row √(s/z); per second-order block its
-    /// normalised scaling point w̄ (w̄ᵀJw̄ = 1) in the rows, and η per block in `eta`.
+}
+
+/// Nesterov–Todd scaling W: per non-negative row √(s/z); per second-order block its
+/// normalised scaling point w̄ (w̄ᵀJw̄ = 1) in the rows, and η per block in `eta`.
+#[derive(Debug, Default)]
+pub(super) struct Scaling<const L: usize> {
     pub(super) w: Vec<Lanes<L>>,
     pub(super) eta: Vec<Lanes<L>>,
+}
+
+/// The factored Newton system and the buffers of its solves.
+#[derive(Debug, Default)]
+pub(super) struct Kkt<const L: usize> {
     /// W⁻¹ G, row-major m × n.
     pub(super) gs: Vec<Lanes<L>>,
     /// Upper factor R of Gᵀ W⁻² G = Rᵀ R, row-major n × n.
@@ -31,32 +50,62 @@ pub(super) struct Work<const L: usize> {
     pub(super) r_inv: Vec<Lanes<L>>,
     /// Householder QR of W⁻¹G, column-major.
     pub(super) qr: Vec<Lanes<L>>,
-    pub(super) x1: Vec<Lanes<L>>,
-    pub(super) z1: Vec<Lanes<L>>,
-    pub(super) dx: Vec<Lanes<L>>,
-    pub(super) dz: Vec<Lanes<L>>,
-    pub(super) ds: Vec<Lanes<L>>,
-    pub(super) dx_a: Vec<Lanes<L>>,
-    pub(super) dz_a: Vec<Lanes<L>>,
-    pub(super) ds_a: Vec<Lanes<L>>,
-    pub(super) rx: Vec<Lanes<L>>,
-    pub(super) rz: Vec<Lanes<L>>,
-    pub(super) r4: Vec<Lanes<L>>,
     pub(super) tmp_m: Vec<Lanes<L>>,
     pub(super) tmp_m2: Vec<Lanes<L>>,
     pub(super) tmp_n: Vec<Lanes<L>>,
-    pub(super) d_s: Vec<Lanes<L>>,
-    // right-hand sides and products of one iteration, kept so a solve allocates nothing
+}
+
+/// One Newton direction (Δx, Δz, Δs).
+#[derive(Debug, Default)]
+pub(super) struct Direction<const L: usize> {
+    pub(super) dx: Vec<Lanes<L>>,
+    pub(super) dz: Vec<Lanes<L>>,
+    pub(super) ds: Vec<Lanes<L>>,
+}
+
+/// What one iteration computes besides its directions: the embedding's residuals, the
+/// solution (x1, z1) of K [x1; z1] = [−c; h], the right-hand sides and the corrector's terms.
+#[derive(Debug, Default)]
+pub(super) struct Scratch<const L: usize> {
+    /// r_x = Gᵀz + cτ, r_z = s + Gx − hτ.
+    pub(super) rx: Vec<Lanes<L>>,
+    pub(super) rz: Vec<Lanes<L>>,
+    pub(super) x1: Vec<Lanes<L>>,
+    pub(super) z1: Vec<Lanes<L>>,
+    /// the starting point's dual solve writes its x here
+    pub(super) xd: Vec<Lanes<L>>,
     pub(super) r1: Vec<Lanes<L>>,
     pub(super) r2: Vec<Lanes<L>>,
+    pub(super) r4: Vec<Lanes<L>>,
     pub(super) wr4: Vec<Lanes<L>>,
+    /// d_s of the predictor, then of the corrector
+    pub(super) d_s: Vec<Lanes<L>>,
     pub(super) a1: Vec<Lanes<L>>,
     pub(super) a2: Vec<Lanes<L>>,
     pub(super) corr: Vec<Lanes<L>>,
-    pub(super) neg_c: Vec<Lanes<L>>,
-    pub(super) zeros_n: Vec<Lanes<L>>,
-    pub(super) zeros_m: Vec<Lanes<L>>,
-    pub(super) xd: Vec<Lanes<L>>,
+}
+
+/// The buffers of L programs solved in lockstep, lane l holding program l: the programs, the
+/// iterate, the scaling, the factored system, the two directions (affine predictor and
+/// combined) and the rest of an iteration's work, each its own struct so that a step borrows
+/// the parts it reads and the parts it writes side by side.
+#[derive(Debug, Default)]
+pub(super) struct Work<const L: usize> {
+    pub(super) data: Data<L>,
+    pub(super) it: Iterate<L>,
+    pub(super) scaling: Scaling<L>,
+    pub(super) kkt: Kkt<L>,
+    pub(super) affine: Direction<L>,
+    pub(super) combined: Direction<L>,
+    pub(super) scratch: Scratch<L>,
+}
+
+/// Each buffer cleared and sized to `len`.
+fn size<const L: usize>(bufs: &mut [&mut Vec<Lanes<L>>], len: usize) {
+    for v in bufs.iter_mut() {
+        v.clear();
+        v.resize(len, Lanes::default());
+    }
 }
 
 impl<const L: usize> Work<L> {
@@ -65,65 +114,61 @@ impl<const L: usize> Work<L> {
     pub(super) fn load(&mut self, progs: &[&DenseProgram]) {
         debug_assert_eq!(progs.len(), L);
         let (n, m) = (progs[0].n, progs[0].m());
-        for v in [
-            &mut self.x,
-            &mut self.x1,
-            &mut self.dx,
-            &mut self.dx_a,
-            &mut self.rx,
-            &mut self.tmp_n,
-            &mut self.r1,
-            &mut self.neg_c,
-            &mut self.zeros_n,
-            &mut self.xd,
-            &mut self.c,
-        ] {
-            v.clear();
-            v.resize(n, Lanes::default());
-        }
-        for v in [
-            &mut self.s,
-            &mut self.z,
-            &mut self.lambda,
-            &mut self.w,
-            &mut self.z1,
-            &mut self.dz,
-            &mut self.ds,
-            &mut self.dz_a,
-            &mut self.ds_a,
-            &mut self.rz,
-            &mut self.r4,
-            &mut self.tmp_m,
-            &mut self.tmp_m2,
-            &mut self.d_s,
-            &mut self.r2,
-            &mut self.wr4,
-            &mut self.a1,
-            &mut self.a2,
-            &mut self.corr,
-            &mut self.zeros_m,
-            &mut self.h,
-        ] {
-            v.clear();
-            v.resize(m, Lanes::default());
-        }
-        for v in [&mut self.gs, &mut self.g] {
-            v.clear();
-            v.resize(m * n, Lanes::default());
-        }
-        self.chol.clear();
-        self.chol.resize(n * n, Lanes::default());
-        self.r_inv.clear();
-        self.r_inv.resize(n, Lanes::default());
-        self.eta.clear();
+        let Work { data, it, scaling, kkt, affine, combined, scratch } = self;
+        size(
+            &mut [
+                &mut it.x,
+                &mut scratch.x1,
+                &mut combined.dx,
+                &mut affine.dx,
+                &mut scratch.rx,
+                &mut kkt.tmp_n,
+                &mut scratch.r1,
+                &mut data.neg_c,
+                &mut data.zeros_n,
+                &mut scratch.xd,
+                &mut data.c,
+            ],
+            n,
+        );
+        size(
+            &mut [
+                &mut it.s,
+                &mut it.z,
+                &mut it.lambda,
+                &mut scaling.w,
+                &mut scratch.z1,
+                &mut combined.dz,
+                &mut combined.ds,
+                &mut affine.dz,
+                &mut affine.ds,
+                &mut scratch.rz,
+                &mut scratch.r4,
+                &mut kkt.tmp_m,
+                &mut kkt.tmp_m2,
+                &mut scratch.d_s,
+                &mut scratch.r2,
+                &mut scratch.wr4,
+                &mut scratch.a1,
+                &mut scratch.a2,
+                &mut scratch.corr,
+                &mut data.zeros_m,
+                &mut data.h,
+            ],
+            m,
+        );
+        size(&mut [&mut kkt.gs, &mut data.g], m * n);
+        size(&mut [&mut kkt.chol], n * n);
+        size(&mut [&mut kkt.r_inv], n);
+        scaling.eta.clear();
         for (l, p) in progs.iter().enumerate() {
-            for (d, v) in self.c.iter_mut().zip(&p.c) {
+            for (d, v) in data.c.iter_mut().zip(&p.c) {
                 d.0[l] = *v;
             }
-            for (d, v) in self.h.iter_mut().zip(&p.h) {
+            for (d, v) in data.h.iter_mut().zip(&p.h) {
                 d.0[l] = *v;
             }
-            for (d, v) in self.g.iter_mut().zip(&p.g) {
+            for (d, v) in data.g.iter_mut().zip(&p.g) {
                 d.0[l] = *v;
             }
         }
@@ -142,9 +187,9 @@ pub(super) fn finish<const L: usize>(
     for v in [&mut out.x, &mut out.s, &mut out.z] {
         v.clear();
     }
-    lane_of(&ws.x, l, &mut out.x);
-    lane_of(&ws.s, l, &mut out.s);
-    lane_of(&ws.z, l, &mut out.z);
+    lane_of(&ws.it.x, l, &mut out.x);
+    lane_of(&ws.it.s, l, &mut out.s);
+    lane_of(&ws.it.z, l, &mut out.z);
     match status {
         Status::Optimal | Status::AlmostOptimal => {
             for v in out
@@ -157,11 +202,11 @@ pub(super) fn finish<const L: usize>(
             }
         }
         Status::Infeasible | Status::AlmostInfeasible => {
-            let k = -1.0 / dot(&ws.h, &ws.z).0[l];
+            let k = -1.0 / dot(&ws.data.h, &ws.it.z).0[l];
             out.z.iter_mut().for_each(|v| *v *= k);
         }
         Status::Unbounded | Status::AlmostUnbounded => {
-            let k = -1.0 / dot(&ws.c, &ws.x).0[l];
+            let k = -1.0 / dot(&ws.data.c, &ws.it.x).0[l];
             out.x.iter_mut().for_each(|v| *v *= k);
         }
         _ => {}
