@@ -98,6 +98,47 @@ pub struct CostOutcome {
     pub status: Status,
 }
 
+/// Ψ_f, Ψ_τ, Ψ_η of one subset, indexed by [`Cost`]; None where the cost was not asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Costs([Option<CostOutcome>; 3]);
+
+impl Costs {
+    /// The costs `f` gives for each cost.
+    pub fn from_fn(mut f: impl FnMut(Cost) -> Option<CostOutcome>) -> Costs {
+        Costs(Cost::ALL.map(&mut f))
+    }
+    /// Each cost with its outcome, in [`Cost::ALL`] order.
+    pub fn iter(&self) -> impl Iterator<Item = (Cost, Option<CostOutcome>)> + '_ {
+        Cost::ALL.into_iter().zip(self.0)
+    }
+    /// The outcomes of the costs computed, in [`Cost::ALL`] order.
+    pub fn computed(&self) -> impl Iterator<Item = CostOutcome> + '_ {
+        self.0.iter().flatten().copied()
+    }
+}
+
+/// Where a cost sits in [`Costs`]: its place in [`Cost::ALL`].
+fn slot(cost: Cost) -> usize {
+    match cost {
+        Cost::Force => 0,
+        Cost::Torque => 1,
+        Cost::SynergyTorque => 2,
+    }
+}
+
+impl std::ops::Index<Cost> for Costs {
+    type Output = Option<CostOutcome>;
+    fn index(&self, cost: Cost) -> &Option<CostOutcome> {
+        &self.0[slot(cost)]
+    }
+}
+
+impl std::ops::IndexMut<Cost> for Costs {
+    fn index_mut(&mut self, cost: Cost) -> &mut Option<CostOutcome> {
+        &mut self.0[slot(cost)]
+    }
+}
+
 /// One subset's results.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SubsetResult {
@@ -106,8 +147,8 @@ pub struct SubsetResult {
     pub force_closure: bool,
     pub margin: Option<f64>,
     pub fc_status: Status,
-    /// Ψ_f, Ψ_τ, Ψ_η in [`Cost::ALL`] order (None where the cost was not asked for).
-    pub costs: [Option<CostOutcome>; 3],
+    /// Ψ_f, Ψ_τ, Ψ_η (None where the cost was not asked for).
+    pub costs: Costs,
     /// Interior-point iterations spent on this subset's own solves (0 for results taken
     /// from the full set, from e_s = 0 or from a certified superset): the deterministic
     /// measure of its cost.
@@ -272,12 +313,12 @@ fn solve_subsets(
             force_closure: false,
             margin: Some(0.0),
             fc_status: Status::Optimal,
-            costs: [None; 3],
+            costs: Costs::default(),
             iterations: 0,
             fallbacks: 0,
         };
         if trivial[i] {
-            r.costs = Cost::ALL.map(|c| if wanted(c) { infeasible } else { None });
+            r.costs = Costs::from_fn(|c| if wanted(c) { infeasible } else { None });
             certified_infeasible[i] = true;
         } else if let Some(f) = shared(i) {
             (r.force_closure, r.margin, r.fc_status) = (f.force_closure, f.margin, f.fc_status);
@@ -297,7 +338,7 @@ fn solve_subsets(
 
     // each cost: the full set's where the range is the same (Ψ_f, Ψ_τ depend on the range
     // only), infeasible where certified, solved otherwise
-    for (ci, cost) in Cost::ALL.into_iter().enumerate() {
+    for cost in Cost::ALL {
         if !wanted(cost) {
             continue;
         }
@@ -307,8 +348,8 @@ fn solve_subsets(
                 continue;
             }
             match shared(i) {
-                Some(f) if cost != Cost::SynergyTorque => out[i].costs[ci] = f.costs[ci],
-                _ if certified_infeasible[i] => out[i].costs[ci] = infeasible,
+                Some(f) if cost != Cost::SynergyTorque => out[i].costs[cost] = f.costs[cost],
+                _ if certified_infeasible[i] => out[i].costs[cost] = infeasible,
                 _ => solve.push(i),
             }
         }
@@ -318,7 +359,7 @@ fn solve_subsets(
         for (&i, o) in solve.iter().zip(optima) {
             out[i].iterations += o.iterations;
             out[i].fallbacks += (o.backend != settings.solver.backend) as u32;
-            out[i].costs[ci] = Some(CostOutcome {
+            out[i].costs[cost] = Some(CostOutcome {
                 value: o.objective,
                 status: o.status,
             });

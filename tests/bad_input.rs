@@ -332,11 +332,12 @@ fn layout_with_two_contacts_at_one_point() {
     // a centre beyond the index PIP joint, on the side where both index limbs are nearest at it
     let ds = handsyn::dataset::Dataset::load(&f.path("ds")).unwrap();
     let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
-    let (_, _, q) = ing
+    let q = ing
         .object_means()
         .into_iter()
-        .find(|m| m.0 == "match")
-        .unwrap();
+        .find(|m| m.object == "match")
+        .unwrap()
+        .posture;
     let pose = handsyn::hand::HandPose::new(&ds.hand, &q);
     let (prox, dist) = (
         &pose.limbs[pose.limb_index("index.proximal").unwrap()],

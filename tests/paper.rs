@@ -69,7 +69,7 @@ fn study_with(
     (m, r)
 }
 
-fn value(r: &SubsetResult, cost: usize) -> Option<f64> {
+fn value(r: &SubsetResult, cost: Cost) -> Option<f64> {
     r.costs[cost].and_then(|c| c.value)
 }
 
@@ -92,7 +92,7 @@ fn cherry_follows_the_papers_fig_6() {
     // e_s grows by one per synergy until it reaches e (generic data), then stays
     let k_e = r.iter().position(|x| x.e_s == m.e).expect("e_s reaches e") + 1;
     assert_eq!(k_e, m.e);
-    for cost in [0, 1] {
+    for cost in [Cost::Force, Cost::Torque] {
         // Ψ_f, Ψ_τ: the admissible set {E_s y} grows with the nested subsets, so the minimum can
         // only fall; once e_s = e the range is range F's and the minimum is fixed
         let vals: Vec<Option<f64>> = r.iter().map(|x| value(x, cost)).collect();
@@ -100,7 +100,7 @@ fn cherry_follows_the_papers_fig_6() {
             if let (Some(a), Some(b)) = (vals[k - 1], vals[k]) {
                 assert!(
                     b <= a * (1.0 + 1e-6),
-                    "cost {cost}: s = {} → {}: {a} → {b}",
+                    "cost {cost:?}: s = {} → {}: {a} → {b}",
                     k,
                     k + 1
                 );
@@ -110,14 +110,14 @@ fn cherry_follows_the_papers_fig_6() {
         for k in k_e..=15 {
             assert!(
                 rel_eq(vals[k - 1].unwrap(), at_e),
-                "cost {cost} at s = {k}: {:?} vs {at_e}",
+                "cost {cost:?} at s = {k}: {:?} vs {at_e}",
                 vals[k - 1]
             );
         }
     }
     // Ψ_η = ‖Sᵀ τ‖: past s = e the admissible forces are fixed while Sᵀ gains rows, so the
     // minimum cannot fall; the paper's finding is that it is smallest at s = e
-    let eta: Vec<Option<f64>> = r.iter().map(|x| value(x, 2)).collect();
+    let eta: Vec<Option<f64>> = r.iter().map(|x| value(x, Cost::SynergyTorque)).collect();
     let at_e = eta[k_e - 1].unwrap();
     for (k, v) in eta.iter().enumerate() {
         if let Some(v) = v {
@@ -140,7 +140,7 @@ fn cherry_follows_the_papers_fig_6() {
         "Ψ_η grows past s = e"
     );
     // S square and orthonormal at s = n: ‖Sᵀτ‖ = ‖τ‖
-    assert!(rel_eq(eta[14].unwrap(), value(&r[14], 1).unwrap()));
+    assert!(rel_eq(eta[14].unwrap(), value(&r[14], Cost::Torque).unwrap()));
 }
 
 #[test]
@@ -151,7 +151,7 @@ fn ashtray_force_cost_never_increases() {
         (6, 33, 27, 15, 12),
         "rank G, c, h, e, p (G §V-B)"
     );
-    let vals: Vec<Option<f64>> = r.iter().map(|x| value(x, 0)).collect();
+    let vals: Vec<Option<f64>> = r.iter().map(|x| value(x, Cost::Force)).collect();
     // nested ranges: min over a growing admissible set; once feasible, stays feasible
     let first = vals
         .iter()
@@ -170,7 +170,7 @@ fn ashtray_force_cost_never_increases() {
         );
     }
     assert!(
-        rel_eq(value(&r[14], 2).unwrap(), value(&r[14], 1).unwrap()),
+        rel_eq(value(&r[14], Cost::SynergyTorque).unwrap(), value(&r[14], Cost::Torque).unwrap()),
         "Ψ_η = Ψ_τ at s = n"
     );
     // a closed-form floor: 11 contacts, each f_n ≥ f_min = 0.1 N, so ‖f‖ ≥ 0.1 √11 N
@@ -182,14 +182,14 @@ fn ashtray_force_cost_never_increases() {
     let (_, again) = study_with(ContactRule::Rule(ContactKind::All), Solver::Clarabel, false);
     for (k, (a, b)) in r.iter().zip(&again).enumerate() {
         assert_eq!(a.force_closure, b.force_closure, "s = {}", k + 1);
-        for cost in 0..3 {
+        for cost in Cost::ALL {
             match (value(a, cost), value(b, cost)) {
                 (Some(x), Some(y)) => assert!(
                     (x - y).abs() <= 1e-6 * x.abs().max(y.abs()).max(1e-3),
-                    "s = {} cost {cost}: dense {x}, clarabel {y}",
+                    "s = {} cost {cost:?}: dense {x}, clarabel {y}",
                     k + 1
                 ),
-                (x, y) => assert_eq!(x.is_some(), y.is_some(), "s = {} cost {cost}", k + 1),
+                (x, y) => assert_eq!(x.is_some(), y.is_some(), "s = {} cost {cost:?}", k + 1),
             }
         }
     }

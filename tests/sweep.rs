@@ -78,16 +78,16 @@ fn shortcuts_agree_with_solving_every_subset_independently() {
                 x.margin,
                 y.margin
             );
-            for i in 0..3 {
+            for i in Cost::ALL {
                 let (cx, cy) = (x.costs[i].unwrap(), y.costs[i].unwrap());
                 assert_eq!(
                     cx.status, cy.status,
-                    "{what} cost {i}: {:?} vs {:?}",
+                    "{what} cost {i:?}: {:?} vs {:?}",
                     cx.status, cy.status
                 );
                 assert!(
                     close(cx.value, cy.value),
-                    "{what} cost {i}: {:?} vs {:?}",
+                    "{what} cost {i:?}: {:?} vs {:?}",
                     cx.value,
                     cy.value
                 );
@@ -157,7 +157,7 @@ fn results_have_the_structure_of_the_theory() {
                     a.mask,
                     b.mask
                 );
-                if let (Some(va), Some(vb)) = (a.costs[0].unwrap().value, b.costs[0].unwrap().value)
+                if let (Some(va), Some(vb)) = (a.costs[Cost::Force].unwrap().value, b.costs[Cost::Force].unwrap().value)
                 {
                     assert!(
                         vb <= va * (1.0 + 1e-6),
@@ -169,7 +169,7 @@ fn results_have_the_structure_of_the_theory() {
                 assert!(b.e_s >= a.e_s);
             }
             // costs not asked for are not computed
-            assert!(a.costs[1].is_none() && a.costs[2].is_none());
+            assert!(a.costs[Cost::Torque].is_none() && a.costs[Cost::SynergyTorque].is_none());
         }
         // the antichain: brute force over the visited subsets
         let anti = minimal_force_closure(&r);
@@ -234,7 +234,7 @@ fn reports_are_byte_identical_for_one_and_two_threads() {
 fn subsets_table_reads_back_what_was_written() {
     use handsyn::force::Status;
     use handsyn::stages::sweep_tables::{read_results, subsets_table, GraspSweep, ResultRow};
-    use handsyn::sweep::{CostOutcome, SubsetResult};
+    use handsyn::sweep::{CostOutcome, Costs, SubsetResult};
     let cost = |value: Option<f64>, status| Some(CostOutcome { value, status });
     let results = vec![
         SubsetResult {
@@ -243,7 +243,11 @@ fn subsets_table_reads_back_what_was_written() {
             force_closure: true,
             margin: Some(0.125),
             fc_status: Status::Optimal,
-            costs: [cost(Some(1.5), Status::Optimal), None, cost(None, Status::Infeasible)],
+            costs: Costs::from_fn(|c| match c {
+                Cost::Force => cost(Some(1.5), Status::Optimal),
+                Cost::Torque => None,
+                Cost::SynergyTorque => cost(None, Status::Infeasible),
+            }),
             iterations: 17,
             fallbacks: 0,
         },
@@ -253,11 +257,11 @@ fn subsets_table_reads_back_what_was_written() {
             force_closure: false,
             margin: None,
             fc_status: Status::NumericalError,
-            costs: [
-                cost(Some(2.0f64.sqrt()), Status::AlmostOptimal),
-                cost(Some(-0.0), Status::Optimal),
-                None,
-            ],
+            costs: Costs::from_fn(|c| match c {
+                Cost::Force => cost(Some(2.0f64.sqrt()), Status::AlmostOptimal),
+                Cost::Torque => cost(Some(-0.0), Status::Optimal),
+                Cost::SynergyTorque => None,
+            }),
             iterations: 0,
             fallbacks: 0,
         },
@@ -308,14 +312,14 @@ fn the_solves_clarabel_lost_at_its_defaults_are_settled_by_its_retries() {
         shortcuts: true,
         solver: handsyn::force::SolverSettings::dense(),
     };
-    for (name, mask, cost) in [("softball", 30514u64, 1usize), ("milk_jug", 26098, 2)] {
+    for (name, mask, cost) in [("softball", 30514u64, Cost::Torque), ("milk_jug", 26098, Cost::SynergyTorque)] {
         let g = grasps.iter().find(|g| g.object == name).unwrap();
         let cones = stages::sweep_work::cones_of(g);
         let r = &sweep::sweep_grasp(&g.matrices, &cones, &s, &[mask], &settings)[0];
         let c = r.costs[cost].unwrap();
         assert_eq!(c.status, handsyn::force::Status::Infeasible, "{name} {mask}: {r:?}");
         assert!(c.value.is_none());
-        for other in r.costs.iter().flatten() {
+        for other in r.costs.computed() {
             assert!(!other.status.failed(), "{name} {mask}: {r:?}");
         }
     }

@@ -124,9 +124,9 @@ fn aperture_follows_object_size_and_grasp_kind_shapes_the_hand() {
             .iter()
             .zip(&means)
             .filter(|(c, _)| c.2 == kind)
-            .map(|(c, (o, _, q))| {
-                assert_eq!(c.0, o);
-                (c.1.ln(), flexion(q))
+            .map(|(c, m)| {
+                assert_eq!(c.0, m.object);
+                (c.1.ln(), flexion(&m.posture))
             })
             .unzip();
         let r = pearson(&sizes, &flex);
@@ -141,7 +141,7 @@ fn aperture_follows_object_size_and_grasp_kind_shapes_the_hand() {
             .iter()
             .zip(&means)
             .filter(|(c, _)| c.2 == kind)
-            .map(|(_, (_, _, q))| q[idx("RM")] + q[idx("LM")])
+            .map(|(_, m)| m.posture[idx("RM")] + m.posture[idx("LM")])
             .collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
@@ -154,7 +154,7 @@ fn trials_scatter_around_their_object() {
     let means = ing.object_means();
     let mut within = 0.0;
     let mut count = 0.0;
-    for (o, _, m) in &means {
+    for handsyn::dataset::ObjectMean { object: o, posture: m, .. } in &means {
         for t in ing.trials.iter().filter(|t| &t.object == o) {
             within += t
                 .posture
@@ -176,13 +176,14 @@ fn trials_scatter_around_their_object() {
         "within-object SD {within_sd} rad, the generator's {expected} (relative SE {se})"
     );
     let (grand, _) = common::two_pass(
-        &means.iter().flat_map(|m| m.2.clone()).collect::<Vec<_>>(),
+        &means.iter().flat_map(|m| m.posture.clone()).collect::<Vec<_>>(),
         15,
     );
     let between: f64 = means
         .iter()
-        .map(|(_, _, m)| {
-            m.iter()
+        .map(|m| {
+            m.posture
+                .iter()
                 .zip(&grand)
                 .map(|(a, b)| (a - b).powi(2))
                 .sum::<f64>()

@@ -152,7 +152,7 @@ fn ingests_all_trials_with_each_posture_rule() {
     );
 
     // per-object mean over the object's trials
-    for (o, k, mean) in window.object_means() {
+    for handsyn::dataset::ObjectMean { object: o, n_trials: k, posture: mean } in window.object_means() {
         let ts: Vec<_> = window.trials.iter().filter(|t| t.object == o).collect();
         assert_eq!(k, ts.len());
         assert_eq!(k, 28);

@@ -76,6 +76,16 @@ impl std::fmt::Display for LimitWarning {
     }
 }
 
+/// An object's mean grasp posture over its trials (SPEC §8).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectMean {
+    pub object: String,
+    /// Trials averaged.
+    pub n_trials: usize,
+    /// rad, hand joint order.
+    pub posture: Vec<f64>,
+}
+
 /// What ingest produces for a dataset.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ingested {
@@ -107,7 +117,7 @@ impl Ingested {
 
     /// Per-object mean posture (arithmetic mean over the object's trials, SPEC §8), with the
     /// number of trials, in `objects` order.
-    pub fn object_means(&self) -> Vec<(String, usize, Vec<f64>)> {
+    pub fn object_means(&self) -> Vec<ObjectMean> {
         let n = self.joint_names.len();
         self.objects
             .iter()
@@ -119,7 +129,11 @@ impl Ingested {
                     mean.iter_mut().zip(&t.posture).for_each(|(m, q)| *m += q);
                 }
                 mean.iter_mut().for_each(|m| *m /= k as f64);
-                (o.clone(), k, mean)
+                ObjectMean {
+                    object: o.clone(),
+                    n_trials: k,
+                    posture: mean,
+                }
             })
             .collect()
     }

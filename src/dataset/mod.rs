@@ -10,7 +10,7 @@ mod profile;
 
 pub use check::{check, Channel, CheckReport, Finding, Location, Severity, PLAUSIBLE_JOINT_RAD, SPIKE_JUMP_RAD};
 pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
-pub use ingest::{ingest, Ingested, LimitWarning, Trial};
+pub use ingest::{ingest, Ingested, LimitWarning, ObjectMean, Trial};
 pub use layouts::{LayoutSpec, Layouts};
 pub use posture::window_mean;
 pub use profile::{AngleUnit, JointMap, OnLimit, Profile, Term};

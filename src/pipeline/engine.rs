@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use super::config::{Pipeline, Stage as StageConfig, StageKind};
-use super::lock::{hash_file, LockFile, StageLock, LOCK_NAME, RUN_LOCK_NAME};
+use super::lock::{hash_file, LockFile, LOCK_NAME, RUN_LOCK_NAME};
 use super::options::{RunOptions, SweepMode};
-use super::plan::{context, in_path, input_files, lock_of, plan, readable, staleness, Context};
+use super::plan::{context, in_path, input_files, lock_of, plan, readable, staleness, Context, Planned};
 use super::commit::{commit_run, failpoint, recover, remove_temps, remove_unowned};
 use super::run_lock::acquire;
 use super::shards::{gather, SHARDS_DIR};
@@ -126,10 +126,10 @@ fn run_stages(
             });
             continue;
         }
-        let fingerprint = planned
-            .as_ref()
-            .map(|p| p.fingerprint.clone())
-            .unwrap_or_default();
+        let fingerprint = match &planned {
+            Planned::Ready(p) => p.fingerprint.clone(),
+            Planned::UpstreamNotRun(_) => String::new(),
+        };
         let computed = match compute(stage, pipeline, cx, &staged, &fingerprint, options.sweep, progress) {
             Ok(c) => c,
             Err(e) => {
@@ -140,7 +140,12 @@ fn run_stages(
         // stage this stage's outputs; record their hashes for the stages downstream
         // the plan made above already holds this run's upstream records (upstream stages come
         // first): reuse it rather than hash every input again
-        let mut entry = planned.map_err(|why| Error::data(stage.kind.name(), why))?;
+        let mut entry = match planned {
+            Planned::Ready(p) => p,
+            Planned::UpstreamNotRun(up) => {
+                return Err(Error::internal(stage.kind.name(), Planned::upstream_not_run(up)))
+            }
+        };
         for (i, (rel, mut o)) in computed.outputs.into_iter().enumerate() {
             if i == 10 {
                 failpoint("staging");
@@ -196,7 +201,7 @@ fn run_stages(
 fn why_run(
     stage: &StageConfig,
     options: &RunOptions,
-    planned: &std::result::Result<StageLock, String>,
+    planned: &Planned,
     lock: &LockFile,
     stale_upstream: &[StageKind],
     dir: &Path,
@@ -210,8 +215,8 @@ fn why_run(
             (_, Some(up)) if options.dry_run => {
                 Some(format!("upstream stage {} would run", up.name()))
             }
-            (Err(why), _) => Some(why.clone()),
-            (Ok(p), _) => match staleness(p, lock.stage.get(stage.kind.name()), dir)? {
+            (Planned::UpstreamNotRun(up), _) => Some(Planned::upstream_not_run(*up)),
+            (Planned::Ready(p), _) => match staleness(p, lock.stage.get(stage.kind.name()), dir)? {
                 Some(r) => Some(r),
                 None if forced => Some("forced".into()),
                 None => None,

@@ -82,13 +82,26 @@ pub(super) fn input_files(stage: StageKind, cx: &Context) -> Vec<(String, PathBu
     }
 }
 
-/// The record a stage would have if it ran now on the current inputs (outputs empty), or why
-/// it cannot be known (an upstream stage has not run).
-pub(super) fn plan(
-    stage: &Stage,
-    cx: &Context,
-    lock: &LockFile,
-) -> Result<std::result::Result<StageLock, String>> {
+/// What planning a stage gives: the record it would have if it ran now, or why that record
+/// cannot be known yet.
+#[derive(Debug)]
+pub(super) enum Planned {
+    /// The record on the current inputs (outputs empty).
+    Ready(StageLock),
+    /// This upstream stage has not run: there are no upstream outputs to fingerprint.
+    UpstreamNotRun(StageKind),
+}
+
+impl Planned {
+    /// Why the record cannot be known, for the run summary.
+    pub(super) fn upstream_not_run(up: StageKind) -> String {
+        format!("upstream stage {} has not run", up.name())
+    }
+}
+
+/// The record a stage would have if it ran now on the current inputs (outputs empty), or the
+/// upstream stage that has not run.
+pub(super) fn plan(stage: &Stage, cx: &Context, lock: &LockFile) -> Result<Planned> {
     let mut entry = StageLock {
         params: stage.params.clone(),
         ..StageLock::default()
@@ -109,7 +122,7 @@ pub(super) fn plan(
                         .insert(format!("{}:{out}", up.name()), h.clone());
                 }
             }
-            None => return Ok(Err(format!("upstream stage {} has not run", up.name()))),
+            None => return Ok(Planned::UpstreamNotRun(*up)),
         }
     }
     let mut parts: Vec<String> = vec![TOOL.into(), stage.kind.name().into()];
@@ -122,7 +135,7 @@ pub(super) fn plan(
         parts.push(format!("{k}={v}"));
     }
     entry.fingerprint = hash_strings(parts.iter().map(String::as_str));
-    Ok(Ok(entry))
+    Ok(Planned::Ready(entry))
 }
 
 /// Why `stage` is stale against its lock record, or None when it is up to date.

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{Pipeline, StageKind};
 use super::lock::{hash_file, LockFile, LOCK_NAME};
 use super::options::RunOptions;
-use super::plan::{context, lock_of, plan, staleness, TOOL};
+use super::plan::{context, lock_of, plan, staleness, Planned, TOOL};
 use super::run_lock::acquire_shared;
 use crate::error::{Error, Result};
 use crate::report::{commit, write_temp, Output};
@@ -359,8 +359,8 @@ pub fn run_shard(
         .take_while(|s| s.kind != StageKind::Sweep)
     {
         let why = match plan(stage, &cx, &lock)? {
-            Err(why) => Some(why),
-            Ok(p) => staleness(&p, lock.stage.get(stage.kind.name()), &cx.dir)?,
+            Planned::UpstreamNotRun(up) => Some(Planned::upstream_not_run(up)),
+            Planned::Ready(p) => staleness(&p, lock.stage.get(stage.kind.name()), &cx.dir)?,
         };
         if let Some(why) = why {
             return Err(Error::shards(
@@ -373,8 +373,10 @@ pub fn run_shard(
         }
     }
     let fingerprint = match plan(sweep, &cx, &lock)? {
-        Ok(p) => p.fingerprint,
-        Err(why) => return Err(Error::shards(cx.dir.display().to_string(), why)),
+        Planned::Ready(p) => p.fingerprint,
+        Planned::UpstreamNotRun(up) => {
+            return Err(Error::shards(cx.dir.display().to_string(), Planned::upstream_not_run(up)))
+        }
     };
     let upstream_output = |key: &str| -> Result<PathBuf> {
         let up = sweep

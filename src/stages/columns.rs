@@ -50,3 +50,54 @@ pub mod quality {
     pub const WORST_VALUE: &str = "worst_value";
     pub const MESSAGE: &str = "message";
 }
+
+/// The columns of `postures.parquet` (and of `samples.parquet`), written by ingest and import,
+/// read by PCA, grasps, the sweep and the page; the joint angles are [`joint_column`]s.
+pub mod postures {
+    /// `trial` or `object` (the per-object mean).
+    pub const LEVEL: &str = "level";
+    pub const SUBJECT: &str = "subject";
+    pub const OBJECT: &str = "object";
+    pub const TRIAL: &str = "trial";
+    pub const N_TRIALS: &str = "n_trials";
+    pub const N_SAMPLES: &str = "n_samples";
+    /// s.
+    pub const T_START: &str = "t_start_s";
+    /// s.
+    pub const T_END: &str = "t_end_s";
+}
+
+/// The columns of `synergies.parquet` (written by PCA and import, read by the sweep and the
+/// page) and of `variance.parquet` (written by PCA, read by the page).
+pub mod synergies {
+    pub const JOINT: &str = "joint";
+    /// rad.
+    pub const MEAN: &str = "mean_rad";
+    /// Synergy k (0-based) as a column and as a name: `S{k+1}`.
+    pub fn synergy(k: usize) -> String {
+        format!("S{}", k + 1)
+    }
+    pub const SYNERGY: &str = "synergy";
+    pub const COMPONENT: &str = "component";
+    /// rad².
+    pub const VARIANCE: &str = "variance_rad2";
+    /// rad.
+    pub const STD: &str = "std_rad";
+    pub const EXPLAINED: &str = "explained_fraction";
+    pub const CUMULATIVE: &str = "cumulative_fraction";
+    pub const N_POSTURES: &str = "n_postures";
+}
+
+/// The columns of `grasps.parquet` that its writer (grasps) and the page both spell.
+pub mod grasps {
+    pub const OBJECT: &str = "object";
+    pub const CONTACT: &str = "contact";
+    pub const LIMB: &str = "limb";
+    pub const MODEL: &str = "model";
+    pub const MU: &str = "mu";
+    /// mm.
+    pub const MU_TORSION: &str = "mu_torsion_mm";
+    /// rank G, c, h, e, p of the grasp, in this order.
+    pub const COUNTS: [&str; 5] = ["rank_g", "c", "h", "e", "p"];
+    pub const STATUS: &str = "status";
+}

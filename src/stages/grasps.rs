@@ -3,10 +3,10 @@
 
 use crate::report::{Column, Table};
 
-use super::columns::joint_column;
+use super::columns::{grasps as G, joint_column};
 use super::ingest::read_postures;
 use super::stage::{Computed, Stage, StageIo};
-use crate::dataset::Layouts;
+use crate::dataset::{Layouts, ObjectMean};
 use crate::error::{Error, Result};
 use crate::grasp::{grasp_matrix, hand_jacobian, GraspMatrices, PlacedGrasp, Stiffness};
 use crate::hand::{Hand, HandPose};
@@ -32,12 +32,12 @@ pub struct ObjectGrasp {
 pub fn object_grasps(
     hand: &Hand,
     layouts: &Layouts,
-    object_means: &[(String, usize, Vec<f64>)],
+    object_means: &[ObjectMean],
     stiffness: Stiffness,
 ) -> Result<Vec<ObjectGrasp>> {
     if let Some(path) = &layouts.path {
         for o in layouts.named_objects() {
-            if !object_means.iter().any(|x| x.0 == o) {
+            if !object_means.iter().any(|x| x.object == o) {
                 return Err(Error::config(
                     path,
                     format!("object.{o}"),
@@ -47,7 +47,7 @@ pub fn object_grasps(
         }
     }
     let mut out = Vec::with_capacity(object_means.len());
-    for (object, _, posture) in object_means.iter().cloned() {
+    for ObjectMean { object, posture, .. } in object_means.iter().cloned() {
         let pose = HandPose::new(hand, &posture);
         let placed = layouts.place(&object, &pose)?;
         let g = grasp_matrix(&placed.contacts, &placed.center);
@@ -138,9 +138,9 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> Table {
     }
     let xyz = ["x", "y", "z"];
     let mut cols = vec![
-        Column::new("object", object),
-        Column::new("contact", contact),
-        Column::new("limb", limb),
+        Column::new(G::OBJECT, object),
+        Column::new(G::CONTACT, contact),
+        Column::new(G::LIMB, limb),
     ];
     for (a, v) in pts.into_iter().enumerate() {
         cols.push(Column::new(format!("point_{}_mm", xyz[a]), v));
@@ -148,21 +148,22 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> Table {
     for (a, v) in nrm.into_iter().enumerate() {
         cols.push(Column::new(format!("normal_{}", xyz[a]), v));
     }
-    cols.push(Column::new("model", model));
-    cols.push(Column::new("mu", mu));
-    cols.push(Column::new("mu_torsion_mm", mu_t));
+    cols.push(Column::new(G::MODEL, model));
+    cols.push(Column::new(G::MU, mu));
+    cols.push(Column::new(G::MU_TORSION, mu_t));
     for (a, v) in ctr.into_iter().enumerate() {
         cols.push(Column::new(format!("center_{}_mm", xyz[a]), v));
     }
+    let [n_rank_g, n_c, n_h, n_e, n_p] = G::COUNTS;
     cols.extend([
-        Column::new("rank_g", rank_g),
-        Column::new("c", c),
-        Column::new("h", h),
-        Column::new("e", e),
-        Column::new("p", p),
+        Column::new(n_rank_g, rank_g),
+        Column::new(n_c, c),
+        Column::new(n_h, h),
+        Column::new(n_e, e),
+        Column::new(n_p, p),
         Column::new(super::columns::sweep::K_STRU, k_stru),
         Column::new(super::columns::sweep::K_SS, k_ss),
-        Column::new("status", status),
+        Column::new(G::STATUS, status),
     ]);
     for (name, a) in joint_names.iter().zip(angles) {
         cols.push(Column::new(joint_column(name), a));

@@ -2,9 +2,9 @@
 
 use crate::report::{Column, Table};
 
-use super::columns::joint_column;
+use super::columns::{joint_column, postures as P};
 use super::stage::{Computed, Stage, StageIo};
-use crate::dataset::{self, Ingested};
+use crate::dataset::{self, Ingested, ObjectMean};
 use super::quality::quality_table;
 use crate::error::{Error, Result};
 
@@ -42,7 +42,7 @@ pub fn postures_table(ing: &Ingested) -> Table {
             posture: t.posture.clone(),
         })
         .collect();
-    for (o, k, mean) in ing.object_means() {
+    for ObjectMean { object: o, n_trials: k, posture: mean } in ing.object_means() {
         let n_samples = ing
             .trials
             .iter()
@@ -67,28 +67,28 @@ pub fn postures_table(ing: &Ingested) -> Table {
 /// The `postures.parquet` table of these rows.
 pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> Table {
     let mut cols = vec![
-        Column::new("level",
+        Column::new(P::LEVEL,
             rows.iter().map(|r| r.level).collect::<Vec<_>>(),
         ),
-        Column::new("subject",
+        Column::new(P::SUBJECT,
             rows.iter().map(|r| r.subject.clone()).collect::<Vec<_>>(),
         ),
-        Column::new("object",
+        Column::new(P::OBJECT,
             rows.iter().map(|r| r.object.clone()).collect::<Vec<_>>(),
         ),
-        Column::new("trial",
+        Column::new(P::TRIAL,
             rows.iter().map(|r| r.trial.clone()).collect::<Vec<_>>(),
         ),
-        Column::new("n_trials",
+        Column::new(P::N_TRIALS,
             rows.iter().map(|r| r.n_trials).collect::<Vec<_>>(),
         ),
-        Column::new("n_samples",
+        Column::new(P::N_SAMPLES,
             rows.iter().map(|r| r.n_samples).collect::<Vec<_>>(),
         ),
-        Column::new("t_start_s",
+        Column::new(P::T_START,
             rows.iter().map(|r| r.t_start).collect::<Vec<_>>(),
         ),
-        Column::new("t_end_s",
+        Column::new(P::T_END,
             rows.iter().map(|r| r.t_end).collect::<Vec<_>>(),
         ),
     ];
@@ -158,7 +158,7 @@ pub struct PostureSet {
     /// Row-major, m × n.
     pub pca_postures: Vec<f64>,
     /// (object, n_trials, mean posture), in report order.
-    pub object_means: Vec<(String, usize, Vec<f64>)>,
+    pub object_means: Vec<ObjectMean>,
 }
 
 pub fn read_postures(
@@ -172,17 +172,17 @@ pub fn read_postures(
         message: e.to_string(),
     };
     let level = df
-        .column("level")
+        .column(P::LEVEL)
         .and_then(|c| c.str())
         .map_err(bad)?
         .clone();
     let object = df
-        .column("object")
+        .column(P::OBJECT)
         .and_then(|c| c.str())
         .map_err(bad)?
         .clone();
     let n_trials = df
-        .column("n_trials")
+        .column(P::N_TRIALS)
         .and_then(|c| c.u32())
         .map_err(bad)?
         .clone();
@@ -211,7 +211,7 @@ pub fn read_postures(
     let object_means = names
         .into_iter()
         .zip(means.chunks(n))
-        .map(|((o, k), q)| (o, k, q.to_vec()))
+        .map(|((object, n_trials), q)| ObjectMean { object, n_trials, posture: q.to_vec() })
         .collect();
     Ok(PostureSet {
         pca_postures,
@@ -272,5 +272,44 @@ impl Stage for IngestStage {
             notes,
             warnings: ing.warnings,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::{commit, write_temp, Output};
+
+    #[test]
+    fn postures_come_back_as_written_trials_for_pca_and_objects_for_the_grasps() {
+        let joints: Vec<String> = ["A", "B"].iter().map(|s| s.to_string()).collect();
+        let row = |level, object: &str, trial: Option<&str>, posture: Vec<f64>| PostureRow {
+            level,
+            subject: None,
+            object: object.into(),
+            trial: trial.map(str::to_string),
+            n_trials: if level == "object" { 2 } else { 1 },
+            n_samples: 7,
+            t_start: Some(0.5),
+            t_end: None,
+            posture,
+        };
+        let rows = [
+            row("trial", "cup", Some("1"), vec![0.1, 0.2]),
+            row("trial", "cup", Some("2"), vec![0.3, -0.4]),
+            row("object", "cup", None, vec![0.2, -0.1]),
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("postures.parquet");
+        let mut out = Output::table(path.clone(), posture_frame(&rows, &joints));
+        let tmp = write_temp(&mut out).unwrap();
+        commit(&[(tmp, path.clone())]).unwrap();
+        let set = read_postures(&path, None, &joints).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&set.pca_postures), bits(&[0.1, 0.2, 0.3, -0.4]));
+        assert_eq!(set.object_means.len(), 1);
+        let m = &set.object_means[0];
+        assert_eq!((m.object.as_str(), m.n_trials), ("cup", 2));
+        assert_eq!(bits(&m.posture), bits(&[0.2, -0.1]));
     }
 }

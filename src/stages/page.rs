@@ -6,7 +6,7 @@ use std::fmt::Write;
 
 use crate::report::Table;
 
-use super::columns::sweep as C;
+use super::columns::{grasps as G, postures as P, sweep as C, synergies as Y};
 use super::page_tables::{bad, bools, f64s, strs, u32s};
 use super::names::{html_escape, object_stems, point_label};
 
@@ -76,7 +76,7 @@ fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
         .map(|k| format!("S{k}"))
         .take_while(|c| r.synergies.column(c).is_ok())
         .collect();
-    let mean: Vec<f64> = f64s(r.synergies, "mean_rad")?
+    let mean: Vec<f64> = f64s(r.synergies, Y::MEAN)?
         .into_iter()
         .map(|v| v.unwrap_or(f64::NAN))
         .collect();
@@ -91,16 +91,16 @@ fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
     }
     let (explained, cumulative, std_rad) = match r.variance {
         Some(v) => (
-            f64s(v, "explained_fraction")?
+            f64s(v, Y::EXPLAINED)?
                 .into_iter()
                 .map(|x| x.unwrap_or(f64::NAN))
                 .collect::<Vec<_>>(),
-            f64s(v, "cumulative_fraction")?
+            f64s(v, Y::CUMULATIVE)?
                 .into_iter()
                 .map(|x| x.unwrap_or(f64::NAN))
                 .collect::<Vec<_>>(),
             Some(
-                f64s(v, "std_rad")?
+                f64s(v, Y::STD)?
                     .into_iter()
                     .map(|x| x.unwrap_or(f64::NAN))
                     .collect::<Vec<_>>(),
@@ -221,9 +221,9 @@ fn read_subset_rows<'a>(r: &ReportInputs<'a>) -> crate::Result<SubsetRows<'a>> {
 pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let mut figs = Figures { files: Vec::new() };
     let mut page = String::new();
-    let level = strs(r.postures, "level")?;
+    let level = strs(r.postures, P::LEVEL)?;
     let trials = level.iter().filter(|l| **l == "trial").count();
-    let objects: Vec<String> = strs(r.postures, "object")?
+    let objects: Vec<String> = strs(r.postures, P::OBJECT)?
         .into_iter()
         .zip(&level)
         .filter(|(_, l)| **l == "object")
@@ -242,7 +242,7 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
     page_solves(&mut page, &rows);
-    let n_grasps = strs(r.grasps, "object")?
+    let n_grasps = strs(r.grasps, G::OBJECT)?
         .iter()
         .collect::<std::collections::BTreeSet<_>>()
         .len();
@@ -533,7 +533,7 @@ fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usiz
     let pca_rows = match r.variance {
         None => "none (imported synergies)".to_string(),
         Some(v) => {
-            let n = v.column("n_postures").and_then(|c| c.u64()).ok().and_then(|c| c.get(0));
+            let n = v.column(Y::N_POSTURES).and_then(|c| c.u64()).ok().and_then(|c| c.get(0));
             let how = match r.posture_rule {
                 crate::dataset::PostureRule::EverySample {} => "every sample",
                 _ => "one per trial",

@@ -6,12 +6,13 @@ use std::fmt::Write;
 
 use crate::report::Table;
 
-use super::columns::{quality as Q, sweep as S};
+use super::columns::{grasps as G, quality as Q, sweep as S};
 use super::names::html_escape as esc;
 
-/// An error of the report stage about a table's column.
+/// An error of the report stage about a table's column or a plot: the tables are this
+/// version's own outputs (the fingerprint says so), so it is a bug, not bad input.
 pub(super) fn bad(what: &str, e: impl std::fmt::Display) -> crate::Error {
-    crate::Error::data("stage report", format!("{what}: {e}"))
+    crate::Error::internal("stage report", format!("{what}: {e}"))
 }
 
 // Column readers: each value by row, a null as None (or "" and false).
@@ -101,9 +102,9 @@ pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result
 /// e, p, its status and the smallest force-closure subset (at the sweep's first stiffness
 /// point, which is the report order's first row of the object).
 pub fn page_grasps(page: &mut String, grasps: &Table, summary: &Table) -> crate::Result<()> {
-    let (object, limb, model) = (strs(grasps, "object")?, strs(grasps, "limb")?, strs(grasps, "model")?);
-    let (mu, status) = (f64s(grasps, "mu")?, strs(grasps, "status")?);
-    let counts: Vec<Vec<Option<u32>>> = ["rank_g", "c", "h", "e", "p"]
+    let (object, limb, model) = (strs(grasps, G::OBJECT)?, strs(grasps, G::LIMB)?, strs(grasps, G::MODEL)?);
+    let (mu, status) = (f64s(grasps, G::MU)?, strs(grasps, G::STATUS)?);
+    let counts: Vec<Vec<Option<u32>>> = G::COUNTS
         .iter()
         .map(|c| u32s(grasps, c))
         .collect::<crate::Result<_>>()?;

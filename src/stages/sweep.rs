@@ -197,7 +197,8 @@ fn read_checkpoint(part: &Path, sweep: &GraspSweep, masks: &[Mask]) -> Option<Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::CostOutcome;
+    use crate::grasp::Cost;
+    use crate::sweep::{CostOutcome, Costs};
 
     fn grasp(statuses: &[(Status, Option<Status>)]) -> GraspSweep {
         GraspSweep {
@@ -213,7 +214,10 @@ mod tests {
                     force_closure: false,
                     margin: None,
                     fc_status: fc,
-                    costs: [cost.map(|status| CostOutcome { value: None, status }), None, None],
+                    costs: Costs::from_fn(|c| {
+                        cost.filter(|_| c == Cost::Force)
+                            .map(|status| CostOutcome { value: None, status })
+                    }),
                     iterations: 0,
                     fallbacks: 0,
                 })

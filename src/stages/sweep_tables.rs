@@ -1,12 +1,12 @@
 //! The sweep's tables: `subsets.parquet` and `summary.parquet` written from the grasps'
-//! results and read back (the shard merge, the report); S̃ read from `synergies.parquet`.
+//! results and read back (the shard merge, checkpoints, the report).
 
-use faer::Mat;
 use crate::report::{Column, Table};
 
 use super::columns::sweep as C;
 
-use crate::sweep::{minimal_force_closure, subset_name, SubsetResult};
+use crate::grasp::Cost;
+use crate::sweep::{minimal_force_closure, subset_name, Costs, SubsetResult};
 use crate::force::Status;
 
 /// Results of one (object, stiffness point).
@@ -16,48 +16,6 @@ pub struct GraspSweep {
     pub k_ss: f64,
     pub k_stru: f64,
     pub results: Vec<SubsetResult>,
-}
-
-/// The synergy matrix S̃ read back from `synergies.parquet` (n × k, columns S1…Sk: all n from
-/// a PCA, possibly fewer from an import; rows in the hand's joint order).
-pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<Mat<f64>> {
-    let df = crate::report::read_parquet(path)?;
-    let bad = |m: String| crate::Error::Parquet {
-        path: path.to_path_buf(),
-        message: m,
-    };
-    let joints = df
-        .column("joint")
-        .and_then(|c| c.str())
-        .map_err(|e| bad(e.to_string()))?;
-    let names: Vec<&str> = (0..df.height())
-        .map(|i| joints.get(i).unwrap_or(""))
-        .collect();
-    if names != joint_names.iter().map(String::as_str).collect::<Vec<_>>() {
-        return Err(bad(format!(
-            "joints {names:?} are not the hand's {joint_names:?}"
-        )));
-    }
-    let n = joint_names.len();
-    let k_cols = (1..=n)
-        .take_while(|k| df.column(&format!("S{k}")).is_ok())
-        .count();
-    if k_cols == 0 {
-        return Err(bad("no synergy columns S1…".into()));
-    }
-    let mut s = Mat::<f64>::zeros(n, k_cols);
-    for k in 0..k_cols {
-        let col = df
-            .column(&format!("S{}", k + 1))
-            .and_then(|c| c.f64())
-            .map_err(|e| bad(e.to_string()))?;
-        for i in 0..n {
-            s[(i, k)] = col
-                .get(i)
-                .ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
-        }
-    }
-    Ok(s)
 }
 
 /// A sharded sweep's parts, gathered and checked against the sweep's plan.
@@ -90,7 +48,7 @@ pub fn status_counts(sweeps: &[GraspSweep]) -> [u64; Status::ALL.len()] {
     };
     for r in sweeps.iter().flat_map(|s| &s.results) {
         count(r.fc_status);
-        for c in r.costs.iter().flatten() {
+        for c in r.costs.computed() {
             count(c.status);
         }
     }
@@ -135,13 +93,10 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
             fc.push(r.force_closure);
             margin.push(r.margin);
             fc_status.push(r.fc_status.as_str());
-            for i in 0..3 {
-                val[i].push(r.costs[i].and_then(|c| c.value));
-                st[i].push(
-                    r.costs[i]
-                        .map(|c| c.status.as_str())
-                        .unwrap_or("not-computed"),
-                );
+            // columns in Cost::ALL order, as C::COSTS names them
+            for (i, (_, c)) in r.costs.iter().enumerate() {
+                val[i].push(c.and_then(|c| c.value));
+                st[i].push(c.map(|c| c.status.as_str()).unwrap_or("not-computed"));
             }
             fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
             bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
@@ -212,11 +167,11 @@ pub fn summary_table(sweeps: &[GraspSweep], n: usize) -> Table {
             size.push(k);
             count.push(of_size.len() as u32);
             nfc.push(of_size.iter().filter(|r| r.force_closure).count() as u32);
-            for (i, b) in best.iter_mut().enumerate() {
+            for (b, cost) in best.iter_mut().zip(Cost::ALL) {
                 b.push(
                     of_size
                         .iter()
-                        .filter_map(|r| r.costs[i].and_then(|c| c.value))
+                        .filter_map(|r| r.costs[cost].and_then(|c| c.value))
                         .reduce(f64::min),
                 );
             }
@@ -293,11 +248,11 @@ pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
     let mut rows = Vec::with_capacity(df.height());
     for i in 0..df.height() {
         let missing = |field: &str| bad(format!("row {i}: {field} is null"));
-        let mut costs = [None; 3];
-        for k in 0..3 {
+        let mut costs = Costs::default();
+        for (k, cost) in Cost::ALL.into_iter().enumerate() {
             let st = statuses[k].get(i);
             if st != Some("not-computed") {
-                costs[k] = Some(CostOutcome {
+                costs[cost] = Some(CostOutcome {
                     value: values[k].get(i),
                     status: status(st, i, names[k].1)?,
                 });

@@ -8,7 +8,7 @@ use faer::Mat;
 
 use super::grasps::{object_grasps, ObjectGrasp};
 use super::ingest::read_postures;
-use super::sweep_tables::read_synergies;
+use super::pca::read_synergies;
 use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::force::ContactCone;
