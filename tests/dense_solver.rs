@@ -18,10 +18,12 @@ use handsyn::stages;
 
 use handsyn::synth::SplitMix64 as Rng;
 
-/// Optimal values agree to 1e-6 relative (1e-8 absolute near zero), the sweep's own test.
+/// Optimal values agree to 1e-8 relative (1e-10 absolute near zero): both backends stop by the
+/// same rules (gap 1e-10 relative, residuals 1e-10), and an objective can move by a few times
+/// the gap through the residuals; the largest difference seen is 1.3e-9 (credit_card, Ψ_η).
 fn agree(a: Option<f64>, b: Option<f64>) -> bool {
     match (a, b) {
-        (Some(x), Some(y)) => (x - y).abs() <= 1e-8 + 1e-6 * x.abs().max(y.abs()),
+        (Some(x), Some(y)) => (x - y).abs() <= 1e-10 + 1e-8 * x.abs().max(y.abs()),
         (None, None) => true,
         _ => false,
     }

@@ -185,7 +185,8 @@ fn ashtray_force_cost_never_increases() {
         for cost in Cost::ALL {
             match (value(a, cost), value(b, cost)) {
                 (Some(x), Some(y)) => assert!(
-                    (x - y).abs() <= 1e-6 * x.abs().max(y.abs()).max(1e-3),
+                    // both backends under the same stopping rules (see tests/dense_solver.rs)
+                    (x - y).abs() <= 1e-8 * x.abs().max(y.abs()).max(1e-3),
                     "s = {} cost {cost:?}: dense {x}, clarabel {y}",
                     k + 1
                 ),
