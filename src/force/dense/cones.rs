@@ -1,6 +1,7 @@
-//! The cone kinds of a dense program: the non-negative orthant and the second-order cone,
-//! each with its step to the boundary, Jordan product and division, minimum eigenvalue and
-//! identity element (per block, lane by lane).
+//! The cone kinds of a dense program: the non-negative orthant and the second-order cone, one
+//! implementation of [`ConeKind`] each (step to the boundary, Jordan product and division,
+//! minimum eigenvalue, identity element; on one block's rows, lane by lane), and the blockwise
+//! functions the interior-point loop calls, which hand each block to its kind.
 
 // index loops are deliberate here: they vectorise where iterator adaptors were not inlined
 #![allow(clippy::needless_range_loop)]
@@ -16,6 +17,107 @@ pub(super) fn block_rows(blocks: &[Block]) -> impl Iterator<Item = (Block, usize
     })
 }
 
+/// One cone kind's algebra on the rows of one of its blocks (every slice is that block's),
+/// lane by lane.
+pub(super) trait ConeKind {
+    /// min(α, largest step ≥ 0 with u + step·d in the cone), per lane.
+    fn max_step<const L: usize>(u: &[Lanes<L>], d: &[Lanes<L>], alpha: Lanes<L>) -> Lanes<L>;
+    /// out = u ∘ v.
+    fn jordan_product<const L: usize>(u: &[Lanes<L>], v: &[Lanes<L>], out: &mut [Lanes<L>]);
+    /// out = the w with u ∘ w = v (u interior).
+    fn jordan_divide<const L: usize>(u: &[Lanes<L>], v: &[Lanes<L>], out: &mut [Lanes<L>]);
+    /// min(lo, smallest eigenvalue of u), per lane.
+    fn min_eig<const L: usize>(u: &[Lanes<L>], lo: Lanes<L>) -> Lanes<L>;
+    /// u += α e, e the cone's identity.
+    fn add_identity<const L: usize>(u: &mut [Lanes<L>], alpha: Lanes<L>);
+}
+
+/// The non-negative orthant R₊^k.
+pub(super) struct Nonneg;
+
+/// The second-order cone {(u₀, u₁) : ‖u₁‖ ≤ u₀}.
+pub(super) struct SecondOrder;
+
+impl ConeKind for Nonneg {
+    #[inline(always)]
+    fn max_step<const L: usize>(u: &[Lanes<L>], d: &[Lanes<L>], mut alpha: Lanes<L>) -> Lanes<L> {
+        for i in 0..u.len() {
+            let step = -u[i] / d[i];
+            alpha = Lanes::select(d[i].test(Lanes::default(), |a, b| a < b), alpha.min(step), alpha);
+        }
+        alpha
+    }
+    #[inline(always)]
+    fn jordan_product<const L: usize>(u: &[Lanes<L>], v: &[Lanes<L>], out: &mut [Lanes<L>]) {
+        for i in 0..u.len() {
+            out[i] = u[i] * v[i];
+        }
+    }
+    #[inline(always)]
+    fn jordan_divide<const L: usize>(u: &[Lanes<L>], v: &[Lanes<L>], out: &mut [Lanes<L>]) {
+        for i in 0..u.len() {
+            out[i] = v[i] / u[i];
+        }
+    }
+    #[inline(always)]
+    fn min_eig<const L: usize>(u: &[Lanes<L>], mut lo: Lanes<L>) -> Lanes<L> {
+        u.iter().for_each(|&v| lo = lo.min(v));
+        lo
+    }
+    #[inline(always)]
+    fn add_identity<const L: usize>(u: &mut [Lanes<L>], alpha: Lanes<L>) {
+        u.iter_mut().for_each(|v| *v += alpha);
+    }
+}
+
+impl ConeKind for SecondOrder {
+    #[inline(always)]
+    fn max_step<const L: usize>(u: &[Lanes<L>], d: &[Lanes<L>], alpha: Lanes<L>) -> Lanes<L> {
+        let k = u.len();
+        let (u0, u1, d0, d1) = (u[0], &u[1..k], d[0], &d[1..k]);
+        // q(α) = (u0 + α d0)² − ‖u1 + α d1‖² = a α² + b α + c, c > 0 (u interior)
+        // the three sums in one pass (the blocks are short)
+        let (mut dd, mut ud, mut uu) = (Lanes::default(), Lanes::default(), Lanes::default());
+        for i in 0..k - 1 {
+            let (x, y) = (u1[i], d1[i]);
+            dd += y * y;
+            ud += x * y;
+            uu += x * x;
+        }
+        let a = d0 * d0 - dd;
+        let bq = (u0 * d0 - ud) * 2.0;
+        let cq = (u0 * u0 - uu).map(|v| v.max(0.0));
+        alpha.min(soc_root(a, bq, cq, u0, d0))
+    }
+    #[inline(always)]
+    fn jordan_product<const L: usize>(u: &[Lanes<L>], v: &[Lanes<L>], out: &mut [Lanes<L>]) {
+        out[0] = dot(u, v);
+        for i in 1..u.len() {
+            out[i] = u[0] * v[i] + v[0] * u[i];
+        }
+    }
+    #[inline(always)]
+    fn jordan_divide<const L: usize>(u: &[Lanes<L>], v: &[Lanes<L>], out: &mut [Lanes<L>]) {
+        let k = u.len();
+        let (u0, v0) = (u[0], v[0]);
+        let u1v1 = dot(&u[1..k], &v[1..k]);
+        let det = u0 * u0 - dot(&u[1..k], &u[1..k]);
+        let w0 = (u0 * v0 - u1v1) / det;
+        out[0] = w0;
+        for i in 1..k {
+            out[i] = (v[i] - w0 * u[i]) / u0;
+        }
+    }
+    #[inline(always)]
+    fn min_eig<const L: usize>(u: &[Lanes<L>], lo: Lanes<L>) -> Lanes<L> {
+        lo.min(u[0] - norm(&u[1..]))
+    }
+    #[inline(always)]
+    fn add_identity<const L: usize>(u: &mut [Lanes<L>], alpha: Lanes<L>) {
+        u[0] += alpha;
+    }
+}
+
 /// Largest α ≥ 0 (capped at `cap`) with u + α d in the cone, per lane.
 #[inline(always)]
 pub(super) fn max_step<const L: usize>(
@@ -26,35 +128,11 @@ pub(super) fn max_step<const L: usize>(
 ) -> Lanes<L> {
     let mut alpha = Lanes::splat(cap);
     for (b, o) in block_rows(blocks) {
-        match b {
-            Block::Nonneg(k) => {
-                for i in o..o + k {
-                    let step = -u[i] / d[i];
-                    alpha = Lanes::select(
-                        d[i].test(Lanes::default(), |a, b| a < b),
-                        alpha.min(step),
-                        alpha,
-                    );
-                }
-            }
-            Block::Soc(k) => {
-                let (u0, u1, d0, d1) = (u[o], &u[o + 1..o + k], d[o], &d[o + 1..o + k]);
-                // q(α) = (u0 + α d0)² − ‖u1 + α d1‖² = a α² + b α + c, c > 0 (u interior)
-                // the three sums in one pass (the blocks are short)
-                let (mut dd, mut ud, mut uu) =
-                    (Lanes::default(), Lanes::default(), Lanes::default());
-                for i in 0..k - 1 {
-                    let (x, y) = (u1[i], d1[i]);
-                    dd += y * y;
-                    ud += x * y;
-                    uu += x * x;
-                }
-                let a = d0 * d0 - dd;
-                let bq = (u0 * d0 - ud) * 2.0;
-                let cq = (u0 * u0 - uu).map(|v| v.max(0.0));
-                alpha = alpha.min(soc_root(a, bq, cq, u0, d0));
-            }
-        }
+        let r = o..o + b.dim();
+        alpha = match b {
+            Block::Nonneg(_) => Nonneg::max_step(&u[r.clone()], &d[r], alpha),
+            Block::Soc(_) => SecondOrder::max_step(&u[r.clone()], &d[r], alpha),
+        };
     }
     alpha.map(|v| v.max(0.0))
 }
@@ -107,18 +185,10 @@ pub(super) fn jordan_product<const L: usize>(
     out: &mut [Lanes<L>],
 ) {
     for (b, o) in block_rows(blocks) {
+        let r = o..o + b.dim();
         match b {
-            Block::Nonneg(k) => {
-                for i in o..o + k {
-                    out[i] = u[i] * v[i];
-                }
-            }
-            Block::Soc(k) => {
-                out[o] = dot(&u[o..o + k], &v[o..o + k]);
-                for i in o + 1..o + k {
-                    out[i] = u[o] * v[i] + v[o] * u[i];
-                }
-            }
+            Block::Nonneg(_) => Nonneg::jordan_product(&u[r.clone()], &v[r.clone()], &mut out[r]),
+            Block::Soc(_) => SecondOrder::jordan_product(&u[r.clone()], &v[r.clone()], &mut out[r]),
         }
     }
 }
@@ -132,22 +202,10 @@ pub(super) fn jordan_divide<const L: usize>(
     out: &mut [Lanes<L>],
 ) {
     for (b, o) in block_rows(blocks) {
+        let r = o..o + b.dim();
         match b {
-            Block::Nonneg(k) => {
-                for i in o..o + k {
-                    out[i] = v[i] / u[i];
-                }
-            }
-            Block::Soc(k) => {
-                let (u0, v0) = (u[o], v[o]);
-                let u1v1 = dot(&u[o + 1..o + k], &v[o + 1..o + k]);
-                let det = u0 * u0 - dot(&u[o + 1..o + k], &u[o + 1..o + k]);
-                let w0 = (u0 * v0 - u1v1) / det;
-                out[o] = w0;
-                for i in o + 1..o + k {
-                    out[i] = (v[i] - w0 * u[i]) / u0;
-                }
-            }
+            Block::Nonneg(_) => Nonneg::jordan_divide(&u[r.clone()], &v[r.clone()], &mut out[r]),
+            Block::Soc(_) => SecondOrder::jordan_divide(&u[r.clone()], &v[r.clone()], &mut out[r]),
         }
     }
 }
@@ -157,10 +215,11 @@ pub(super) fn jordan_divide<const L: usize>(
 pub(super) fn min_eig<const L: usize>(blocks: &[Block], u: &[Lanes<L>]) -> Lanes<L> {
     let mut lo = Lanes::splat(f64::INFINITY);
     for (b, o) in block_rows(blocks) {
-        match b {
-            Block::Nonneg(k) => u[o..o + k].iter().for_each(|&v| lo = lo.min(v)),
-            Block::Soc(k) => lo = lo.min(u[o] - norm(&u[o + 1..o + k])),
-        }
+        let r = o..o + b.dim();
+        lo = match b {
+            Block::Nonneg(_) => Nonneg::min_eig(&u[r], lo),
+            Block::Soc(_) => SecondOrder::min_eig(&u[r], lo),
+        };
     }
     lo
 }
@@ -169,10 +228,10 @@ pub(super) fn min_eig<const L: usize>(blocks: &[Block], u: &[Lanes<L>]) -> Lanes
 #[inline(always)]
 pub(super) fn add_identity<const L: usize>(blocks: &[Block], u: &mut [Lanes<L>], alpha: Lanes<L>) {
     for (b, o) in block_rows(blocks) {
+        let r = o..o + b.dim();
         match b {
-            Block::Nonneg(k) => u[o..o + k].iter_mut().for_each(|v| *v += alpha),
-            Block::Soc(_) => u[o] += alpha,
+            Block::Nonneg(_) => Nonneg::add_identity(&mut u[r], alpha),
+            Block::Soc(_) => SecondOrder::add_identity(&mut u[r], alpha),
         }
     }
 }
-
