@@ -1,12 +1,13 @@
 //! The cone kinds of a dense program: the non-negative orthant and the second-order cone, one
 //! implementation of [`ConeKind`] each (step to the boundary, Jordan product and division,
-//! minimum eigenvalue, identity element; on one block's rows, lane by lane), and the blockwise
+//! minimum eigenvalue, identity element, Nesterov–Todd scaling, W v, rows of W⁻¹G; on one
+//! block's rows, lane by lane), and the blockwise
 //! functions the interior-point loop calls, which hand each block to its kind.
 
 // index loops are deliberate here: they vectorise where iterator adaptors were not inlined
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{dot, norm, Lanes};
+use super::lanes::{axpy, dot, norm, Lanes, Mask};
 use super::program::Block;
 
 pub(super) fn block_rows(blocks: &[Block]) -> impl Iterator<Item = (Block, usize)> + '_ {
@@ -30,6 +31,32 @@ pub(super) trait ConeKind {
     fn min_eig<const L: usize>(u: &[Lanes<L>], lo: Lanes<L>) -> Lanes<L>;
     /// u += α e, e the cone's identity.
     fn add_identity<const L: usize>(u: &mut [Lanes<L>], alpha: Lanes<L>);
+    /// The block's Nesterov–Todd scaling of (s, z) into `w`, with its η where the kind has one;
+    /// `ok` false in a lane whose s or z has left the cone's interior.
+    fn nt_scaling<const L: usize>(
+        s: &[Lanes<L>],
+        z: &[Lanes<L>],
+        w: &mut [Lanes<L>],
+        ok: &mut Mask<L>,
+    ) -> Option<Lanes<L>>;
+    /// out = W v (inverse: W⁻¹ v) on the block, W given by (w, η).
+    fn apply_w<const L: usize>(
+        w: &[Lanes<L>],
+        eta: Lanes<L>,
+        v: &[Lanes<L>],
+        out: &mut [Lanes<L>],
+        inverse: bool,
+    );
+    /// The block's rows of W⁻¹ G (g: its rows of G, row-major with n columns) into gs; `sum`
+    /// is scratch of n.
+    fn scale_rows<const L: usize>(
+        w: &[Lanes<L>],
+        eta: Lanes<L>,
+        g: &[Lanes<L>],
+        n: usize,
+        gs: &mut [Lanes<L>],
+        sum: &mut [Lanes<L>],
+    );
 }
 
 /// The non-negative orthant R₊^k.
@@ -67,6 +94,53 @@ impl ConeKind for Nonneg {
     #[inline(always)]
     fn add_identity<const L: usize>(u: &mut [Lanes<L>], alpha: Lanes<L>) {
         u.iter_mut().for_each(|v| *v += alpha);
+    }
+    /// W = diag(√(s/z)).
+    #[inline(always)]
+    fn nt_scaling<const L: usize>(
+        s: &[Lanes<L>],
+        z: &[Lanes<L>],
+        w: &mut [Lanes<L>],
+        _ok: &mut Mask<L>,
+    ) -> Option<Lanes<L>> {
+        for i in 0..s.len() {
+            w[i] = (s[i] / z[i]).sqrt();
+        }
+        None
+    }
+    #[inline(always)]
+    fn apply_w<const L: usize>(
+        w: &[Lanes<L>],
+        _eta: Lanes<L>,
+        v: &[Lanes<L>],
+        out: &mut [Lanes<L>],
+        inverse: bool,
+    ) {
+        if inverse {
+            for i in 0..v.len() {
+                out[i] = v[i] / w[i];
+            }
+        } else {
+            for i in 0..v.len() {
+                out[i] = v[i] * w[i];
+            }
+        }
+    }
+    #[inline(always)]
+    fn scale_rows<const L: usize>(
+        w: &[Lanes<L>],
+        _eta: Lanes<L>,
+        g: &[Lanes<L>],
+        n: usize,
+        gs: &mut [Lanes<L>],
+        _sum: &mut [Lanes<L>],
+    ) {
+        for i in 0..w.len() {
+            let inv = Lanes::splat(1.0) / w[i];
+            for j in 0..n {
+                gs[i * n + j] = g[i * n + j] * inv;
+            }
+        }
     }
 }
 
@@ -115,6 +189,88 @@ impl ConeKind for SecondOrder {
     #[inline(always)]
     fn add_identity<const L: usize>(u: &mut [Lanes<L>], alpha: Lanes<L>) {
         u[0] += alpha;
+    }
+    /// W = η W̄, W̄ = [[w₀, w₁ᵀ], [w₁, I + w₁w₁ᵀ/(1 + w₀)]] with w̄ = (s̄ + J z̄)/(2γ),
+    /// s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ² = (1 + s̄ᵀz̄)/2, η = (sᵀJs / zᵀJz)^{1/4}; then
+    /// W̄² = 2w̄w̄ᵀ − J and W² z = s.
+    #[inline(always)]
+    fn nt_scaling<const L: usize>(
+        s: &[Lanes<L>],
+        z: &[Lanes<L>],
+        w: &mut [Lanes<L>],
+        ok: &mut Mask<L>,
+    ) -> Option<Lanes<L>> {
+        let k = s.len();
+        // (u₀ − ‖u₁‖)(u₀ + ‖u₁‖): fewer cancellations than u₀² − ‖u₁‖²
+        let (n1s, n1z) = (norm(&s[1..]), norm(&z[1..]));
+        let sjs = (s[0] - n1s) * (s[0] + n1s);
+        let zjz = (z[0] - n1z) * (z[0] + n1z);
+        for l in 0..L {
+            ok[l] &= sjs.0[l] > 0.0 && zjz.0[l] > 0.0;
+        }
+        let (ns, nz) = (sjs.sqrt(), zjz.sqrt());
+        let sz = dot(s, z) / (ns * nz);
+        let two_gamma = ((sz + 1.0) / 2.0).sqrt() * 2.0;
+        w[0] = (s[0] / ns + z[0] / nz) / two_gamma;
+        for i in 1..k {
+            w[i] = (s[i] / ns - z[i] / nz) / two_gamma;
+        }
+        Some((sjs / zjz).sqrt().sqrt())
+    }
+    #[inline(always)]
+    fn apply_w<const L: usize>(
+        w: &[Lanes<L>],
+        eta: Lanes<L>,
+        v: &[Lanes<L>],
+        out: &mut [Lanes<L>],
+        inverse: bool,
+    ) {
+        let k = v.len();
+        let scale = if inverse {
+            Lanes::splat(1.0) / eta
+        } else {
+            eta
+        };
+        // W̄⁻¹ = J W̄ J: flip the sign of w₁
+        let w1v1 = dot(&w[1..], &v[1..k]);
+        let v0 = v[0];
+        let (head, coef) = if inverse {
+            (w[0] * v0 - w1v1, -v0 + w1v1 / (w[0] + 1.0))
+        } else {
+            (w[0] * v0 + w1v1, v0 + w1v1 / (w[0] + 1.0))
+        };
+        out[0] = scale * head;
+        for i in 1..k {
+            out[i] = scale * (v[i] + coef * w[i]);
+        }
+    }
+    /// W⁻¹ = (1/η) J W̄ J: row₀ = (w₀ g₀ − Σ wᵢ gᵢ)/η, rowᵢ = (gᵢ + (−g₀ + (Σ wⱼ gⱼ)/(1 + w₀)) wᵢ)/η.
+    #[inline(always)]
+    fn scale_rows<const L: usize>(
+        w: &[Lanes<L>],
+        eta: Lanes<L>,
+        g: &[Lanes<L>],
+        n: usize,
+        gs: &mut [Lanes<L>],
+        sum: &mut [Lanes<L>],
+    ) {
+        let k = w.len();
+        let inv_eta = Lanes::splat(1.0) / eta;
+        sum.iter_mut().for_each(|v| *v = Lanes::default());
+        for i in 1..k {
+            axpy(w[i], &g[i * n..(i + 1) * n], sum);
+        }
+        let g0 = &g[..n];
+        for j in 0..n {
+            gs[j] = inv_eta * (w[0] * g0[j] - sum[j]);
+        }
+        let d = Lanes::splat(1.0) / (w[0] + 1.0);
+        for i in 1..k {
+            let gi = &g[i * n..(i + 1) * n];
+            for j in 0..n {
+                gs[i * n + j] = inv_eta * (gi[j] + (d * sum[j] - g0[j]) * w[i]);
+            }
+        }
     }
 }
 

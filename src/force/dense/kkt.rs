@@ -10,41 +10,20 @@ use super::program::Block;
 use super::work::{Kkt, Scaling};
 
 impl<const L: usize> Scaling<L> {
-    /// Nesterov–Todd scaling W of (s, z): W z = W⁻¹ s = λ. Nonneg: W = diag(√(s/z)).
-    /// Second-order: W = η W̄, W̄ = [[w₀, w₁ᵀ], [w₁, I + w₁w₁ᵀ/(1 + w₀)]] with
-    /// w̄ = (s̄ + J z̄)/(2γ), s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz), γ² = (1 + s̄ᵀz̄)/2,
-    /// η = (sᵀJs / zᵀJz)^{1/4}; then W̄² = 2w̄w̄ᵀ − J and W² z = s. False in a lane whose s or
-    /// z has left the cone's interior.
+    /// Nesterov–Todd scaling W of (s, z), W z = W⁻¹ s = λ, block by block (each kind's
+    /// [`ConeKind::nt_scaling`]). False in a lane whose s or z has left the cone's interior.
     #[inline(always)]
     pub(super) fn update(&mut self, blocks: &[Block], s: &[Lanes<L>], z: &[Lanes<L>]) -> Mask<L> {
         let mut ok = [true; L];
         self.eta.clear();
         for (b, o) in block_rows(blocks) {
-            match b {
-                Block::Nonneg(k) => {
-                    for i in o..o + k {
-                        self.w[i] = (s[i] / z[i]).sqrt();
-                    }
-                }
-                Block::Soc(k) => {
-                    let (s, z) = (&s[o..o + k], &z[o..o + k]);
-                    // (u₀ − ‖u₁‖)(u₀ + ‖u₁‖): fewer cancellations than u₀² − ‖u₁‖²
-                    let (n1s, n1z) = (norm(&s[1..]), norm(&z[1..]));
-                    let sjs = (s[0] - n1s) * (s[0] + n1s);
-                    let zjz = (z[0] - n1z) * (z[0] + n1z);
-                    for l in 0..L {
-                        ok[l] &= sjs.0[l] > 0.0 && zjz.0[l] > 0.0;
-                    }
-                    let (ns, nz) = (sjs.sqrt(), zjz.sqrt());
-                    let sz = dot(s, z) / (ns * nz);
-                    let two_gamma = ((sz + 1.0) / 2.0).sqrt() * 2.0;
-                    self.w[o] = (s[0] / ns + z[0] / nz) / two_gamma;
-                    for i in 1..k {
-                        self.w[o + i] = (s[i] / ns - z[i] / nz) / two_gamma;
-                    }
-                    self.eta.push((sjs / zjz).sqrt().sqrt());
-                }
-            }
+            let r = o..o + b.dim();
+            let (s, z, w) = (&s[r.clone()], &z[r.clone()], &mut self.w[r]);
+            let eta = match b {
+                Block::Nonneg(_) => Nonneg::nt_scaling(s, z, w, &mut ok),
+                Block::Soc(_) => SecondOrder::nt_scaling(s, z, w, &mut ok),
+            };
+            self.eta.extend(eta);
         }
         ok
     }
@@ -54,84 +33,32 @@ impl<const L: usize> Scaling<L> {
     pub(super) fn apply(&self, blocks: &[Block], v: &[Lanes<L>], out: &mut [Lanes<L>], inverse: bool) {
         let mut soc = 0;
         for (b, o) in block_rows(blocks) {
+            let r = o..o + b.dim();
+            let (w, v, out) = (&self.w[r.clone()], &v[r.clone()], &mut out[r]);
             match b {
-                Block::Nonneg(k) => {
-                    if inverse {
-                        for i in o..o + k {
-                            out[i] = v[i] / self.w[i];
-                        }
-                    } else {
-                        for i in o..o + k {
-                            out[i] = v[i] * self.w[i];
-                        }
-                    }
-                }
-                Block::Soc(k) => {
-                    let eta = self.eta[soc];
+                Block::Nonneg(_) => Nonneg::apply_w(w, Lanes::splat(1.0), v, out, inverse),
+                Block::Soc(_) => {
+                    SecondOrder::apply_w(w, self.eta[soc], v, out, inverse);
                     soc += 1;
-                    let w = &self.w[o..o + k];
-                    let scale = if inverse {
-                        Lanes::splat(1.0) / eta
-                    } else {
-                        eta
-                    };
-                    // W̄⁻¹ = J W̄ J: flip the sign of w₁
-                    let w1v1 = dot(&w[1..], &v[o + 1..o + k]);
-                    let v0 = v[o];
-                    let (head, coef) = if inverse {
-                        (w[0] * v0 - w1v1, -v0 + w1v1 / (w[0] + 1.0))
-                    } else {
-                        (w[0] * v0 + w1v1, v0 + w1v1 / (w[0] + 1.0))
-                    };
-                    out[o] = scale * head;
-                    for i in 1..k {
-                        out[o + i] = scale * (v[o + i] + coef * w[i]);
-                    }
                 }
             }
         }
     }
-
 }
 
 impl<const L: usize> Kkt<L> {
-    /// gs = W⁻¹ G for G row-major m × n, whole rows at a time.
+    /// gs = W⁻¹ G for G row-major m × n, block by block, whole rows at a time.
     #[inline(always)]
     fn scale_rows(&mut self, sc: &Scaling<L>, g: &[Lanes<L>], blocks: &[Block], n: usize) {
         let mut soc = 0;
         for (b, o) in block_rows(blocks) {
+            let (r, rows) = (o..o + b.dim(), o * n..(o + b.dim()) * n);
+            let (w, g, gs) = (&sc.w[r], &g[rows.clone()], &mut self.gs[rows]);
             match b {
-                Block::Nonneg(k) => {
-                    for i in o..o + k {
-                        let inv = Lanes::splat(1.0) / sc.w[i];
-                        for j in 0..n {
-                            self.gs[i * n + j] = g[i * n + j] * inv;
-                        }
-                    }
-                }
-                Block::Soc(k) => {
-                    // W⁻¹ = (1/η) J W̄ J: row₀ = (w₀ g₀ − Σ wᵢ gᵢ)/η,
-                    // rowᵢ = (gᵢ + (−g₀ + (Σ wⱼ gⱼ)/(1 + w₀)) wᵢ)/η
-                    let inv_eta = Lanes::splat(1.0) / sc.eta[soc];
+                Block::Nonneg(_) => Nonneg::scale_rows(w, Lanes::splat(1.0), g, n, gs, &mut self.tmp_n),
+                Block::Soc(_) => {
+                    SecondOrder::scale_rows(w, sc.eta[soc], g, n, gs, &mut self.tmp_n);
                     soc += 1;
-                    let w = &sc.w[o..o + k];
-                    let sum = &mut self.tmp_n;
-                    sum.iter_mut().for_each(|v| *v = Lanes::default());
-                    for i in 1..k {
-                        axpy(w[i], &g[(o + i) * n..(o + i + 1) * n], sum);
-                    }
-                    let g0 = &g[o * n..(o + 1) * n];
-                    for j in 0..n {
-                        self.gs[o * n + j] = inv_eta * (w[0] * g0[j] - sum[j]);
-                    }
-                    let d = Lanes::splat(1.0) / (w[0] + 1.0);
-                    for i in 1..k {
-                        let gi = &g[(o + i) * n..(o + i + 1) * n];
-                        for j in 0..n {
-                            self.gs[(o + i) * n + j] =
-                                inv_eta * (gi[j] + (d * sum[j] - g0[j]) * w[i]);
-                        }
-                    }
                 }
             }
         }
