@@ -8,8 +8,9 @@ use faer::Mat;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Cause, Error, Result};
 use crate::paths::read_toml;
+use crate::stages::columns::status;
 use crate::force::{
     check_friction,
     force_closure, ContactCone, ForceProblem, ForceSolution, JointLimits, Objective, Solver,
@@ -148,7 +149,7 @@ fn load_tolerance(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
 /// Reads, checks and solves a grasp file.
 pub fn analyze(path: &Path) -> Result<Analysis> {
     let file: GraspFile = read_toml(path)?;
-    let err = |field: String, msg: String| Error::config(path, field, msg);
+    let err = |field: String, cause: Cause| Error::config(path, field, cause);
     if file.contacts.is_empty() {
         return Err(err("contacts".into(), "no contacts".into()));
     }
@@ -175,7 +176,7 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
         if !(lo < hi) {
             return Err(err(
                 "constraints.bounds".into(),
-                format!("needs lo < hi, got [{lo}, {hi}]"),
+                format!("needs lo < hi, got [{lo}, {hi}]").into(),
             ));
         }
     }
@@ -225,13 +226,13 @@ pub fn analyze(path: &Path) -> Result<Analysis> {
         solution,
         force_closure: fc.force_closure,
         margin: fc.margin,
-        force_closure_status: fc.status.as_str(),
+        force_closure_status: status::name(fc.status),
     })
 }
 
 
 /// A file error at `field`.
-type FieldError<'a> = dyn Fn(String, String) -> Error + 'a;
+type FieldError<'a> = dyn Fn(String, Cause) -> Error + 'a;
 
 /// Every number of the file finite and in its quantity's range, the first bad one named by
 /// its field (`contacts[2].normal[0]`).
@@ -239,7 +240,7 @@ fn check_numbers(file: &GraspFile, err: &FieldError) -> Result<()> {
     let check = |field: String, q: Quantity, vs: &[f64]| -> Result<()> {
         q.check_all(vs).map_err(|(i, e)| {
             let field = if vs.len() > 1 { format!("{field}[{i}]") } else { field };
-            err(field, e.to_string())
+            err(field, e.into())
         })
     };
     check("object.center".into(), LENGTH, &file.object.center)?;
@@ -252,8 +253,8 @@ fn check_numbers(file: &GraspFile, err: &FieldError) -> Result<()> {
     }
     if let Some(r) = &file.load.resultant {
         // (force, N; moment, N·mm)
-        FORCE.check_all(&r[..3]).map_err(|(i, e)| err(format!("load.resultant[{i}]"), e.to_string()))?;
-        MOMENT.check_all(&r[3..]).map_err(|(i, e)| err(format!("load.resultant[{}]", i + 3), e.to_string()))?;
+        FORCE.check_all(&r[..3]).map_err(|(i, e)| err(format!("load.resultant[{i}]"), e.into()))?;
+        MOMENT.check_all(&r[3..]).map_err(|(i, e)| err(format!("load.resultant[{}]", i + 3), e.into()))?;
     }
     let k = &file.constraints;
     for (j, v) in k.internal_basis.iter().flatten().enumerate() {
@@ -276,7 +277,7 @@ fn check_numbers(file: &GraspFile, err: &FieldError) -> Result<()> {
             check("joints.tau_ext".into(), MOMENT, t)?;
         }
         if let Some((l, (lo, hi))) = j.lower.iter().zip(&j.upper).enumerate().find(|(_, (lo, hi))| !(lo <= hi)) {
-            return Err(err(format!("joints.lower[{l}]"), format!("needs lower ≤ upper, got {lo} > {hi}")));
+            return Err(err(format!("joints.lower[{l}]"), format!("needs lower ≤ upper, got {lo} > {hi}").into()));
         }
     }
     match &file.objective.weight {
@@ -310,17 +311,17 @@ fn contact_of(i: usize, c: &ContactSpec, err: &FieldError) -> Result<Contact> {
             )
         })?,
     };
-    check_friction("μ", c.mu).map_err(|e| err(field("mu"), e.to_string()))?;
+    check_friction("μ", c.mu).map_err(|e| err(field("mu"), Cause::value(e)))?;
     let soft = matches!(c.model, ContactModel::Sfce | ContactModel::Sfcl);
     let mu_torsion = match (soft, c.mu_torsion) {
         (true, None) => {
             return Err(err(
                 field("mu_torsion"),
-                format!("{} contacts need mu_torsion (mm)", c.model.as_str()),
+                format!("{} contacts need mu_torsion (mm)", c.model.as_str()).into(),
             ))
         }
         (true, Some(m)) => {
-            check_friction("μ_t", m).map_err(|e| err(field("mu_torsion"), e.to_string()))?;
+            check_friction("μ_t", m).map_err(|e| err(field("mu_torsion"), Cause::value(e)))?;
             m
         }
         (_, m) => m.unwrap_or(1.0),
@@ -346,7 +347,7 @@ fn internal_basis(file: &GraspFile, g: &Mat<f64>, err: &FieldError) -> Result<Ma
                         format!(
                             "has {} entries, the grasp has c = {c} force components",
                             v.len()
-                        ),
+                        ).into(),
                     ));
                 }
             }
@@ -366,7 +367,7 @@ fn joint_limits(file: &GraspFile, c: usize, err: &FieldError) -> Result<Option<J
                 if row.len() != c {
                     return Err(err(
                         format!("joints.jacobian_transpose[{l}]"),
-                        format!("has {} entries, expected c = {c}", row.len()),
+                        format!("has {} entries, expected c = {c}", row.len()).into(),
                     ));
                 }
             }
@@ -379,7 +380,7 @@ fn joint_limits(file: &GraspFile, c: usize, err: &FieldError) -> Result<Option<J
                 if v.len() != n {
                     return Err(err(
                         format!("joints.{name}"),
-                        format!("has {} entries, expected one per joint ({n})", v.len()),
+                        format!("has {} entries, expected one per joint ({n})", v.len()).into(),
                     ));
                 }
             }
@@ -406,7 +407,7 @@ fn weights(file: &GraspFile, n_contacts: usize, err: &FieldError) -> Result<Vec<
                         "has {} entries, expected one per contact ({})",
                         v.len(),
                         n_contacts
-                    ),
+                    ).into(),
                 ));
             }
             v.clone()
@@ -428,7 +429,7 @@ impl Analysis {
             "c": self.c,
             "h": self.h,
             "objective_kind": self.kind.as_str(),
-            "status": self.solution.status.as_str(),
+            "status": status::name(self.solution.status),
             "objective": num(self.solution.objective),
             "forces": self.solution.f.clone(),
             "min_cone_margin": num(self.solution.margin),
@@ -467,7 +468,7 @@ impl Analysis {
             s,
             "{}: {} after {} iterations",
             self.kind.as_str(),
-            self.solution.status.as_str(),
+            status::name(self.solution.status),
             self.solution.iterations
         )
         .unwrap();

@@ -17,30 +17,41 @@ pub enum Error {
         source: std::io::Error,
     },
 
-    /// A TOML file does not parse or does not match its schema (the message has line and key).
-    #[error("{path}: {message}")]
-    Toml { path: PathBuf, message: String },
+    /// A TOML file does not parse or does not match its schema (the toml crate's error says
+    /// line and key).
+    #[error("{}: {}", path.display(), source.to_string().trim_end())]
+    Toml {
+        path: PathBuf,
+        #[source]
+        source: toml::de::Error,
+    },
 
     /// A configuration value is wrong: `field` is the TOML key path (e.g. `joint.IA.terms[0].column`).
-    #[error("{path}: field `{field}`: {message}")]
+    #[error("{}: field `{field}`: {cause}", path.display())]
     Config {
         path: PathBuf,
         field: String,
-        message: String,
+        #[source]
+        cause: Cause,
     },
 
     /// A CSV recording is wrong at a line (1-based, header = line 1) and, where known, a column.
-    #[error("{path}:{line}{}: {message}", column.as_ref().map(|c| format!(": column `{c}`")).unwrap_or_default())]
+    #[error("{}:{line}{}: {cause}", path.display(), column.as_ref().map(|c| format!(": column `{c}`")).unwrap_or_default())]
     Csv {
         path: PathBuf,
         line: u64,
         column: Option<String>,
-        message: String,
+        #[source]
+        cause: Cause,
     },
 
     /// The data as a whole cannot support the computation (too few postures, an object with no trials...).
-    #[error("{context}: {message}")]
-    Data { context: String, message: String },
+    #[error("{context}: {cause}")]
+    Data {
+        context: String,
+        #[source]
+        cause: Cause,
+    },
 
     /// A command-line flag's value is wrong (`flag` as typed, e.g. `--time`).
     #[error("{flag}: {message}")]
@@ -97,9 +108,87 @@ pub enum Error {
     #[error("{context}: {message} (a bug in handsyn: please report it)")]
     Internal { context: String, message: String },
 
-    /// Writing or reading a Parquet report failed.
-    #[error("{path}: parquet: {message}")]
-    Parquet { path: PathBuf, message: String },
+    /// Writing or reading a Parquet report failed, or a report read back is not as handsyn
+    /// writes it (a column missing or of another kind, nulls, another hand's joints).
+    #[error("{}: parquet: {cause}", path.display())]
+    Parquet {
+        path: PathBuf,
+        #[source]
+        cause: Cause,
+    },
+}
+
+/// What was wrong beneath an error about a file: handsyn's own finding, or the error of the
+/// crate that read the file, kept whole so that a caller can inspect it.
+#[derive(Debug, thiserror::Error)]
+pub enum Cause {
+    /// handsyn's own finding, in words.
+    #[error("{0}")]
+    Finding(String),
+    /// A value outside its quantity's range.
+    #[error(transparent)]
+    Range(#[from] crate::quantity::OutOfRange),
+    /// A value refused by a check of a layer above this file (friction, stiffness).
+    #[error(transparent)]
+    Value(Box<dyn std::error::Error + Send + Sync>),
+    /// The csv crate could not read a record.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// The parquet crate could not write or read the file.
+    #[error(transparent)]
+    Parquet(#[from] parquet::errors::ParquetError),
+    /// A column missing from a table read back, or holding another kind of values.
+    #[error(transparent)]
+    Column(#[from] ColumnError),
+    /// What was wrong with one column of a table.
+    #[error("column `{column}`: {cause}")]
+    InColumn {
+        column: String,
+        #[source]
+        cause: Box<Cause>,
+    },
+}
+
+impl Cause {
+    /// A value refused by a check that has its own error type.
+    pub fn value(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Cause::Value(Box::new(e))
+    }
+}
+
+impl Cause {
+    /// This cause, found in column `column` of a table.
+    pub fn in_column(self, column: &str) -> Self {
+        Cause::InColumn {
+            column: column.to_owned(),
+            cause: Box::new(self),
+        }
+    }
+}
+
+impl From<String> for Cause {
+    fn from(s: String) -> Self {
+        Cause::Finding(s)
+    }
+}
+
+impl From<&str> for Cause {
+    fn from(s: &str) -> Self {
+        Cause::Finding(s.to_owned())
+    }
+}
+
+/// A column asked for that a report table does not have, or has with another kind of values.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ColumnError {
+    #[error("no column `{0}`")]
+    Missing(String),
+    #[error("column `{name}` holds {found} values, not {wanted}")]
+    Kind {
+        name: String,
+        found: &'static str,
+        wanted: &'static str,
+    },
 }
 
 /// Result with the library's [`Error`].
@@ -110,7 +199,16 @@ impl Error {
     pub fn is_disk_full(&self) -> bool {
         match self {
             Error::Io { source, .. } => source.kind() == std::io::ErrorKind::StorageFull,
-            Error::Parquet { message, .. } => message.contains("No space left on device"),
+            Error::Parquet { cause, .. } => {
+                // the parquet crate wraps the io::Error of a failed write
+                let io_full = match cause {
+                    Cause::Parquet(parquet::errors::ParquetError::External(e)) => e
+                        .downcast_ref::<std::io::Error>()
+                        .is_some_and(|e| e.kind() == std::io::ErrorKind::StorageFull),
+                    _ => false,
+                };
+                io_full || cause.to_string().contains("No space left on device")
+            }
             _ => false,
         }
     }
@@ -123,15 +221,12 @@ impl Error {
         }
     }
 
-    pub(crate) fn config(
-        path: &Path,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
+    /// A configuration value wrong at `field`, for `cause` (a finding in words or a check's error).
+    pub fn config(path: &Path, field: impl Into<String>, cause: impl Into<Cause>) -> Self {
         Error::Config {
             path: path.to_path_buf(),
             field: field.into(),
-            message: message.into(),
+            cause: cause.into(),
         }
     }
 
@@ -139,20 +234,27 @@ impl Error {
         path: &Path,
         line: u64,
         column: Option<&str>,
-        message: impl Into<String>,
+        cause: impl Into<Cause>,
     ) -> Self {
         Error::Csv {
             path: path.to_path_buf(),
             line,
             column: column.map(str::to_owned),
-            message: message.into(),
+            cause: cause.into(),
         }
     }
 
-    pub fn data(context: impl Into<String>, message: impl Into<String>) -> Self {
+    pub(crate) fn parquet(path: &Path, cause: impl Into<Cause>) -> Self {
+        Error::Parquet {
+            path: path.to_path_buf(),
+            cause: cause.into(),
+        }
+    }
+
+    pub fn data(context: impl Into<String>, cause: impl Into<Cause>) -> Self {
         Error::Data {
             context: context.into(),
-            message: message.into(),
+            cause: cause.into(),
         }
     }
 

@@ -36,4 +36,4 @@ pub mod sweep;
 pub mod synergy;
 pub mod synth;
 
-pub use error::{Error, Result};
+pub use error::{Cause, Error, Result};

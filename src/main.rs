@@ -71,17 +71,19 @@ fn parse_stage(p: &Pipeline, name: &str) -> handsyn::Result<StageKind> {
         .iter()
         .map(|s| s.kind)
         .find(|k| k.name() == name)
-        .ok_or_else(|| handsyn::Error::Config {
-            path: p.path.clone(),
-            field: "stage".into(),
-            message: format!(
-                "--force {name}: no such stage in this pipeline (stages: {})",
-                p.stages
-                    .iter()
-                    .map(|s| s.kind.name())
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            ),
+        .ok_or_else(|| {
+            handsyn::Error::config(
+                &p.path,
+                "stage",
+                format!(
+                    "--force {name}: no such stage in this pipeline (stages: {})",
+                    p.stages
+                        .iter()
+                        .map(|s| s.kind.name())
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ),
+            )
         })
 }
 

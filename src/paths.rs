@@ -106,9 +106,9 @@ impl<R: std::io::Read> std::io::Read for LineBounded<R> {
 /// Reads and parses a TOML file into `T`, with the file named in every error.
 pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> crate::Result<T> {
     let text = read_text(path)?;
-    toml::from_str(&text).map_err(|e| crate::Error::Toml {
+    toml::from_str(&text).map_err(|source| crate::Error::Toml {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_owned(),
+        source,
     })
 }
 

@@ -594,3 +594,45 @@ fn solver_tolerances_and_iterations_out_of_range_or_unknown_are_refused_naming_t
         fails_with(&f, &["p.toml", needle]);
     }
 }
+
+/// The library keeps the error of the crate that read a file as the `source` of its own
+/// (a caller can inspect it), and its message still names the file.
+#[test]
+fn errors_keep_the_underlying_error_as_their_source() {
+    use handsyn::{Cause, Error};
+    use std::error::Error as _;
+    let dir = tempfile::tempdir().unwrap();
+    // TOML that does not parse: the toml crate's error
+    fs::create_dir_all(dir.path().join("ds")).unwrap();
+    fs::write(dir.path().join("ds/dataset.toml"), "name = \n").unwrap();
+    let e = handsyn::dataset::Dataset::load(&dir.path().join("ds")).unwrap_err();
+    assert!(matches!(e, Error::Toml { .. }), "{e:?}");
+    assert!(e.source().and_then(|s| s.downcast_ref::<toml::de::Error>()).is_some(), "{e:?}");
+    assert!(e.to_string().contains("dataset.toml"), "{e}");
+    // a CSV record with a field too many: the csv crate's error, at its line
+    let joints: Vec<String> = ["A", "B"].iter().map(|s| s.to_string()).collect();
+    let csv = dir.path().join("mean_posture.csv");
+    fs::write(&csv, "joint,angle_rad\nA,0.1\nB,0.2,0.3\n").unwrap();
+    let e = handsyn::synergy::read_posture_csv(&csv, &joints).unwrap_err();
+    match &e {
+        Error::Csv { line, cause: Cause::Csv(_), .. } => assert_eq!(*line, 3, "{e}"),
+        other => panic!("{other:?}"),
+    }
+    // a file that is not Parquet: the parquet crate's error
+    let pq = dir.path().join("postures.parquet");
+    fs::write(&pq, b"not parquet at all").unwrap();
+    let e = handsyn::report::read_parquet(&pq).unwrap_err();
+    assert!(matches!(&e, Error::Parquet { cause: Cause::Parquet(_), .. }), "{e:?}");
+    assert!(e.to_string().contains("postures.parquet"), "{e}");
+    // a friction coefficient out of range: the friction check's own error
+    let layouts = dir.path().join("objects.toml");
+    fs::write(&layouts, "[defaults]\nmu = -1.0\n").unwrap();
+    let e = handsyn::dataset::Layouts::load(&layouts).unwrap_err();
+    match &e {
+        Error::Config { cause: Cause::Value(v), .. } => {
+            assert!(v.downcast_ref::<handsyn::force::FrictionError>().is_some(), "{e:?}")
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("defaults.mu"), "{e}");
+}

@@ -188,3 +188,52 @@ fn page_numbers_come_from_the_reports() {
     let most = (0..sub.height()).map(|i| it.get(i).unwrap()).max().unwrap();
     assert!(most > 0 && page.contains(&format!("<td>{most}</td></tr>")));
 }
+
+/// `grasps.parquet` as the grasps stage writes it comes back through its one reader (which
+/// the page uses) exactly: every contact, count, stiffness, status and posture angle, bit for
+/// bit, compared with the grasps computed in memory.
+#[test]
+fn grasps_table_comes_back_through_its_reader_bit_for_bit() {
+    use handsyn::report::{commit, write_temp, Output};
+    use handsyn::stages::grasps::{grasps_table, object_grasps, read_grasps};
+    let ds = handsyn::dataset::Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
+    let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
+    let grasps =
+        object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
+    assert!(grasps.len() > 1);
+    let joints = ds.hand.joint_names_owned();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grasps.parquet");
+    let mut out = Output::table(path.clone(), grasps_table(&grasps, &joints));
+    let tmp = write_temp(&mut out).unwrap();
+    commit(&[(tmp, path.clone())]).unwrap();
+    let back = read_grasps(&read_parquet(&path).unwrap(), &joints).unwrap();
+    assert_eq!(back.len(), grasps.len());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (r, g) in back.iter().zip(&grasps) {
+        assert_eq!(r.object, g.object);
+        assert_eq!(r.status, g.status);
+        assert_eq!(bits(&r.posture), bits(&g.posture));
+        assert_eq!(bits(&r.center), bits(g.placed.center.as_slice()));
+        let m = &g.matrices;
+        assert_eq!(r.counts, [m.rank_g, m.c(), m.h(), m.e, m.p()].map(|x| x as u32));
+        assert_eq!((r.k_stru.to_bits(), r.k_ss.to_bits()), (m.k_stru.to_bits(), m.k_ss.to_bits()));
+        assert_eq!(r.contacts.len(), g.placed.contacts.len());
+        for ((rc, k), limb) in r.contacts.iter().zip(&g.placed.contacts).zip(&g.limb_names) {
+            assert_eq!(&rc.limb, limb);
+            assert_eq!(rc.model, k.model.as_str());
+            assert_eq!((rc.mu.to_bits(), rc.mu_torsion.to_bits()), (k.mu.to_bits(), k.mu_torsion.to_bits()));
+            assert_eq!(bits(&rc.point), bits(k.point.as_slice()));
+            let z: Vec<f64> = k.frame.column(2).iter().copied().collect();
+            assert_eq!(bits(&rc.normal), bits(&z));
+        }
+    }
+    // a table without one of its columns is refused, naming the column
+    let mut cols = read_parquet(&path).unwrap();
+    cols = handsyn::report::Table::new(
+        cols.height(),
+        cols.columns().iter().filter(|c| c.name() != "normal_y").cloned().collect(),
+    );
+    let e = read_grasps(&cols, &joints).unwrap_err().to_string();
+    assert!(e.contains("normal_y"), "{e}");
+}

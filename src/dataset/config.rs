@@ -140,7 +140,7 @@ impl Dataset {
         if let PostureRule::FinalWindow { window_s } = file.posture {
             crate::quantity::DURATION
                 .check(window_s)
-                .map_err(|e| Error::config(&config_path, "posture.window_s", e.to_string()))?;
+                .map_err(|e| Error::config(&config_path, "posture.window_s", e))?;
         }
         if let Some(objects) = &file.objects {
             let mut seen = std::collections::HashSet::new();

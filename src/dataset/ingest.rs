@@ -418,7 +418,7 @@ impl Reading<'_> {
             Some(col) => {
                 let t = parse_number(path, line, &names[col], &record[col])?;
                 TIME.check(t)
-                    .map_err(|e| Error::csv(path, line, Some(&names[col]), e.to_string()))?
+                    .map_err(|e| Error::csv(path, line, Some(&names[col]), e))?
             }
             None => f64::NAN,
         };
@@ -682,13 +682,13 @@ pub(super) fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -
 
 pub(super) fn csv_error(path: &Path, e: csv::Error) -> Error {
     let line = e.position().map(|p| p.line()).unwrap_or(0);
-    let message = match e.kind() {
+    match e.kind() {
         csv::ErrorKind::UnequalLengths {
             expected_len, len, ..
         } => {
-            format!("row has {len} fields, the header has {expected_len}")
+            let message = format!("row has {len} fields, the header has {expected_len}");
+            Error::csv(path, line, None, message)
         }
-        _ => e.to_string(),
-    };
-    Error::csv(path, line, None, message)
+        _ => Error::csv(path, line, None, e),
+    }
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Cause, Error, Result};
 use crate::paths::read_toml;
 use crate::force::check_friction;
 use crate::quantity::{LENGTH, POSITIVE_LENGTH};
@@ -55,21 +55,21 @@ impl Layouts {
         let check = |field: String, spec: &LayoutSpec| -> Result<()> {
             if let Some(mu) = spec.mu {
                 check_friction("μ", mu)
-                    .map_err(|e| Error::config(path, format!("{field}.mu"), e.to_string()))?;
+                    .map_err(|e| Error::config(path, format!("{field}.mu"), Cause::value(e)))?;
             }
             if let Some(mt) = spec.mu_torsion {
                 check_friction("μ_t", mt).map_err(|e| {
-                    Error::config(path, format!("{field}.mu_torsion"), e.to_string())
+                    Error::config(path, format!("{field}.mu_torsion"), Cause::value(e))
                 })?;
             }
             if let Some(ContactRule::Within { within_mm }) = spec.contacts {
                 POSITIVE_LENGTH.check(within_mm).map_err(|e| {
-                    Error::config(path, format!("{field}.contacts.within_mm"), e.to_string())
+                    Error::config(path, format!("{field}.contacts.within_mm"), e)
                 })?;
             }
             if let Some(CenterRule::At(c)) = spec.center {
                 LENGTH.check_all(&c).map_err(|(i, e)| {
-                    Error::config(path, format!("{field}.center[{i}]"), e.to_string())
+                    Error::config(path, format!("{field}.center[{i}]"), e)
                 })?;
             }
             Ok(())

@@ -132,7 +132,7 @@ impl Profile {
             }
             for (k, t) in map.terms.iter().enumerate() {
                 COEFFICIENT.check(t.factor).map_err(|e| {
-                    Error::config(path, format!("joint.{name}.terms[{k}].factor"), e.to_string())
+                    Error::config(path, format!("joint.{name}.terms[{k}].factor"), e)
                 })?;
             }
             // offsets and limits are in the profile's unit; their range is the angle's, in rad

@@ -1,4 +1,5 @@
-//! How a conic solve ended, whichever backend ran it.
+//! How a conic solve ended, whichever backend ran it. (How reports spell a status is the
+//! reports' business: `stages::columns::status`.)
 
 /// Outcome of a conic solve, as the solver reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -18,22 +19,6 @@ pub enum Status {
 }
 
 impl Status {
-    /// Spelled out, as reports write it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Optimal => "optimal",
-            Status::AlmostOptimal => "almost-optimal",
-            Status::Infeasible => "infeasible",
-            Status::AlmostInfeasible => "almost-infeasible",
-            Status::Unbounded => "unbounded",
-            Status::AlmostUnbounded => "almost-unbounded",
-            Status::MaxIterations => "max-iterations",
-            Status::MaxTime => "max-time",
-            Status::NumericalError => "numerical-error",
-            Status::InsufficientProgress => "insufficient-progress",
-            Status::SetupError => "setup-error",
-        }
-    }
     /// Every status, in declaration order.
     pub const ALL: [Status; 11] = [
         Status::Optimal,
@@ -48,10 +33,6 @@ impl Status {
         Status::InsufficientProgress,
         Status::SetupError,
     ];
-    /// The status spelled `s` (as [`Status::as_str`] writes it).
-    pub fn parse(s: &str) -> Option<Status> {
-        Status::ALL.into_iter().find(|x| x.as_str() == s)
-    }
     /// Whether the solver gave neither an answer nor a certificate (it ran out of iterations
     /// or time, lost accuracy, or refused the data): a failure to count and show.
     pub fn failed(self) -> bool {

@@ -83,7 +83,7 @@ impl Hand {
         let mut names = HashSet::new();
         let mut limbs = HashSet::new();
         let check = |field: String, q: Quantity, v: f64| {
-            q.check(v).map(|_| ()).map_err(|e| Error::config(path, field, e.to_string()))
+            q.check(v).map(|_| ()).map_err(|e| Error::config(path, field, e))
         };
         for (fi, finger) in self.finger.iter().enumerate() {
             let r = finger.base_rotation;

@@ -378,7 +378,7 @@ impl At<'_> {
     fn field(&self, f: &str) -> String {
         format!("stage[{}].{f}", self.i)
     }
-    fn err(&self, f: &str, message: impl Into<String>) -> Error {
+    fn err(&self, f: &str, message: impl Into<crate::Cause>) -> Error {
         Error::config(self.path, self.field(f), message)
     }
     /// At least one value, each finite and > 0.
@@ -510,7 +510,7 @@ fn stage_params(at: &At, e: &StageEntry, dir: &Path) -> Result<Params> {
             at.positive("k_stru", &[k_stru])?;
             at.positive("k_ss", &[k_ss])?;
             let stiffness =
-                Stiffness::new(k_stru, k_ss).map_err(|e| at.err(e.name, e.to_string()))?;
+                Stiffness::new(k_stru, k_ss).map_err(|e| at.err(e.name, crate::Cause::value(e)))?;
             params.insert("k_stru".to_string(), format!("{k_stru:?}"));
             params.insert("k_ss".to_string(), format!("{k_ss:?}"));
             StageParams::Grasps(stiffness)
@@ -567,7 +567,7 @@ fn sweep_params(at: &At, e: &StageEntry) -> Result<SweepParams> {
     at.positive("k_stru", &k_stru)?;
     for (name, values, unit) in [("k_ss", &k_ss, "N·mm/rad"), ("k_stru", &k_stru, "N/mm")] {
         for &v in values.iter() {
-            Stiffness::check(name, v, unit).map_err(|e| at.err(name, e.to_string()))?;
+            Stiffness::check(name, v, unit).map_err(|e| at.err(name, crate::Cause::value(e)))?;
         }
     }
     let f_min = f_min.unwrap_or(NOMINAL_F_MIN);

@@ -67,10 +67,7 @@ pub fn write_temp(out: &mut Output) -> Result<PathBuf> {
         let mut file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
         match &mut out.content {
             Content::Table(table) => {
-                write_parquet(&mut file, table).map_err(|e| Error::Parquet {
-                    path: out.path.clone(),
-                    message: e.to_string(),
-                })?;
+                write_parquet(&mut file, table).map_err(|e| Error::parquet(&out.path, e))?;
             }
             Content::File(bytes) => file
                 .write_all(bytes)
@@ -114,12 +111,9 @@ pub fn read_parquet(path: &Path) -> Result<Table> {
 /// Reads a Parquet report back: only the columns named in `only` (in the file's order), or
 /// every column. A column of a kind [`Table`] does not hold is an error naming it.
 pub fn read_parquet_columns(path: &Path, only: Option<&[&str]>) -> Result<Table> {
-    let bad = |message: String| Error::Parquet {
-        path: path.to_path_buf(),
-        message,
-    };
+    let bad = |cause: crate::Cause| Error::parquet(path, cause);
     let file = File::open(path).map_err(|e| Error::io(path, "cannot open", e))?;
-    let reader = SerializedFileReader::new(file).map_err(|e| bad(e.to_string()))?;
+    let reader = SerializedFileReader::new(file).map_err(|e| bad(e.into()))?;
     let meta = reader.metadata();
     let schema = meta.file_metadata().schema_descr();
     let height = usize::try_from(meta.file_metadata().num_rows())
@@ -130,26 +124,27 @@ pub fn read_parquet_columns(path: &Path, only: Option<&[&str]>) -> Result<Table>
         if only.is_some_and(|o| !o.contains(&desc.name())) {
             continue;
         }
-        let mut values = empty_values(&desc).map_err(|m| bad(format!("column `{}`: {m}", desc.name())))?;
+        let mut values = empty_values(&desc).map_err(|m| bad(m.in_column(desc.name())))?;
         for g in 0..reader.num_row_groups() {
-            let rg = reader.get_row_group(g).map_err(|e| bad(e.to_string()))?;
+            let rg = reader.get_row_group(g).map_err(|e| bad(e.into()))?;
             let rows = usize::try_from(rg.metadata().num_rows()).unwrap_or(0);
-            let col = rg.get_column_reader(j).map_err(|e| bad(e.to_string()))?;
+            let col = rg.get_column_reader(j).map_err(|e| bad(e.into()))?;
             read_chunk(col, rows, &mut values)
-                .map_err(|m| bad(format!("column `{}`: {m}", desc.name())))?;
+                .map_err(|m| bad(m.in_column(desc.name())))?;
         }
         if values.len() != height {
             return Err(bad(format!(
                 "column `{}` has {} rows, the file {height}",
                 desc.name(),
                 values.len()
-            )));
+            )
+            .into()));
         }
         columns.push(Column::new(desc.name(), values));
     }
     if let Some(o) = only {
         if let Some(m) = o.iter().find(|n| !columns.iter().any(|c| c.name() == **n)) {
-            return Err(bad(format!("no column `{m}`")));
+            return Err(bad(format!("no column `{m}`").into()));
         }
     }
     Ok(Table::new(height, columns))
@@ -157,7 +152,7 @@ pub fn read_parquet_columns(path: &Path, only: Option<&[&str]>) -> Result<Table>
 
 /// The empty [`Values`] a Parquet column reads into: its physical type, its logical type
 /// (strings, unsigned integers) and whether it may hold nulls.
-fn empty_values(desc: &ColumnDescriptor) -> std::result::Result<Values, String> {
+fn empty_values(desc: &ColumnDescriptor) -> std::result::Result<Values, crate::Cause> {
     if desc.max_rep_level() > 0 {
         return Err("a repeated (list) column, which handsyn does not read".into());
     }
@@ -181,27 +176,27 @@ fn empty_values(desc: &ColumnDescriptor) -> std::result::Result<Values, String> 
                 "{}{t} values{}, which handsyn does not read",
                 if o { "nullable " } else { "" },
                 logical.map(|l| format!(" ({l:?})")).unwrap_or_default()
-            ))
+            )
+            .into())
         }
     })
 }
 
 /// Reads one row group's chunk of a column (`rows` rows) onto the end of `values`; nulls
 /// come from the definition levels.
-fn read_chunk(col: ColumnReader, rows: usize, values: &mut Values) -> std::result::Result<(), String> {
+fn read_chunk(col: ColumnReader, rows: usize, values: &mut Values) -> std::result::Result<(), crate::Cause> {
     fn read<T: ::parquet::data_type::DataType>(
         mut r: ::parquet::column::reader::ColumnReaderImpl<T>,
         rows: usize,
         optional: bool,
-    ) -> std::result::Result<(Vec<T::T>, Vec<i16>), String> {
+    ) -> std::result::Result<(Vec<T::T>, Vec<i16>), crate::Cause> {
         let (mut vals, mut defs) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
         let mut read = 0;
         while read < rows {
             let (n, _, _) = r
-                .read_records(rows - read, optional.then_some(&mut defs), None, &mut vals)
-                .map_err(|e| e.to_string())?;
+                .read_records(rows - read, optional.then_some(&mut defs), None, &mut vals)?;
             if n == 0 {
-                return Err(format!("{read} of {rows} rows in a row group"));
+                return Err(format!("{read} of {rows} rows in a row group").into());
             }
             read += n;
         }
@@ -213,8 +208,8 @@ fn read_chunk(col: ColumnReader, rows: usize, values: &mut Values) -> std::resul
             .map(|&d| if d > 0 { it.next().map(&f) } else { None })
             .collect()
     }
-    fn text(b: &ByteArray) -> std::result::Result<&str, String> {
-        std::str::from_utf8(b.data()).map_err(|_| "a string that is not UTF-8".to_string())
+    fn text(b: &ByteArray) -> std::result::Result<&str, crate::Cause> {
+        std::str::from_utf8(b.data()).map_err(|_| "a string that is not UTF-8".into())
     }
     match (col, values) {
         (ColumnReader::DoubleColumnReader(r), Values::F64(v)) => v.extend(read(r, rows, false)?.0),

@@ -195,18 +195,7 @@ pub struct Column {
     values: Values,
 }
 
-/// A column asked for that the table does not have, or has with another kind of values.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum ColumnError {
-    #[error("no column `{0}`")]
-    Missing(String),
-    #[error("column `{name}` holds {found} values, not {wanted}")]
-    Kind {
-        name: String,
-        found: &'static str,
-        wanted: &'static str,
-    },
-}
+pub use crate::error::ColumnError;
 
 /// A column's cells of one kind, with or without nulls; `get` reads a row either way.
 #[derive(Debug, Clone, Copy)]

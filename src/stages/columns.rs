@@ -36,6 +36,37 @@ pub mod sweep {
     pub const MIN_FORCE_CLOSURE_SIZE: &str = "min_force_closure_size";
 }
 
+/// How the report tables spell a solve's status (`fc_status`, `psi_*_status`); `handsyn
+/// analyze` and the run's notes spell it the same way.
+pub mod status {
+    use crate::force::Status;
+
+    /// A cost not solved for: not asked for, or the subset is not force-closure.
+    pub const NOT_COMPUTED: &str = "not-computed";
+
+    /// `status` spelled out.
+    pub fn name(status: Status) -> &'static str {
+        match status {
+            Status::Optimal => "optimal",
+            Status::AlmostOptimal => "almost-optimal",
+            Status::Infeasible => "infeasible",
+            Status::AlmostInfeasible => "almost-infeasible",
+            Status::Unbounded => "unbounded",
+            Status::AlmostUnbounded => "almost-unbounded",
+            Status::MaxIterations => "max-iterations",
+            Status::MaxTime => "max-time",
+            Status::NumericalError => "numerical-error",
+            Status::InsufficientProgress => "insufficient-progress",
+            Status::SetupError => "setup-error",
+        }
+    }
+
+    /// The status spelled `s` by [`name`].
+    pub fn parse(s: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|x| name(*x) == s)
+    }
+}
+
 /// The columns of `quality.parquet` that its writer (ingest) and the page both spell.
 pub mod quality {
     pub const SEVERITY: &str = "severity";
@@ -88,8 +119,22 @@ pub mod synergies {
     pub const N_POSTURES: &str = "n_postures";
 }
 
-/// The columns of `grasps.parquet` that its writer (grasps) and the page both spell.
+/// The columns of `grasps.parquet`, written by the grasps stage and read back by
+/// `grasps::read_grasps` (for the page).
 pub mod grasps {
+    const XYZ: [&str; 3] = ["x", "y", "z"];
+    /// Contact point, axis `a` (0 = x), mm, hand base frame.
+    pub fn point(a: usize) -> String {
+        format!("point_{}_mm", XYZ[a])
+    }
+    /// Contact normal (the contact frame's z, into the object), axis `a`.
+    pub fn normal(a: usize) -> String {
+        format!("normal_{}", XYZ[a])
+    }
+    /// Object centre, axis `a`, mm.
+    pub fn center(a: usize) -> String {
+        format!("center_{}_mm", XYZ[a])
+    }
     pub const OBJECT: &str = "object";
     pub const CONTACT: &str = "contact";
     pub const LIMB: &str = "limb";

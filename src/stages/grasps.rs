@@ -136,23 +136,22 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> Table {
                 .for_each(|(a, q)| a.push(*q));
         }
     }
-    let xyz = ["x", "y", "z"];
     let mut cols = vec![
         Column::new(G::OBJECT, object),
         Column::new(G::CONTACT, contact),
         Column::new(G::LIMB, limb),
     ];
     for (a, v) in pts.into_iter().enumerate() {
-        cols.push(Column::new(format!("point_{}_mm", xyz[a]), v));
+        cols.push(Column::new(G::point(a), v));
     }
     for (a, v) in nrm.into_iter().enumerate() {
-        cols.push(Column::new(format!("normal_{}", xyz[a]), v));
+        cols.push(Column::new(G::normal(a), v));
     }
     cols.push(Column::new(G::MODEL, model));
     cols.push(Column::new(G::MU, mu));
     cols.push(Column::new(G::MU_TORSION, mu_t));
     for (a, v) in ctr.into_iter().enumerate() {
-        cols.push(Column::new(format!("center_{}_mm", xyz[a]), v));
+        cols.push(Column::new(G::center(a), v));
     }
     let [n_rank_g, n_c, n_h, n_e, n_p] = G::COUNTS;
     cols.extend([
@@ -169,6 +168,103 @@ pub fn grasps_table(grasps: &[ObjectGrasp], joint_names: &[String]) -> Table {
         cols.push(Column::new(joint_column(name), a));
     }
     Table::new(rows, cols)
+}
+
+/// One contact of a grasp as `grasps.parquet` holds it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactRecord {
+    pub limb: String,
+    /// mm, hand base frame.
+    pub point: [f64; 3],
+    /// The contact frame's z (into the object).
+    pub normal: [f64; 3],
+    /// `fpc`, `pcwf`, `sfce` or `sfcl`.
+    pub model: String,
+    pub mu: f64,
+    /// mm.
+    pub mu_torsion: f64,
+}
+
+/// One object's grasp as `grasps.parquet` holds it (its rows gathered).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspRecord {
+    pub object: String,
+    pub contacts: Vec<ContactRecord>,
+    /// mm.
+    pub center: [f64; 3],
+    /// rank G, c, h, e, p.
+    pub counts: [u32; 5],
+    /// N/mm.
+    pub k_stru: f64,
+    /// N·mm/rad.
+    pub k_ss: f64,
+    pub status: String,
+    /// rad, in `joint_names` order.
+    pub posture: Vec<f64>,
+}
+
+/// Reads a table written by [`grasps_table`] back, one record per object in the table's
+/// order; the object-level values are those of the object's first row.
+pub fn read_grasps(df: &Table, joint_names: &[String]) -> std::result::Result<Vec<GraspRecord>, crate::Cause> {
+    use crate::Cause;
+    // every row's value, a null refused
+    fn every<T>(name: &str, n: usize, get: impl Fn(usize) -> Option<T>) -> std::result::Result<Vec<T>, Cause> {
+        (0..n)
+            .map(|i| get(i).ok_or_else(|| Cause::from(format!("row {i}: null")).in_column(name)))
+            .collect()
+    }
+    let n = df.height();
+    let f64s = |name: &str| -> std::result::Result<Vec<f64>, Cause> {
+        let c = df.column(name)?.f64()?;
+        every(name, n, |i| c.get(i))
+    };
+    let strs = |name: &str| -> std::result::Result<Vec<String>, Cause> {
+        let c = df.column(name)?.str()?;
+        every(name, n, |i| c.get(i).map(str::to_owned))
+    };
+    let u32s = |name: &str| -> std::result::Result<Vec<u32>, Cause> {
+        let c = df.column(name)?.u32()?;
+        every(name, n, |i| c.get(i))
+    };
+    let axes = |f: fn(usize) -> String| -> std::result::Result<[Vec<f64>; 3], Cause> {
+        Ok([f64s(&f(0))?, f64s(&f(1))?, f64s(&f(2))?])
+    };
+    let (object, limb, model, status) = (strs(G::OBJECT)?, strs(G::LIMB)?, strs(G::MODEL)?, strs(G::STATUS)?);
+    let (mu, mu_t) = (f64s(G::MU)?, f64s(G::MU_TORSION)?);
+    let (point, normal, center) = (axes(G::point)?, axes(G::normal)?, axes(G::center)?);
+    let counts: Vec<Vec<u32>> = G::COUNTS.iter().map(|c| u32s(c)).collect::<std::result::Result<_, _>>()?;
+    let (k_stru, k_ss) = (f64s(super::columns::sweep::K_STRU)?, f64s(super::columns::sweep::K_SS)?);
+    let angles: Vec<Vec<f64>> = joint_names
+        .iter()
+        .map(|j| f64s(&joint_column(j)))
+        .collect::<std::result::Result<_, _>>()?;
+    let at = |v: &[Vec<f64>; 3], i: usize| [v[0][i], v[1][i], v[2][i]];
+    let mut out: Vec<GraspRecord> = Vec::new();
+    for i in 0..n {
+        if out.last().is_none_or(|g| g.object != object[i]) {
+            out.push(GraspRecord {
+                object: object[i].clone(),
+                contacts: Vec::new(),
+                center: at(&center, i),
+                counts: std::array::from_fn(|k| counts[k][i]),
+                k_stru: k_stru[i],
+                k_ss: k_ss[i],
+                status: status[i].clone(),
+                posture: angles.iter().map(|a| a[i]).collect(),
+            });
+        }
+        if let Some(g) = out.last_mut() {
+            g.contacts.push(ContactRecord {
+                limb: limb[i].clone(),
+                point: at(&point, i),
+                normal: at(&normal, i),
+                model: model[i].clone(),
+                mu: mu[i],
+                mu_torsion: mu_t[i],
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// A person's view of one object's grasp (for `handsyn inspect`).

@@ -134,18 +134,14 @@ pub fn angle_rows(
         .map(|j| {
             df.column(&joint_column(j))
                 .and_then(|c| c.f64())
-                .map_err(|e| crate::Error::Parquet {
-                    path: path.to_path_buf(),
-                    message: format!("column {}: {e}", joint_column(j)),
-                })
+                .map_err(|e| crate::Error::parquet(path, e))
         })
         .collect::<crate::Result<_>>()?;
     let mut out = Vec::new();
     for i in (0..df.height()).filter(|&i| keep(i)) {
         for c in &cols {
-            out.push(c.get(i).ok_or_else(|| crate::Error::Parquet {
-                path: path.to_path_buf(),
-                message: format!("null angle in row {i}"),
+            out.push(c.get(i).ok_or_else(|| {
+                crate::Error::parquet(path, format!("null angle in row {i}"))
             })?);
         }
     }
@@ -167,10 +163,7 @@ pub fn read_postures(
     joint_names: &[String],
 ) -> crate::Result<PostureSet> {
     let df = crate::report::read_parquet(postures)?;
-    let bad = |e: crate::report::ColumnError| crate::Error::Parquet {
-        path: postures.to_path_buf(),
-        message: e.to_string(),
-    };
+    let bad = |e: crate::report::ColumnError| crate::Error::parquet(postures, e);
     let level = df
         .column(P::LEVEL)
         .and_then(|c| c.str())

@@ -6,7 +6,8 @@ use std::fmt::Write;
 
 use crate::report::Table;
 
-use super::columns::{grasps as G, postures as P, sweep as C, synergies as Y};
+use super::columns::{postures as P, status, sweep as C, synergies as Y};
+use crate::force::Status;
 use super::page_tables::{bad, bools, f64s, strs, u32s};
 use super::names::{html_escape, object_stems, point_label};
 
@@ -237,15 +238,14 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let fcf = fc_figures(r, &objects, &syn.syn_cols, &rows, &mut figs)?;
     page_head(&mut page, r, trials, objects.len(), &syn);
     super::page_tables::page_quality(&mut page, r.quality)?;
-    super::page_tables::page_grasps(&mut page, r.grasps, r.summary)?;
+    let grasps = super::grasps::read_grasps(r.grasps, &r.hand.joint_names_owned())
+        .map_err(|e| super::page_tables::bad("grasps.parquet", e))?;
+    super::page_tables::page_grasps(&mut page, &grasps, r.summary)?;
     page_synergies(&mut page, &syn, &synergy_figs);
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
     page_solves(&mut page, &rows);
-    let n_grasps = strs(r.grasps, G::OBJECT)?
-        .iter()
-        .collect::<std::collections::BTreeSet<_>>()
-        .len();
+    let n_grasps = grasps.len();
     writeln!(page, "<p>Grasps analysed: {n_grasps}. Every number on this page is read from the Parquet reports beside it (columns in reports/README.md).</p>\n</body>\n</html>").unwrap();
 
     let mut files = figs.files;
@@ -657,14 +657,15 @@ fn page_solves(page: &mut String, rows: &SubsetRows) {
     let mut failed = Vec::new();
     for i in 0..obj.len() {
         for (what, st) in statuses {
-            if !matches!(st[i], "optimal" | "infeasible" | "not-computed") {
+            let clean = [status::name(Status::Optimal), status::name(Status::Infeasible), status::NOT_COMPUTED];
+            if !clean.contains(&st[i]) {
                 failed.push((i, *what, st[i]));
             }
         }
     }
     let mut by_status: std::collections::BTreeMap<&str, usize> = Default::default();
     for (_, st) in statuses {
-        for s in st.iter().filter(|s| **s != "not-computed") {
+        for s in st.iter().filter(|s| **s != status::NOT_COMPUTED) {
             *by_status.entry(*s).or_default() += 1;
         }
     }

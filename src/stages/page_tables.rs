@@ -6,7 +6,8 @@ use std::fmt::Write;
 
 use crate::report::Table;
 
-use super::columns::{grasps as G, quality as Q, sweep as S};
+use super::columns::{quality as Q, sweep as S};
+use super::grasps::GraspRecord;
 use super::names::html_escape as esc;
 
 /// An error of the report stage about a table's column or a plot: the tables are this
@@ -101,13 +102,7 @@ pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result
 /// The "Grasps" section: per object its contacts (limb, model, μ), the counts rank G, c, h,
 /// e, p, its status and the smallest force-closure subset (at the sweep's first stiffness
 /// point, which is the report order's first row of the object).
-pub fn page_grasps(page: &mut String, grasps: &Table, summary: &Table) -> crate::Result<()> {
-    let (object, limb, model) = (strs(grasps, G::OBJECT)?, strs(grasps, G::LIMB)?, strs(grasps, G::MODEL)?);
-    let (mu, status) = (f64s(grasps, G::MU)?, strs(grasps, G::STATUS)?);
-    let counts: Vec<Vec<Option<u32>>> = G::COUNTS
-        .iter()
-        .map(|c| u32s(grasps, c))
-        .collect::<crate::Result<_>>()?;
+pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table) -> crate::Result<()> {
     let (s_object, s_min) = (strs(summary, S::OBJECT)?, u32s(summary, S::MIN_FORCE_CLOSURE_SIZE)?);
     let (s_kss, s_kst) = (f64s(summary, S::K_SS)?, f64s(summary, S::K_STRU)?);
     let first_point = (s_kss.first().copied().flatten(), s_kst.first().copied().flatten());
@@ -124,37 +119,29 @@ pub fn page_grasps(page: &mut String, grasps: &Table, summary: &Table) -> crate:
         (Some(kss), Some(kst)) => format!(" at k_ss = {kss} N·mm/rad, k_stru = {kst} N/mm"),
         _ => String::new(),
     };
-    let unusual = (0..grasps.height())
-        .filter(|&i| grasps.height() > 0 && status[i] != "ok" && (i == 0 || object[i] != object[i - 1]))
-        .count();
+    let unusual = grasps.iter().filter(|g| g.status != "ok").count();
     writeln!(
         page,
         "<h2 id=\"grasps\">Grasps</h2>\n<p>One grasp per object, at its mean posture; {unusual} with an unusual status. Smallest force-closure subset: the fewest synergies of a force-closure subset the sweep visited{point}.</p>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">contacts (limb model μ)</th><th>rank G</th><th>c</th><th>h</th><th>e</th><th>p</th><th>smallest force-closure subset</th><th class=\"l\">status</th></tr>"
     )
     .unwrap();
-    let mut i = 0;
-    while i < grasps.height() {
-        let o = object[i];
-        let rows: Vec<usize> = (i..grasps.height()).take_while(|&r| object[r] == o).collect();
-        let contacts: Vec<String> = rows
+    for g in grasps {
+        let contacts: Vec<String> = g
+            .contacts
             .iter()
-            .map(|&r| format!("{} {} {}", limb[r], model[r], mu[r].map(|m| m.to_string()).unwrap_or_default()))
+            .map(|k| format!("{} {} {}", k.limb, k.model, k.mu))
             .collect();
-        let cells: String = counts
-            .iter()
-            .map(|c| format!("<td>{}</td>", c[i].map(|v| v.to_string()).unwrap_or_default()))
-            .collect();
-        let st = status[i];
+        let cells: String = g.counts.iter().map(|v| format!("<td>{v}</td>")).collect();
+        let st = &g.status;
         let st = if st == "ok" { "ok".to_string() } else { format!("<b>{}</b>", esc(st)) };
         writeln!(
             page,
             "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td>{cells}<td>{}</td><td class=\"l\">{st}</td></tr>",
-            esc(&o),
+            esc(&g.object),
             esc(&contacts.join("; ")),
-            smallest(&o)
+            smallest(&g.object)
         )
         .unwrap();
-        i += rows.len().max(1);
     }
     writeln!(page, "</table>").unwrap();
     Ok(())

@@ -29,21 +29,19 @@ pub fn synergies_table(mean: &[f64], synergies: &[Vec<f64>], joint_names: &[Stri
 /// a PCA, possibly fewer from an import; rows in the hand's joint order).
 pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<faer::Mat<f64>> {
     let df = crate::report::read_parquet(path)?;
-    let bad = |m: String| crate::Error::Parquet {
-        path: path.to_path_buf(),
-        message: m,
-    };
+    let bad = |m: crate::Cause| crate::Error::parquet(path, m);
     let joints = df
         .column(Y::JOINT)
         .and_then(|c| c.str())
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(|e| bad(e.into()))?;
     let names: Vec<&str> = (0..df.height())
         .map(|i| joints.get(i).unwrap_or(""))
         .collect();
     if names != joint_names.iter().map(String::as_str).collect::<Vec<_>>() {
         return Err(bad(format!(
             "joints {names:?} are not the hand's {joint_names:?}"
-        )));
+        )
+        .into()));
     }
     let n = joint_names.len();
     let k_cols = (1..=n)
@@ -57,11 +55,11 @@ pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::
         let col = df
             .column(&Y::synergy(k))
             .and_then(|c| c.f64())
-            .map_err(|e| bad(e.to_string()))?;
+            .map_err(|e| bad(e.into()))?;
         for i in 0..n {
             s[(i, k)] = col
                 .get(i)
-                .ok_or_else(|| bad(format!("null in S{}", k + 1)))?;
+                .ok_or_else(|| bad(format!("null in S{}", k + 1).into()))?;
         }
     }
     Ok(s)
@@ -102,7 +100,7 @@ impl Stage for PcaStage {
         let p = synergy::pca(&set.pca_postures, joints.len()).map_err(|e| {
             Error::data(
                 format!("{}: stage pca", ds.config_path.display()),
-                e.to_string(),
+                crate::Cause::value(e),
             )
         })?;
         let show: Vec<String> = p

@@ -105,7 +105,7 @@ fn status_note(sweeps: &[GraspSweep]) -> Result<String> {
         .iter()
         .zip(&counts)
         .filter(|(_, &c)| c > 0)
-        .map(|(s, c)| format!("{c} {}", s.as_str()))
+        .map(|(s, c)| format!("{c} {}", super::columns::status::name(*s)))
         .collect();
     let by_status = by_status.join(", ");
     if total > 0 && failed == total {

@@ -3,7 +3,7 @@
 
 use crate::report::{Column, Table};
 
-use super::columns::sweep as C;
+use super::columns::{status, sweep as C};
 
 use crate::grasp::Cost;
 use crate::sweep::{minimal_force_closure, subset_name, Costs, SubsetResult};
@@ -92,11 +92,11 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
             e_s.push(r.e_s as u32);
             fc.push(r.force_closure);
             margin.push(r.margin);
-            fc_status.push(r.fc_status.as_str());
+            fc_status.push(status::name(r.fc_status));
             // columns in Cost::ALL order, as C::COSTS names them
             for (i, (_, c)) in r.costs.iter().enumerate() {
                 val[i].push(c.and_then(|c| c.value));
-                st[i].push(c.map(|c| c.status.as_str()).unwrap_or("not-computed"));
+                st[i].push(c.map(|c| status::name(c.status)).unwrap_or(status::NOT_COMPUTED));
             }
             fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
             bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
@@ -213,45 +213,42 @@ pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
     use crate::force::Status;
     use crate::sweep::CostOutcome;
     let df = crate::report::read_parquet(path)?;
-    let bad = |m: String| crate::Error::Parquet {
-        path: path.to_path_buf(),
-        message: m,
-    };
-    let col = |name: &str| df.column(name).map_err(|e| bad(e.to_string()));
-    let object = col(C::OBJECT)?.str().map_err(|e| bad(e.to_string()))?;
+    let bad = |m: crate::Cause| crate::Error::parquet(path, m);
+    let col = |name: &str| df.column(name).map_err(|e| bad(e.into()));
+    let object = col(C::OBJECT)?.str().map_err(|e| bad(e.into()))?;
     let kss = col(C::K_SS)?
         .f64()
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(|e| bad(e.into()))?;
     let kst = col(C::K_STRU)?
         .f64()
-        .map_err(|e| bad(e.to_string()))?;
-    let mask = col(C::MASK)?.u64().map_err(|e| bad(e.to_string()))?;
-    let e_s = col(C::E_S)?.u32().map_err(|e| bad(e.to_string()))?;
+        .map_err(|e| bad(e.into()))?;
+    let mask = col(C::MASK)?.u64().map_err(|e| bad(e.into()))?;
+    let e_s = col(C::E_S)?.u32().map_err(|e| bad(e.into()))?;
     let fc = col(C::FORCE_CLOSURE)?
         .bool()
-        .map_err(|e| bad(e.to_string()))?;
-    let margin = col(C::FC_MARGIN)?.f64().map_err(|e| bad(e.to_string()))?;
-    let fc_status = col(C::FC_STATUS)?.str().map_err(|e| bad(e.to_string()))?;
-    let iterations = col(C::ITERATIONS)?.u32().map_err(|e| bad(e.to_string()))?;
-    let fallbacks = col(C::FALLBACKS)?.u32().map_err(|e| bad(e.to_string()))?;
+        .map_err(|e| bad(e.into()))?;
+    let margin = col(C::FC_MARGIN)?.f64().map_err(|e| bad(e.into()))?;
+    let fc_status = col(C::FC_STATUS)?.str().map_err(|e| bad(e.into()))?;
+    let iterations = col(C::ITERATIONS)?.u32().map_err(|e| bad(e.into()))?;
+    let fallbacks = col(C::FALLBACKS)?.u32().map_err(|e| bad(e.into()))?;
     let names = C::COSTS;
     let mut values = Vec::new();
     let mut statuses = Vec::new();
     for (v, s) in names {
-        values.push(col(v)?.f64().map_err(|e| bad(e.to_string()))?);
-        statuses.push(col(s)?.str().map_err(|e| bad(e.to_string()))?);
+        values.push(col(v)?.f64().map_err(|e| bad(e.into()))?);
+        statuses.push(col(s)?.str().map_err(|e| bad(e.into()))?);
     }
     let status = |s: Option<&str>, row: usize, field: &str| -> crate::Result<Status> {
         let s = s.unwrap_or("");
-        Status::parse(s).ok_or_else(|| bad(format!("row {row}: {field}: unknown status `{s}`")))
+        status::parse(s).ok_or_else(|| bad(format!("row {row}: {field}: unknown status `{s}`").into()))
     };
     let mut rows = Vec::with_capacity(df.height());
     for i in 0..df.height() {
-        let missing = |field: &str| bad(format!("row {i}: {field} is null"));
+        let missing = |field: &str| bad(format!("row {i}: {field} is null").into());
         let mut costs = Costs::default();
         for (k, cost) in Cost::ALL.into_iter().enumerate() {
             let st = statuses[k].get(i);
-            if st != Some("not-computed") {
+            if st != Some(status::NOT_COMPUTED) {
                 costs[cost] = Some(CostOutcome {
                     value: values[k].get(i),
                     status: status(st, i, names[k].1)?,

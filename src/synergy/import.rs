@@ -29,7 +29,7 @@ fn read_joint_table(
         .from_reader(text.as_bytes());
     let header = reader
         .headers()
-        .map_err(|e| Error::csv(path, 1, None, e.to_string()))?
+        .map_err(|e| Error::csv(path, 1, None, e))?
         .clone();
     if header.get(0) != Some("joint") || header.len() < 2 {
         return Err(Error::csv(
@@ -57,7 +57,7 @@ fn read_joint_table(
     let mut rows: Vec<Option<Vec<f64>>> = vec![None; joints.len()];
     for (k, record) in reader.records().enumerate() {
         let line = k as u64 + 2;
-        let record = record.map_err(|e| Error::csv(path, line, None, e.to_string()))?;
+        let record = record.map_err(|e| Error::csv(path, line, None, e))?;
         let joint = record.get(0).unwrap_or_default();
         let Some(j) = joints.iter().position(|n| n == joint) else {
             return Err(Error::csv(
@@ -92,7 +92,7 @@ fn read_joint_table(
             match field.parse::<f64>() {
                 Ok(v) => match COEFFICIENT.check(v) {
                     Ok(v) => values.push(v),
-                    Err(e) => return Err(Error::csv(path, line, Some(name), e.to_string())),
+                    Err(e) => return Err(Error::csv(path, line, Some(name), e)),
                 },
                 _ => {
                     return Err(Error::csv(
