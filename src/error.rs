@@ -105,8 +105,12 @@ pub enum Error {
     },
 
     /// Something handsyn itself should have ensured did not hold (a bug, not bad input).
-    #[error("{context}: {message} (a bug in handsyn: please report it)")]
-    Internal { context: String, message: String },
+    #[error("{context}: {cause} (a bug in handsyn: please report it)")]
+    Internal {
+        context: String,
+        #[source]
+        cause: Cause,
+    },
 
     /// Writing or reading a Parquet report failed, or a report read back is not as handsyn
     /// writes it (a column missing or of another kind, nulls, another hand's joints).
@@ -294,10 +298,10 @@ impl Error {
         }
     }
 
-    pub(crate) fn internal(context: impl Into<String>, message: impl Into<String>) -> Self {
+    pub(crate) fn internal(context: impl Into<String>, cause: impl Into<Cause>) -> Self {
         Error::Internal {
             context: context.into(),
-            message: message.into(),
+            cause: cause.into(),
         }
     }
 }

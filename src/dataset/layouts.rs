@@ -130,10 +130,7 @@ impl Layouts {
                     format!("{field}.{}", e.field),
                     format!("object `{object}`: {}", e.message),
                 ),
-                None => Error::data(
-                    format!("object `{object}` (automatic layout)"),
-                    e.to_string(),
-                ),
+                None => Error::data(format!("object `{object}` (automatic layout)"), Cause::value(e)),
             }
         })
     }

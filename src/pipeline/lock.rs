@@ -50,7 +50,7 @@ impl LockFile {
 
     /// The lock file's text (TOML behind a one-line comment).
     pub fn text(&self) -> Result<String> {
-        let body = toml::to_string(self).map_err(|e| Error::internal(LOCK_NAME, e.to_string()))?;
+        let body = toml::to_string(self).map_err(|e| Error::internal(LOCK_NAME, crate::Cause::value(e)))?;
         Ok(format!(
             "# Written by `handsyn run`: what each stage last ran on. Do not edit.\n{body}"
         ))

@@ -41,25 +41,44 @@ pub trait Plot {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
 }
 
+/// A plot that could not be drawn or encoded.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The plotting backend refused a drawing (`format`: SVG or PNG).
+    #[error("drawing the {format}: {source}")]
+    Draw {
+        format: &'static str,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// The PNG encoder failed.
+    #[error(transparent)]
+    Png(#[from] png::EncodingError),
+}
+
+fn draw_error<E: std::error::Error + Send + Sync + 'static>(format: &'static str) -> impl Fn(E) -> RenderError {
+    move |e| RenderError::Draw { format, source: Box::new(e) }
+}
+
 /// Renders `plot` as (SVG text, PNG bytes).
-pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), String> {
+pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), RenderError> {
     register_font();
     let (w, h) = plot.size();
     let mut svg = String::new();
     {
         let area = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         plot.draw(&area)
-            .map_err(|e| format!("drawing the SVG: {e}"))?;
+            .map_err(draw_error("SVG"))?;
         area.present()
-            .map_err(|e| format!("drawing the SVG: {e}"))?;
+            .map_err(draw_error("SVG"))?;
     }
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
         let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         plot.draw(&area)
-            .map_err(|e| format!("drawing the PNG: {e}"))?;
+            .map_err(draw_error("PNG"))?;
         area.present()
-            .map_err(|e| format!("drawing the PNG: {e}"))?;
+            .map_err(draw_error("PNG"))?;
     }
     let mut png_bytes = Vec::new();
     {
@@ -67,8 +86,8 @@ pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), String> {
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Default);
-        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(&rgb)?;
     }
     Ok((svg, png_bytes))
 }

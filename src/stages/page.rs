@@ -51,7 +51,7 @@ impl Figures {
         if self.files.iter().any(|(r, _)| *r == rel) {
             return Err(bad(stem, "two plots of this page would share one file name"));
         }
-        let (svg, png) = render(plot).map_err(|e| bad(stem, e))?;
+        let (svg, png) = render(plot).map_err(|e| bad(stem, crate::Cause::value(e)))?;
         self.files.push((rel.clone(), svg.into_bytes()));
         self.files.push((format!("plots/{stem}.png"), png));
         Ok(rel)

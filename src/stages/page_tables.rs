@@ -12,8 +12,8 @@ use super::names::html_escape as esc;
 
 /// An error of the report stage about a table's column or a plot: the tables are this
 /// version's own outputs (the fingerprint says so), so it is a bug, not bad input.
-pub(super) fn bad(what: &str, e: impl std::fmt::Display) -> crate::Error {
-    crate::Error::internal("stage report", format!("{what}: {e}"))
+pub(super) fn bad(what: &str, e: impl Into<crate::Cause>) -> crate::Error {
+    crate::Error::internal(format!("stage report: {what}"), e)
 }
 
 // Column readers: each value by row, a null as None (or "" and false).
