@@ -253,6 +253,17 @@ enum Command {
         #[command(subcommand)]
         scheduler: Scheduler,
     },
+    /// Draw a hand's joint conventions: the flat hand, and each joint from it to its limits
+    /// (palm-plane and side views, SVG), with a Markdown table of every joint's limits and
+    /// what a positive angle does (`<out>/README.md`, images in `<out>/conventions/`).
+    Hand {
+        /// Hand file.
+        #[arg(long, default_value = "datasets/hands/paradigmatic.toml")]
+        hand: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "datasets/hands")]
+        out: PathBuf,
+    },
     /// Write the synthetic santello-synthetic dataset (recordings.csv, catalogue.csv, objects.toml).
     ///
     /// Deterministic: the same seed gives the same bytes. The committed dataset was made with
@@ -461,7 +472,28 @@ fn execute(command: Command) -> Outcome {
             Ok(())
         }
         Command::Synth { out, hand, seed } => synth_dataset(&out, &hand, seed),
+        Command::Hand { hand, out } => draw_hand(&hand, &out),
     }
+}
+
+/// `handsyn hand`: the conventions' pictures and their table.
+fn draw_hand(hand: &Path, out: &Path) -> Outcome {
+    use handsyn::stages::hand_figures::{conventions, conventions_markdown};
+    let hand = Hand::load(hand)?;
+    let dir = out.join("conventions").join(&hand.name);
+    std::fs::create_dir_all(&dir).map_err(|e| handsyn::Error::Io {
+        path: dir.clone(),
+        action: "cannot create folder",
+        source: e,
+    })?;
+    for (stem, sticks) in conventions(&hand) {
+        let (svg, _) = handsyn::report::plots::render(&sticks)
+            .map_err(|e| handsyn::Error::data(format!("drawing {stem}"), handsyn::Cause::value(e)))?;
+        handsyn::report::write_text_atomic(&dir.join(format!("{stem}.svg")), &svg)?;
+    }
+    let md = out.join(format!("{}.md", hand.name));
+    handsyn::report::write_text_atomic(&md, &conventions_markdown(&hand, &format!("conventions/{}", hand.name)))?;
+    say(&format!("wrote {} and {}\n", md.display(), dir.display()))
 }
 
 /// `handsyn run`.

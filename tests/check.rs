@@ -19,7 +19,7 @@ const SAMPLES: usize = 10;
 fn recordings(f: &Fixture, scale: f64, extra: &[(&str, &dyn Fn(usize, usize) -> f64)]) -> String {
     let src = fs::read_to_string(common::root().join("datasets/santello-synthetic/recordings.csv")).unwrap();
     let limits = |j: usize| -> (f64, f64) {
-        [(-2.0, 0.6), (0.5, 2.6), (-1.2, 0.9), (-0.6, 1.5), (-0.3, 1.0), (-0.4, 1.7), (0.0, 2.0), (-0.4, 1.7), (0.0, 2.0), (-0.9, 0.4), (-0.4, 1.7), (0.0, 2.0), (-1.3, 0.3), (-0.4, 1.7), (0.0, 2.0)][j]
+        [(-2.0, 0.6), (-0.35, 2.6), (-1.2, 0.9), (-0.6, 1.5), (-0.3, 1.0), (-0.4, 1.7), (0.0, 2.0), (-0.4, 1.7), (0.0, 2.0), (-0.9, 0.4), (-0.4, 1.7), (0.0, 2.0), (-1.3, 0.3), (-0.4, 1.7), (0.0, 2.0)][j]
     };
     let mut lines = src.lines();
     let header = lines.next().unwrap().replacen("object,trial,", "object,trial,time_s,", 1);

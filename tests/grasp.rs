@@ -304,3 +304,70 @@ fn stiffness_and_internal_force_subspaces() {
         assert_eq!((full.e_s(), full.p_s()), (m.e, m.p()));
     }
 }
+
+/// The flat hand, computed from the geometry: on the paradigmatic hand it is q = 0 at every
+/// joint (the D-H rows put every link along the palm's y at zero), inside every limit, and the
+/// forward kinematics there lay every limb of non-zero length along y in the palm plane. On a
+/// hand whose finger bases are turned (by Rz(β) about the palm normal, and by a flexion γ
+/// about the finger's first flexion axis) it undoes the turn: the first joints read −β and −γ.
+#[test]
+fn flat_posture_lays_every_link_along_the_palm() {
+    let hand = paradigmatic();
+    let q = handsyn::hand::flat_posture(&hand);
+    assert!(q.iter().all(|&x| x == 0.0), "{q:?}");
+    for (j, x) in hand.joints().zip(&q) {
+        assert!(j.limits[0] <= *x && *x <= j.limits[1], "{} = {x} not in {:?}", j.name, j.limits);
+        assert!(!j.positive.is_empty(), "{} has no `positive` words", j.name);
+    }
+    let along_y = |hand: &Hand, q: &[f64]| {
+        for l in HandPose::new(hand, q).limbs.iter().filter(|l| l.length() > 0.0) {
+            let d = (l.end - l.start) / l.length();
+            assert!((d - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12, "{}: {d:?}", l.name);
+        }
+    };
+    along_y(&hand, &q);
+    // turn the index's base by β about z (palm normal) and give the middle finger's base a
+    // flexion γ about its first joint's axis: both are undone
+    let (beta, gamma) = (0.3f64, -0.45f64);
+    let mut turned = hand.clone();
+    let rz = Matrix3::new(beta.cos(), -beta.sin(), 0.0, beta.sin(), beta.cos(), 0.0, 0.0, 0.0, 1.0);
+    let rows = |m: Matrix3<f64>| [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]];
+    let mat = |b: [[f64; 3]; 3]| Matrix3::new(b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2]);
+    let (i_index, i_middle) = (1, 2);
+    turned.finger[i_index].base_rotation = rows(rz * mat(hand.finger[i_index].base_rotation));
+    let rz_g = Matrix3::new(gamma.cos(), -gamma.sin(), 0.0, gamma.sin(), gamma.cos(), 0.0, 0.0, 0.0, 1.0);
+    turned.finger[i_middle].base_rotation = rows(mat(hand.finger[i_middle].base_rotation) * rz_g);
+    let q = handsyn::hand::flat_posture(&turned);
+    let first = |name: &str| q[turned.joint_index(name).unwrap()];
+    assert!((first("IA") + beta).abs() < 1e-12, "IA = {}", first("IA"));
+    assert!((first("MM") + gamma).abs() < 1e-12, "MM = {}", first("MM"));
+    along_y(&turned, &q);
+}
+
+/// A profile whose glove reads the flat hand as zero (`zero = "flat-hand"`) adds the hand's
+/// flat-hand angles to its offsets, in its own units: zero on the paradigmatic hand; on a hand
+/// whose index base is turned by 0.3 rad, IA's offset is −0.3 rad (in degrees for a degrees
+/// profile), the other joints' unchanged.
+#[test]
+fn a_flat_hand_zero_puts_the_flat_hand_into_the_offsets() {
+    use handsyn::dataset::{GloveZero, Profile};
+    let root = common::root();
+    let hand = handsyn::hand::Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root.join("datasets/profiles/angles-15-deg.toml")).unwrap();
+    let path = dir.path().join("flat.toml");
+    std::fs::write(&path, text.replacen("on_limit = \"error\"", "on_limit = \"error\"\nzero = \"flat-hand\"", 1)).unwrap();
+    let p = Profile::load(&path, &hand).unwrap();
+    assert_eq!(p.zero, GloveZero::FlatHand);
+    assert!(p.joints.iter().all(|j| j.offset == 0.0));
+    let mut turned = hand.clone();
+    let b = 0.3f64;
+    // Rz(0.3) · the index's base rotation Rz(π/2)
+    turned.finger[1].base_rotation = [[-b.sin(), -b.cos(), 0.0], [b.cos(), -b.sin(), 0.0], [0.0, 0.0, 1.0]];
+    let p = Profile::load(&path, &turned).unwrap();
+    let ia = turned.joint_index("IA").unwrap();
+    for (k, j) in p.joints.iter().enumerate() {
+        let want = if k == ia { -0.3f64.to_degrees() } else { 0.0 };
+        assert!((j.offset - want).abs() < 1e-9, "joint {k}: {} vs {want}", j.offset);
+    }
+}

@@ -237,3 +237,33 @@ fn grasps_table_comes_back_through_its_reader_bit_for_bit() {
     let e = read_grasps(&cols, &joints).unwrap_err().to_string();
     assert!(e.contains("normal_y"), "{e}");
 }
+
+/// The hand conventions' pictures and table under datasets/hands/ are what `handsyn hand`
+/// draws from the hand file now (so they cannot drift from it), and the table gives every
+/// joint its limits and its `positive` words.
+#[test]
+fn the_hand_conventions_in_the_repository_are_what_handsyn_draws() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = common::root();
+    let out = common::handsyn(
+        &root,
+        &["hand", "--hand", "datasets/hands/paradigmatic.toml", "--out", tmp.path().to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let hand = handsyn::hand::Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
+    let mut stems = vec!["flat".to_string()];
+    stems.extend(hand.joint_names_owned());
+    for stem in &stems {
+        let rel = format!("conventions/paradigmatic/{stem}.svg");
+        let drawn = std::fs::read(tmp.path().join(&rel)).unwrap();
+        let committed = std::fs::read(root.join("datasets/hands").join(&rel)).unwrap();
+        assert!(drawn == committed, "datasets/hands/{rel} is not what `handsyn hand` draws: run it again");
+        assert!(String::from_utf8(drawn).unwrap().contains("<svg"));
+    }
+    let md = std::fs::read_to_string(tmp.path().join("paradigmatic.md")).unwrap();
+    assert_eq!(md, std::fs::read_to_string(root.join("datasets/hands/paradigmatic.md")).unwrap());
+    for j in hand.joints() {
+        let row = md.lines().find(|l| l.starts_with(&format!("| {} |", j.name))).unwrap();
+        assert!(row.contains(&format!("[{}, {}]", j.limits[0], j.limits[1])) && row.contains(&j.positive), "{row}");
+    }
+}

@@ -11,7 +11,8 @@ use handsyn::synergy::pca;
 type Key = (String, String, String);
 
 /// (time, 15 model joints) per trial, mapped by hand as the profile documents it:
-/// flexions negated, abductions relative to the middle (little to ring).
+/// flexions negated, TR = T_ABD, TA = −T_Rot (the glove's zero and the hand's are both the flat
+/// hand), abductions relative to the middle (little to ring).
 fn read_by_hand() -> BTreeMap<Key, Vec<(f64, [f64; 15])>> {
     let path = common::shared().join("datasets/west-hogan-r2g/recordings.csv");
     let mut rdr = csv::Reader::from_path(path).unwrap();
@@ -29,8 +30,8 @@ fn read_by_hand() -> BTreeMap<Key, Vec<(f64, [f64; 15])>> {
         let r = rec.unwrap();
         let v = |i: usize| -> f64 { r[c[i]].parse().unwrap() };
         let q = [
-            v(0),
             v(1),
+            -v(0),
             -v(2),
             -v(3),
             v(4) - v(5),
@@ -220,12 +221,18 @@ fn a_dataset_without_objects_toml_runs_on_the_automatic_layout() {
         let m = &g.matrices;
         assert_eq!((m.rank_g, m.c(), m.h()), (6, 15, 9), "{}", g.object);
         assert_eq!(m.h(), m.e + m.p(), "{}", g.object);
-        // the glove's thumb zero differs from the model's: the posture is flagged, not rejected
-        assert!(
-            g.status.contains("posture outside the hand's limits"),
-            "{}: {}",
-            g.object,
-            g.status
-        );
+        // the thumb, mapped from the glove's flat-hand zero (TA = -T_Rot, TR = T_ABD), is
+        // within the hand's limits on every grasp, and opposes: its tip on the palm side
+        for (jnt, q) in ds.hand.joints().zip(&g.posture).take(4) {
+            let [lo, hi] = jnt.limits;
+            assert!((lo..=hi).contains(q), "{}: {} = {q}", g.object, jnt.name);
+        }
+        assert!(!g.status.contains(": TR =") && !g.status.contains(": TA ="), "{}: {}", g.object, g.status);
+        assert!(tips[0].z < -20.0, "{}: thumb tip {:?}", g.object, tips[0]);
+        // what remains outside is the ring finger, whose glove gains the profile explains
+        for note in g.status.split("; ").filter(|n| *n != "ok") {
+            assert!(note.starts_with("posture outside the hand's limits: R"), "{}: {note}", g.object);
+        }
     }
+    assert!(!ds.profile.limits_note.is_empty());
 }

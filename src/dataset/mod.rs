@@ -13,4 +13,4 @@ pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
 pub use ingest::{ingest, Ingested, LimitWarning, ObjectMean, Trial};
 pub use layouts::{LayoutSpec, Layouts};
 pub use posture::window_mean;
-pub use profile::{AngleUnit, JointMap, OnLimit, Profile, Term};
+pub use profile::{AngleUnit, GloveZero, JointMap, OnLimit, Profile, Term};

@@ -1,6 +1,7 @@
 //! Glove profiles: how a glove's sensor columns map onto the hand model's joints (each joint
-//! a sum of factor × column plus an offset, in the profile's angle unit), the profile's limits
-//! per joint and what a sample beyond them does (error or warning).
+//! a sum of factor × column plus an offset, in the profile's angle unit; the offset includes
+//! the flat hand's angle when the glove's zero is the flat hand), the profile's limits per
+//! joint and what a sample beyond them does (error or warning).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -48,6 +49,28 @@ pub enum OnLimit {
     Warn,
 }
 
+/// Which posture the glove reads as all zeros.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GloveZero {
+    /// The hand model's D-H zero (q = 0): offsets are the profile's own.
+    #[default]
+    Model,
+    /// The flat hand (`hand::flat_posture`: fingers straight and together in the palm plane,
+    /// the thumb alongside the index), as most gloves are calibrated: each joint's offset is
+    /// the flat hand's angle (in the profile's units) plus the profile's own `offset`.
+    FlatHand,
+}
+
+impl GloveZero {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GloveZero::Model => "model",
+            GloveZero::FlatHand => "flat-hand",
+        }
+    }
+}
+
 /// One term of a joint's linear combination: `factor × column`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -91,6 +114,12 @@ struct ProfileFile {
     units: AngleUnit,
     #[serde(default)]
     on_limit: OnLimit,
+    #[serde(default)]
+    zero: GloveZero,
+    /// Why the recordings may leave the hand's limits on some joints (a known calibration
+    /// issue), said on the page beside every grasp outside them.
+    #[serde(default)]
+    limits_note: String,
     joint: BTreeMap<String, JointMapFile>,
 }
 
@@ -103,6 +132,10 @@ pub struct Profile {
     /// Unit of the glove's columns and of this profile's offsets and limits.
     pub units: AngleUnit,
     pub on_limit: OnLimit,
+    /// The posture the glove reads as zeros (its offsets already include it).
+    pub zero: GloveZero,
+    /// Why recordings may leave the hand's limits, in words ("" when the profile says nothing).
+    pub limits_note: String,
     /// One map per hand joint, in the hand's joint order.
     pub joints: Vec<JointMap>,
 }
@@ -154,12 +187,16 @@ impl Profile {
             }
             angle(format!("joint.{name}.offset"), map.offset)?;
         }
+        let zero = match file.zero {
+            GloveZero::Model => vec![0.0; hand.n_joints()],
+            GloveZero::FlatHand => crate::hand::flat_posture(hand),
+        };
         let mut joints = Vec::with_capacity(hand.n_joints());
-        for j in hand.joints() {
+        for (j, z) in hand.joints().zip(&zero) {
             match file.joint.get(&j.name) {
                 Some(m) => joints.push(JointMap {
                     terms: m.terms.clone(),
-                    offset: m.offset,
+                    offset: m.offset + z / file.units.to_rad(),
                     limits: narrowed(path, &j.name, m.limits, j.limits, file.units)?,
                 }),
                 None => {
@@ -180,6 +217,8 @@ impl Profile {
             description: file.description,
             units: file.units,
             on_limit: file.on_limit,
+            zero: file.zero,
+            limits_note: file.limits_note,
             joints,
         })
     }

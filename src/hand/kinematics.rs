@@ -157,3 +157,31 @@ impl HandPose {
             .collect()
     }
 }
+
+/// The flat hand, computed from the hand's geometry: the posture at which every link points
+/// along the palm's distal axis y (fingers straight, together and in the palm plane; the thumb
+/// straight alongside the index), rad, hand joint order. The zero of most gloves.
+///
+/// Joint by joint from the base, q is the angle about the joint's axis z that turns the link's
+/// direction x closest to y: `q = atan2((z × x)·y, x·y)`; 0 when the axis is along y (turning
+/// it does not change the link's direction).
+pub fn flat_posture(hand: &Hand) -> Vec<f64> {
+    let distal = Vector3::new(0.0, 1.0, 0.0);
+    let mut q = Vec::with_capacity(hand.n_joints());
+    for finger in &hand.finger {
+        let b = finger.base_rotation;
+        let mut r = Matrix3::new(
+            b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2],
+        );
+        for j in &finger.joint {
+            let (x, z) = (r.column(0).into_owned(), r.column(2).into_owned());
+            let (c, s) = (x.dot(&distal), z.cross(&x).dot(&distal));
+            let qi = if c.hypot(s) < 1e-12 { 0.0 } else { s.atan2(c) };
+            // −0.0 and rounding noise of an exact zero read as 0
+            let qi = if qi.abs() < 1e-15 { 0.0 } else { qi };
+            q.push(qi);
+            r = r * rot_z(qi) * rot_x(j.alpha);
+        }
+    }
+    q
+}

@@ -8,5 +8,5 @@
 mod kinematics;
 mod model;
 
-pub use kinematics::{HandPose, LimbPose};
+pub use kinematics::{flat_posture, HandPose, LimbPose};
 pub use model::{DhJoint, Finger, Hand};

@@ -30,6 +30,10 @@ pub struct DhJoint {
     pub limits: [f64; 2],
     /// Name of the limb that follows this joint (e.g. `index.proximal`).
     pub limb: String,
+    /// What a positive angle does, in anatomical words (e.g. "flexion of the index MCP: the
+    /// proximal phalanx toward the palm"); shown wherever the hand's conventions are.
+    #[serde(default)]
+    pub positive: String,
 }
 
 /// A finger: its base transform in the palm frame and its chain of joints.

@@ -12,6 +12,9 @@ use crate::grasp::{grasp_matrix, hand_jacobian, GraspMatrices, PlacedGrasp, Stif
 use crate::hand::{Hand, HandPose};
 use crate::linalg::RANK_RTOL;
 
+/// How a grasp's status begins each note of a mean posture outside the hand's limits.
+pub const OUTSIDE_LIMITS: &str = "posture outside the hand's limits";
+
 /// One object's grasp at its mean posture.
 #[derive(Debug, Clone)]
 pub struct ObjectGrasp {
@@ -64,8 +67,9 @@ pub fn object_grasps(
         for (jnt, q) in hand.joints().zip(&posture) {
             let [lo, hi] = jnt.limits;
             if !(lo..=hi).contains(q) {
+                let (by, side) = if *q < lo { (lo - q, "below") } else { (q - hi, "above") };
                 notes.push(format!(
-                    "posture outside the hand's limits: {} = {q:.4} rad not in [{lo}, {hi}]",
+                    "{OUTSIDE_LIMITS}: {} = {q:.4} rad, {by:.4} rad {side} [{lo}, {hi}]",
                     jnt.name
                 ));
             }

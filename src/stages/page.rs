@@ -11,8 +11,8 @@ use crate::force::Status;
 use super::page_tables::{bad, bools, f64s, strs, u32s};
 use super::names::{html_escape, object_stems, point_label};
 
-use crate::hand::{Hand, HandPose};
-use crate::report::plots::{render, BarChart, Grid, LineChart, Panel, Plot, Series, Sticks};
+use crate::hand::Hand;
+use crate::report::plots::{render, BarChart, Grid, LineChart, Plot, Series};
 
 /// The tables the page is made from (as read back from the reports folder).
 pub struct ReportInputs<'a> {
@@ -30,6 +30,8 @@ pub struct ReportInputs<'a> {
     pub quality: Option<&'a Table>,
     /// The profile's name and file, and the posture rule, as the dataset gives them.
     pub profile: String,
+    /// The profile's reason why recordings may leave the hand's limits ("" if it gives none).
+    pub limits_note: &'a str,
     pub posture_rule: &'a crate::dataset::PostureRule,
 }
 
@@ -240,7 +242,7 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     super::page_tables::page_quality(&mut page, r.quality)?;
     let grasps = super::grasps::read_grasps(r.grasps, &r.hand.joint_names_owned())
         .map_err(|e| super::page_tables::bad("grasps.parquet", e))?;
-    super::page_tables::page_grasps(&mut page, &grasps, r.summary)?;
+    super::page_tables::page_grasps(&mut page, &grasps, r.summary, r.limits_note)?;
     page_synergies(&mut page, &syn, &synergy_figs);
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
@@ -324,39 +326,11 @@ fn hand_figures(
                     )
                 })
                 .collect();
-        let mut panels = vec![
-            Panel {
-                title: "palm plane".into(),
-                x_label: "x (mm)".into(),
-                y_label: "y (mm)".into(),
-                segments: vec![],
-            },
-            Panel {
-                title: "side view".into(),
-                x_label: "y (mm)".into(),
-                y_label: "z (mm)".into(),
-                segments: vec![],
-            },
-        ];
-        for (f, (_, q)) in postures.iter().enumerate() {
-            if q.iter().any(|v| !v.is_finite()) {
-                continue;
-            }
-            let pose = HandPose::new(r.hand, q);
-            for l in pose.limbs.iter().filter(|l| l.length() > 0.0) {
-                panels[0]
-                    .segments
-                    .push(([l.start.x, l.start.y], [l.end.x, l.end.y], f));
-                panels[1]
-                    .segments
-                    .push(([l.start.y, l.start.z], [l.end.y, l.end.z], f));
-            }
-        }
-        let sticks = Sticks {
-            title: format!("the hand along {} ({amp_label})", syn_cols[k]),
-            figures: postures.into_iter().map(|p| p.0).collect(),
-            panels,
-        };
+        let sticks = super::hand_figures::hand_sticks(
+            r.hand,
+            format!("the hand along {} ({amp_label})", syn_cols[k]),
+            postures,
+        );
         synergy_figs.push((
             "hand postures",
             figs.add(&format!("hand-{}", syn_cols[k]), &sticks)?,

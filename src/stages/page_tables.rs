@@ -7,7 +7,7 @@ use std::fmt::Write;
 use crate::report::Table;
 
 use super::columns::{quality as Q, sweep as S};
-use super::grasps::GraspRecord;
+use super::grasps::{GraspRecord, OUTSIDE_LIMITS};
 use super::names::html_escape as esc;
 
 /// An error of the report stage about a table's column or a plot: the tables are this
@@ -102,7 +102,7 @@ pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result
 /// The "Grasps" section: per object its contacts (limb, model, μ), the counts rank G, c, h,
 /// e, p, its status and the smallest force-closure subset (at the sweep's first stiffness
 /// point, which is the report order's first row of the object).
-pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table) -> crate::Result<()> {
+pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table, limits_note: &str) -> crate::Result<()> {
     let (s_object, s_min) = (strs(summary, S::OBJECT)?, u32s(summary, S::MIN_FORCE_CLOSURE_SIZE)?);
     let (s_kss, s_kst) = (f64s(summary, S::K_SS)?, f64s(summary, S::K_STRU)?);
     let first_point = (s_kss.first().copied().flatten(), s_kst.first().copied().flatten());
@@ -144,5 +144,25 @@ pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table) -
         .unwrap();
     }
     writeln!(page, "</table>").unwrap();
+    let outside: Vec<&str> = grasps
+        .iter()
+        .filter(|g| g.status.contains(OUTSIDE_LIMITS))
+        .map(|g| g.object.as_str())
+        .collect();
+    if !outside.is_empty() {
+        let why = if limits_note.is_empty() {
+            "The profile gives no reason: check its mapping (signs, offsets, its glove's zero) against the hand's conventions, and the Data quality table above.".to_string()
+        } else {
+            format!("The profile says: {}.", esc(limits_note))
+        };
+        writeln!(
+            page,
+            "<p><b>Outside the hand's limits:</b> {} of {} grasps are built on a mean posture outside the hand's limits ({}): the status says which joint and by how much. The contacts are placed on the posture as the recordings give it, not clamped. {why}</p>",
+            outside.len(),
+            grasps.len(),
+            esc(&outside.join(", "))
+        )
+        .unwrap();
+    }
     Ok(())
 }

@@ -44,10 +44,15 @@ impl Stage for ReportStage {
             summary: &summary,
             quality: quality.as_ref(),
             profile: format!(
-                "{} ({})",
+                "{} ({}{})",
                 ds.profile.name,
-                ds.profile.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
+                ds.profile.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+                match ds.profile.zero {
+                    crate::dataset::GloveZero::FlatHand => "; the glove's zero is the flat hand",
+                    crate::dataset::GloveZero::Model => "",
+                }
             ),
+            limits_note: &ds.profile.limits_note,
             posture_rule: &ds.posture,
         })?;
         let index_rel = io.config.outputs["index"].clone();
