@@ -3,6 +3,7 @@
 //! (`files.rs`); Parquet tables read back.
 
 mod files;
+mod glyphs;
 pub mod plots;
 pub mod table;
 

@@ -5,11 +5,11 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The font every plot uses (DejaVu Sans, `assets/fonts/`, its licence beside it).
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+pub(crate) const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 // registered under the generic name, so the SVGs ask browsers for their own sans-serif
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
@@ -74,7 +74,12 @@ pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), RenderError> {
     }
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
-        let area = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let font = ab_glyph::FontRef::try_from_slice(FONT).map_err(draw_error("PNG"))?;
+        let backend = super::glyphs::TrueText {
+            inner: BitMapBackend::with_buffer(&mut rgb, (w, h)),
+            font,
+        };
+        let area = backend.into_drawing_area();
         plot.draw(&area)
             .map_err(draw_error("PNG"))?;
         area.present()
