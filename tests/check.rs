@@ -249,7 +249,11 @@ fn a_run_keeps_the_findings_in_quality_parquet_and_shows_them_and_every_grasp_on
     assert_eq!(table.matches("<tr><td class=\"l\">").count(), objects.len());
     for i in 0..g.height() {
         let o = object.get(i).unwrap();
-        let row = table.lines().find(|l| l.starts_with(&format!("<tr><td class=\"l\">{o}</td>"))).unwrap_or_else(|| panic!("no row for {o}"));
+        // the object's cell links to its drawing
+        let row = table
+            .lines()
+            .find(|l| l.starts_with("<tr><td class=\"l\"><a href=\"#grasp-") && l.contains(&format!("\">{o}</a></td>")))
+            .unwrap_or_else(|| panic!("no row for {o}"));
         let st = status.get(i).unwrap();
         assert!(row.contains(&format!("<td>{}</td>", rank.get(i).unwrap())) && row.contains(&format!("<td>{}</td>", e.get(i).unwrap())), "{row}");
         assert!(if st == "ok" { row.ends_with("<td class=\"l\">ok</td></tr>") } else { row.contains("<b>") }, "{o}: {st} → {row}");

@@ -267,3 +267,43 @@ fn the_hand_conventions_in_the_repository_are_what_handsyn_draws() {
         assert!(row.contains(&format!("[{}, {}]", j.limits[0], j.limits[1])) && row.contains(&j.positive), "{row}");
     }
 }
+
+/// Every object's grasp is drawn in its own section, which its row of the Grasps table links
+/// to; the drawing is the hand at the object's posture (its limbs as the kinematics place
+/// them), each contact's normal from its point 15 mm along grasps.parquet's normal, and the
+/// centre.
+#[test]
+fn every_grasp_is_drawn_and_linked_from_its_row() {
+    use handsyn::stages::grasps::read_grasps;
+    use handsyn::stages::hand_figures::{grasp_sticks, NORMAL_MM};
+    let tmp = default_run();
+    let dir = tmp.path().join("santello-synthetic");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let hand = handsyn::hand::Hand::load(&common::root().join("datasets/hands/paradigmatic.toml")).unwrap();
+    let grasps = read_grasps(&read_parquet(&dir.join("grasps.parquet")).unwrap(), &hand.joint_names_owned()).unwrap();
+    let ids = attrs(&html, "id");
+    let links = attrs(&html, "href");
+    let drawn: Vec<String> = ids.iter().filter(|i| i.starts_with("grasp-") && *i != "grasp-drawings").cloned().collect();
+    assert_eq!(drawn.len(), grasps.len());
+    for id in &drawn {
+        assert!(links.contains(&format!("#{id}")), "no link to {id}");
+        assert!(dir.join(format!("plots/{id}.svg")).is_file() && dir.join(format!("plots/{id}.png")).is_file(), "{id}");
+    }
+    let g = &grasps[0];
+    let s = grasp_sticks(&hand, g);
+    let pose = handsyn::hand::HandPose::new(&hand, &g.posture);
+    let limbs: Vec<_> = pose.limbs.iter().filter(|l| l.length() > 0.0).collect();
+    let palm = &s.panels[0].segments;
+    assert_eq!(palm.len(), limbs.len() + g.contacts.len() + 1);
+    for (seg, l) in palm.iter().zip(&limbs) {
+        assert_eq!((seg.0, seg.1, seg.2), ([l.start.x, l.start.y], [l.end.x, l.end.y], 0));
+    }
+    for (seg, k) in palm[limbs.len()..].iter().zip(&g.contacts) {
+        assert_eq!(seg.0, [k.point[0], k.point[1]]);
+        let len = ((seg.1[0] - seg.0[0]).powi(2) + (seg.1[1] - seg.0[1]).powi(2)).sqrt();
+        let planar = NORMAL_MM * (k.normal[0].powi(2) + k.normal[1].powi(2)).sqrt();
+        assert!((len - planar).abs() < 1e-9 && seg.2 == 1, "{len} vs {planar}");
+    }
+    let last = palm.last().unwrap();
+    assert_eq!((last.0, last.1, last.2), ([g.center[0], g.center[1]], [g.center[0], g.center[1]], 2));
+}

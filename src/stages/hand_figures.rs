@@ -100,3 +100,32 @@ pub fn conventions_markdown(hand: &Hand, images: &str) -> String {
     }
     s
 }
+
+/// Length of a drawn contact normal, mm.
+pub const NORMAL_MM: f64 = 15.0;
+
+/// One object's grasp as grasps.parquet holds it: the hand at the object's mean posture, each
+/// contact's inward normal from its point ([`NORMAL_MM`] long, into the object), and the
+/// object's centre.
+pub fn grasp_sticks(hand: &Hand, g: &super::grasps::GraspRecord) -> Sticks {
+    let mut s = hand_sticks(
+        hand,
+        format!("the grasp of {}", g.object),
+        vec![("hand at the mean posture".into(), g.posture.clone())],
+    );
+    let normals = s.figures.len();
+    let centre = normals + 1;
+    s.figures.push(format!("contact normals ({NORMAL_MM} mm)"));
+    s.figures.push("object centre".into());
+    let c = g.center;
+    for k in &g.contacts {
+        let (p, n) = (k.point, k.normal);
+        let end = [p[0] + NORMAL_MM * n[0], p[1] + NORMAL_MM * n[1], p[2] + NORMAL_MM * n[2]];
+        s.panels[0].segments.push(([p[0], p[1]], [end[0], end[1]], normals));
+        s.panels[1].segments.push(([p[1], p[2]], [end[1], end[2]], normals));
+    }
+    // the centre as a dot: a segment of no length
+    s.panels[0].segments.push(([c[0], c[1]], [c[0], c[1]], centre));
+    s.panels[1].segments.push(([c[1], c[2]], [c[1], c[2]], centre));
+    s
+}

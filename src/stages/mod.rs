@@ -10,6 +10,7 @@
 
 pub mod columns;
 pub mod grasps;
+mod figures;
 pub mod hand_figures;
 pub mod import;
 mod names;

@@ -8,11 +8,13 @@ use crate::report::Table;
 
 use super::columns::{postures as P, status, sweep as C, synergies as Y};
 use crate::force::Status;
-use super::page_tables::{bad, bools, f64s, strs, u32s};
+use super::page_tables::{bools, f64s, strs, u32s};
 use super::names::{html_escape, object_stems, point_label};
 
 use crate::hand::Hand;
-use crate::report::plots::{render, BarChart, Grid, LineChart, Plot, Series};
+use crate::report::plots::{BarChart, Grid, LineChart, Series};
+use super::figures::Figures;
+pub use super::figures::ReportFile;
 
 /// The tables the page is made from (as read back from the reports folder).
 pub struct ReportInputs<'a> {
@@ -35,30 +37,9 @@ pub struct ReportInputs<'a> {
     pub posture_rule: &'a crate::dataset::PostureRule,
 }
 
-/// A file of the report: its path relative to the reports folder, and its bytes.
-pub type ReportFile = (String, Vec<u8>);
-
 /// Marks `<body data-check="ok">` once every image has loaded and nothing was reported as an
 /// error, or `"failed"` with the reasons in `data-errors`: what the CI browser check reads.
 const LOAD_CHECK: &str = include_str!("../../assets/load-check.html");
-
-struct Figures {
-    files: Vec<ReportFile>,
-}
-
-impl Figures {
-    /// Renders `plot` as plots/<stem>.svg and .png; returns the SVG's relative path.
-    fn add(&mut self, stem: &str, plot: &impl Plot) -> crate::Result<String> {
-        let rel = format!("plots/{stem}.svg");
-        if self.files.iter().any(|(r, _)| *r == rel) {
-            return Err(bad(stem, "two plots of this page would share one file name"));
-        }
-        let (svg, png) = render(plot).map_err(|e| bad(stem, crate::Cause::value(e)))?;
-        self.files.push((rel.clone(), svg.into_bytes()));
-        self.files.push((format!("plots/{stem}.png"), png));
-        Ok(rel)
-    }
-}
 
 /// The synergy matrix and variances as the page shows them.
 struct SynergyData {
@@ -242,7 +223,9 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     super::page_tables::page_quality(&mut page, r.quality)?;
     let grasps = super::grasps::read_grasps(r.grasps, &r.hand.joint_names_owned())
         .map_err(|e| super::page_tables::bad("grasps.parquet", e))?;
-    super::page_tables::page_grasps(&mut page, &grasps, r.summary, r.limits_note)?;
+    let grasp_stems = object_stems(&grasps.iter().map(|g| g.object.clone()).collect::<Vec<_>>());
+    super::page_tables::page_grasps(&mut page, &grasps, &grasp_stems, r.summary, r.limits_note)?;
+    page_grasp_drawings(&mut page, r.hand, &grasps, &grasp_stems, &mut figs)?;
     page_synergies(&mut page, &syn, &synergy_figs);
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
@@ -607,6 +590,31 @@ fn page_force_closure(page: &mut String, syn_cols: &[String], rows: &SubsetRows,
 }
 
 /// The optimal-forces section: the cost plots per object.
+/// Each object's grasp drawn (`plots/grasp-<stem>`), in its own section the Grasps table
+/// links to.
+fn page_grasp_drawings(
+    page: &mut String,
+    hand: &Hand,
+    grasps: &[super::grasps::GraspRecord],
+    stems: &[String],
+    figs: &mut Figures,
+) -> crate::Result<()> {
+    let esc = html_escape;
+    writeln!(page, "<h2 id=\"grasp-drawings\">The grasps drawn</h2>\n<p>Each object's grasp as grasps.parquet holds it: the hand at the object's mean posture, the contacts with their inward normals ({} mm) and the object's centre, in the palm plane and from the side (palm frame, mm).</p>\n<div class=\"grid\">", super::hand_figures::NORMAL_MM).unwrap();
+    for (g, stem) in grasps.iter().zip(stems) {
+        let src = figs.add(&format!("grasp-{stem}"), &super::hand_figures::grasp_sticks(hand, g))?;
+        writeln!(
+            page,
+            "<div id=\"grasp-{stem}\"><h3>{}</h3><img src=\"{src}\" alt=\"the grasp of {}\"></div>",
+            esc(&g.object),
+            esc(&g.object)
+        )
+        .unwrap();
+    }
+    writeln!(page, "</div>").unwrap();
+    Ok(())
+}
+
 fn page_costs(page: &mut String, cost_figs: &[(String, String, String)]) {
     let esc = html_escape;
     writeln!(page, "<h2>Optimal forces per object</h2>\n<p>Ψ_f = ‖f‖ and Ψ_η = ‖Sᵀ Jᵀ f‖ along the nested-forward subsets S1…Ss; a gap is an infeasible subset (not force-closure).</p>\n<div class=\"grid\">").unwrap();

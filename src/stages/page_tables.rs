@@ -102,7 +102,7 @@ pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result
 /// The "Grasps" section: per object its contacts (limb, model, μ), the counts rank G, c, h,
 /// e, p, its status and the smallest force-closure subset (at the sweep's first stiffness
 /// point, which is the report order's first row of the object).
-pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table, limits_note: &str) -> crate::Result<()> {
+pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], stems: &[String], summary: &Table, limits_note: &str) -> crate::Result<()> {
     let (s_object, s_min) = (strs(summary, S::OBJECT)?, u32s(summary, S::MIN_FORCE_CLOSURE_SIZE)?);
     let (s_kss, s_kst) = (f64s(summary, S::K_SS)?, f64s(summary, S::K_STRU)?);
     let first_point = (s_kss.first().copied().flatten(), s_kst.first().copied().flatten());
@@ -125,7 +125,7 @@ pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table, l
         "<h2 id=\"grasps\">Grasps</h2>\n<p>One grasp per object, at its mean posture; {unusual} with an unusual status. Smallest force-closure subset: the fewest synergies of a force-closure subset the sweep visited{point}.</p>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">contacts (limb model μ)</th><th>rank G</th><th>c</th><th>h</th><th>e</th><th>p</th><th>smallest force-closure subset</th><th class=\"l\">status</th></tr>"
     )
     .unwrap();
-    for g in grasps {
+    for (g, stem) in grasps.iter().zip(stems) {
         let contacts: Vec<String> = g
             .contacts
             .iter()
@@ -136,7 +136,7 @@ pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], summary: &Table, l
         let st = if st == "ok" { "ok".to_string() } else { format!("<b>{}</b>", esc(st)) };
         writeln!(
             page,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td>{cells}<td>{}</td><td class=\"l\">{st}</td></tr>",
+            "<tr><td class=\"l\"><a href=\"#grasp-{stem}\">{}</a></td><td class=\"l\">{}</td>{cells}<td>{}</td><td class=\"l\">{st}</td></tr>",
             esc(&g.object),
             esc(&contacts.join("; ")),
             smallest(&g.object)
