@@ -417,14 +417,27 @@ pub struct Sticks {
     pub panels: Vec<Panel>,
 }
 
+/// Height of the legend strip under a [`Sticks`] figure's panels, px.
+const STICKS_LEGEND_HEIGHT: u32 = 26;
+
 impl Plot for Sticks {
     fn size(&self) -> (u32, u32) {
-        (380 * self.panels.len().max(1) as u32, 440)
+        (380 * self.panels.len().max(1) as u32, 440 + STICKS_LEGEND_HEIGHT)
     }
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         area.fill(&WHITE)?;
         let area = area.titled(&self.title, font(20.0))?;
-        let parts = area.split_evenly((1, self.panels.len().max(1)));
+        // the legend in a strip under the panels, where it covers no limb
+        let (panels_area, legend_area) = area.split_vertically(area.dim_in_pixel().1.saturating_sub(STICKS_LEGEND_HEIGHT));
+        let mut x = 12i32;
+        for (k, name) in self.figures.iter().enumerate() {
+            let c = colour(k);
+            legend_area.draw(&PathElement::new(vec![(x, 12), (x + 18, 12)], c.stroke_width(2)))?;
+            legend_area.draw(&Text::new(name.clone(), (x + 24, 6), font(11.0)))?;
+            let (w, _) = legend_area.estimate_text_size(name, &font(11.0))?;
+            x += 24 + w as i32 + 24;
+        }
+        let parts = panels_area.split_evenly((1, self.panels.len().max(1)));
         for (p, part) in self.panels.iter().zip(parts.iter()) {
             // equal scales on both axes
             let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -457,7 +470,7 @@ impl Plot for Sticks {
                 .label_style(font(11.0))
                 .axis_desc_style(font(13.0))
                 .draw()?;
-            for (k, name) in self.figures.iter().enumerate() {
+            for k in 0..self.figures.len() {
                 let c = colour(k);
                 let segs: Vec<_> = p.segments.iter().filter(|s| s.2 == k).collect();
                 if segs.is_empty() {
@@ -469,22 +482,10 @@ impl Plot for Sticks {
                         Circle::new((b[0], b[1]), 2, c.filled()),
                     ]
                 }))?;
-                chart
-                    .draw_series(segs.iter().map(|(a, b, _)| {
-                        PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], c.stroke_width(2))
-                    }))?
-                    .label(name.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                    });
+                chart.draw_series(segs.iter().map(|(a, b, _)| {
+                    PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], c.stroke_width(2))
+                }))?;
             }
-            chart
-                .configure_series_labels()
-                .label_font(font(11.0))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.3))
-                .position(SeriesLabelPosition::LowerRight)
-                .draw()?;
         }
         Ok(())
     }
