@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::model::Hand;
+use super::model::{Finger, Hand};
 
 /// Rotation about z by `q` (rad).
 fn rot_z(q: f64) -> Matrix3<f64> {
@@ -17,6 +17,12 @@ fn rot_z(q: f64) -> Matrix3<f64> {
 fn rot_x(a: f64) -> Matrix3<f64> {
     let (s, c) = a.sin_cos();
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// A finger's base rotation in the palm frame (the hand file gives its rows).
+fn base_rotation(finger: &Finger) -> Matrix3<f64> {
+    let b = finger.base_rotation;
+    Matrix3::new(b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2])
 }
 
 /// One limb at a posture: the segment from the frame origin of its joint to the next origin.
@@ -84,10 +90,7 @@ impl HandPose {
         let mut limbs = Vec::with_capacity(n);
         let mut l = 0;
         for (fi, finger) in hand.finger.iter().enumerate() {
-            let b = finger.base_rotation;
-            let mut r = Matrix3::new(
-                b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2],
-            );
+            let mut r = base_rotation(finger);
             let t = finger.base_translation;
             let mut o = Vector3::new(t[0], t[1], t[2]);
             let first = l;
@@ -169,10 +172,7 @@ pub fn flat_posture(hand: &Hand) -> Vec<f64> {
     let distal = Vector3::new(0.0, 1.0, 0.0);
     let mut q = Vec::with_capacity(hand.n_joints());
     for finger in &hand.finger {
-        let b = finger.base_rotation;
-        let mut r = Matrix3::new(
-            b[0][0], b[0][1], b[0][2], b[1][0], b[1][1], b[1][2], b[2][0], b[2][1], b[2][2],
-        );
+        let mut r = base_rotation(finger);
         for j in &finger.joint {
             let (x, z) = (r.column(0).into_owned(), r.column(2).into_owned());
             let (c, s) = (x.dot(&distal), z.cross(&x).dot(&distal));
