@@ -7,24 +7,15 @@ use std::collections::BTreeMap;
 
 use handsyn::report::read_parquet;
 
-fn default_run() -> tempfile::TempDir {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = common::handsyn(
-        &common::root(),
-        &[
-            "run",
-            common::QUICK,
-            "--quiet",
-            "--reports",
-            tmp.path().to_str().unwrap(),
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    tmp
+/// The quick pipeline's reports, run once for every test here (which only read them).
+fn default_run() -> &'static tempfile::TempDir {
+    static RUN: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let tmp = tempfile::tempdir().unwrap();
+        let reports = tmp.path().to_str().unwrap();
+        common::ok(common::handsyn(&common::root(), &["run", common::QUICK, "--quiet", "--reports", reports]));
+        tmp
+    })
 }
 
 /// The values of every `attr="…"` in `html`.
@@ -290,7 +281,7 @@ fn every_grasp_is_drawn_and_linked_from_its_row() {
         assert!(dir.join(format!("plots/{id}.svg")).is_file() && dir.join(format!("plots/{id}.png")).is_file(), "{id}");
     }
     let g = &grasps[0];
-    let s = grasp_sticks(&hand, g);
+    let s = grasp_sticks(&hand, g, None);
     let pose = handsyn::hand::HandPose::new(&hand, &g.posture);
     let limbs: Vec<_> = pose.limbs.iter().filter(|l| l.length() > 0.0).collect();
     let palm = &s.panels[0].segments;
@@ -306,4 +297,111 @@ fn every_grasp_is_drawn_and_linked_from_its_row() {
     }
     let last = palm.last().unwrap();
     assert_eq!((last.0, last.1, last.2), ([g.center[0], g.center[1]], [g.center[0], g.center[1]], 2));
+}
+
+/// forces.parquet holds, for each grasp and cost, an optimum of the full synergy set: the same
+/// Ψ the sweep reports for that subset, and forces that are what SPEC §6 asks of them, checked
+/// here from the contacts of grasps.parquet alone: each force in its friction cone with its
+/// normal part f_n ≥ f_min, no net wrench on the object (f is an internal force: Σ F_i = 0 and
+/// Σ (p_i − o) × F_i + m_i = 0), Ψ_f = ‖f‖; and the table reads back as it was written.
+#[test]
+fn the_full_sets_optimal_forces_are_internal_in_their_cones_and_the_sweeps() {
+    use handsyn::grasp::Cost;
+    use handsyn::stages::forces::{forces_table, read_forces};
+    use handsyn::stages::grasps::read_grasps;
+    let dir = default_run().path().join("santello-synthetic");
+    let hand = handsyn::hand::Hand::load(&common::root().join("datasets/hands/paradigmatic.toml")).unwrap();
+    let grasps = read_grasps(&read_parquet(&dir.join("grasps.parquet")).unwrap(), &hand.joint_names_owned()).unwrap();
+    let table = read_parquet(&dir.join("forces.parquet")).unwrap();
+    let optima = read_forces(&table).unwrap();
+    assert_eq!(optima.len(), grasps.len() * 3, "one optimum per object and cost");
+    assert_eq!(read_forces(&forces_table(&optima)).unwrap(), optima);
+    // the sweep's values of the full set (the quick pipeline's nested-forward S1…S15)
+    let subsets = read_parquet(&dir.join("subsets.parquet")).unwrap();
+    let col = |n: &str| subsets.column(n).unwrap().f64().unwrap();
+    let (obj, size) = (subsets.column("object").unwrap().str().unwrap(), subsets.column("size").unwrap().u32().unwrap());
+    let f_min = 0.1; // N, pipelines/quick.toml
+    for o in &optima {
+        let g = grasps.iter().find(|g| g.object == o.object).unwrap();
+        assert_eq!(o.status, "optimal", "{} {:?}", o.object, o.cost);
+        let row = (0..subsets.height()).find(|&i| obj.get(i) == Some(o.object.as_str()) && size.get(i) == Some(15)).unwrap();
+        let name = ["psi_f_N", "psi_tau_Nmm", "psi_eta_Nmm"][Cost::ALL.iter().position(|c| *c == o.cost).unwrap()];
+        assert_eq!(o.value, col(name).get(row), "{} {name}", o.object);
+        let (mut net_f, mut net_m, mut norm2, mut scale) = ([0.0f64; 3], [0.0f64; 3], 0.0, 0.0f64);
+        for (k, c) in g.contacts.iter().zip(&o.contacts) {
+            let f = c.force.unwrap();
+            let [tx, ty, fn_, mn] = c.components;
+            let fn_ = fn_.unwrap();
+            let dot = (0..3).map(|a| f[a] * k.normal[a]).sum::<f64>();
+            assert!((dot - fn_).abs() < 1e-12, "F·n {dot} vs f_n {fn_}");
+            assert!(fn_ >= f_min - 1e-8, "{} f_n {fn_}", o.object);
+            let tangential = ((0..3).map(|a| (f[a] - dot * k.normal[a]).powi(2)).sum::<f64>()).sqrt();
+            let (tx, ty) = (tx.unwrap_or(0.0), ty.unwrap_or(0.0));
+            assert!((tangential - tx.hypot(ty)).abs() < 1e-12);
+            match k.model.as_str() {
+                "PCWF" => assert!(tangential <= k.mu * fn_ * (1.0 + 1e-8), "{} outside its cone", o.object),
+                "SFCE" => {
+                    let m = mn.unwrap_or(0.0);
+                    assert!(((tx / k.mu).powi(2) + (ty / k.mu).powi(2) + (m / k.mu_torsion).powi(2)).sqrt() <= fn_ * (1.0 + 1e-8));
+                }
+                other => panic!("the quick pipeline's layouts use PCWF or SFCE, not {other}"),
+            }
+            let r: [f64; 3] = std::array::from_fn(|a| k.point[a] - g.center[a]);
+            let m = mn.unwrap_or(0.0);
+            let cross = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]];
+            for a in 0..3 {
+                net_f[a] += f[a];
+                net_m[a] += cross[a] + m * k.normal[a];
+            }
+            norm2 += tx * tx + ty * ty + fn_ * fn_ + m * m;
+            scale = scale.max((f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt());
+        }
+        for a in 0..3 {
+            assert!(net_f[a].abs() < 1e-9 * scale, "{}: net force {net_f:?}", o.object);
+            assert!(net_m[a].abs() < 1e-9 * scale * 100.0, "{}: net moment {net_m:?}", o.object);
+        }
+        if o.cost == Cost::Force {
+            let v = o.value.unwrap();
+            assert!((norm2.sqrt() - v).abs() < 1e-12 * v, "{}: ‖f‖ {} vs Ψ_f {v}", o.object, norm2.sqrt());
+        }
+    }
+}
+
+/// Each grasp's drawing has the Ψ_f optimum's forces as arrows from the contact points, at the
+/// figure's scale (the largest at most 25 mm, 1, 2 or 5 times a power of ten mm per N).
+#[test]
+fn the_grasp_drawings_carry_the_optimal_forces_as_arrows() {
+    use handsyn::grasp::Cost;
+    use handsyn::stages::forces::read_forces;
+    use handsyn::stages::grasps::read_grasps;
+    use handsyn::stages::hand_figures::{arrow_scale, grasp_sticks};
+    let dir = default_run().path().join("santello-synthetic");
+    let hand = handsyn::hand::Hand::load(&common::root().join("datasets/hands/paradigmatic.toml")).unwrap();
+    let grasps = read_grasps(&read_parquet(&dir.join("grasps.parquet")).unwrap(), &hand.joint_names_owned()).unwrap();
+    let optima = read_forces(&read_parquet(&dir.join("forces.parquet")).unwrap()).unwrap();
+    let g = &grasps[0];
+    let o = optima.iter().find(|o| o.object == g.object && o.cost == Cost::Force).unwrap();
+    let forces: Vec<[f64; 3]> = o.contacts.iter().map(|c| c.force.unwrap()).collect();
+    let scale = arrow_scale(forces.iter().copied()).unwrap();
+    let largest = forces.iter().map(|f| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt()).fold(0.0, f64::max);
+    assert!(scale * largest <= 25.0 && scale * largest > 25.0 / 5.0, "{scale} mm/N for {largest} N");
+    let mantissa = scale / 10f64.powf(scale.log10().floor());
+    assert!([1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9), "{scale}");
+    let plain = grasp_sticks(&hand, g, None);
+    let s = grasp_sticks(&hand, g, Some((o, scale)));
+    let arrow = plain.figures.len();
+    assert_eq!(s.figures.len(), arrow + 1);
+    assert!(s.figures[arrow].contains("Ψ_f"), "{}", s.figures[arrow]);
+    for (panel, (u, v)) in s.panels.iter().zip([(0, 1), (1, 2)]) {
+        let shafts: Vec<_> = panel.segments.iter().filter(|x| x.2 == arrow).collect();
+        for (k, f) in g.contacts.iter().zip(&forces) {
+            let (a, b) = ([k.point[u], k.point[v]], [k.point[u] + scale * f[u], k.point[v] + scale * f[v]]);
+            assert!(
+                shafts.iter().any(|x| x.0 == a && (x.1[0] - b[0]).abs() < 1e-9 && (x.1[1] - b[1]).abs() < 1e-9),
+                "no arrow from {a:?} to {b:?}"
+            );
+        }
+    }
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(html.contains(&format!("Ψ_f = {:.4} N at k_ss = 100 N·mm/rad, k_stru = 1 N/mm: optimal", o.value.unwrap())));
 }

@@ -96,6 +96,7 @@ fn default_run_writes_documented_reports_that_read_back() {
     assert_eq!(
         docs.keys().collect::<Vec<_>>(),
         [
+            "forces.parquet",
             "grasps.parquet",
             "handsyn.lock",
             "postures.parquet",
@@ -185,14 +186,15 @@ fn second_run_writes_identical_bytes() {
         .into_iter()
         .filter(|p| !p.ends_with(".handsyn.run"))
         .collect();
-    // 7 tables, the quality table and the lock, the page, and its plots (SVG + PNG each)
+    // 8 tables, the quality table and the lock, the page, and its plots (SVG + PNG each)
     let plots = fa
         .iter()
         .filter(|p| p.parent().is_some_and(|d| d.ends_with("plots")))
         .count();
     assert!(
-        plots > 100 && plots % 2 == 0 && fa.len() == 9 + plots,
-        "{fa:?}"
+        plots > 100 && plots % 2 == 0 && fa.len() == 10 + plots,
+        "{} files, {plots} plots",
+        fa.len()
     );
     for f in fa {
         let rel = f.strip_prefix(a.path()).unwrap();

@@ -57,6 +57,22 @@ pub fn frame_with_tangent(normal: &Vector3<f64>, tangent: &Vector3<f64>) -> Opti
     Some(Matrix3::from_columns(&[x, y, z]))
 }
 
+/// The force and the moment about its point (palm frame; N, N·mm) that a contact's block of
+/// the contact force vector exerts on the object: `f_i` in C_i, one value per component of its
+/// model in [`ContactModel::components`] order (tangent x, tangent y, normal[, normal moment]).
+pub fn contact_wrench(contact: &Contact, f_i: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+    for (&(angular, axis), v) in contact.model.components().iter().zip(f_i) {
+        let d = contact.frame.column(axis) * *v;
+        if angular {
+            moment += d;
+        } else {
+            force += d;
+        }
+    }
+    (force, moment)
+}
+
 impl From<&Contact> for ContactCone {
     /// The friction cone of the contact: its model and coefficients.
     fn from(c: &Contact) -> Self {

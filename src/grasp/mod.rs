@@ -8,7 +8,7 @@ mod matrices;
 mod optimal;
 mod stiffness;
 
-pub use contact::{contact_frame, frame_with_tangent, Contact, ContactModel};
+pub use contact::{contact_frame, contact_wrench, frame_with_tangent, Contact, ContactModel};
 pub use layout::{
     place, CenterKind, CenterRule, ContactKind, ContactRule, Layout, LayoutError, PlacedGrasp,
     COINCIDENT_MM, DEFAULT_MU, DEFAULT_MU_TORSION,

@@ -26,6 +26,18 @@ impl Cost {
             Cost::SynergyTorque => "psi_eta",
         }
     }
+    /// The cost [`Cost::as_str`] spells `name`.
+    pub fn parse(name: &str) -> Option<Cost> {
+        Cost::ALL.into_iter().find(|c| c.as_str() == name)
+    }
+    /// Its symbol, as the papers write it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Cost::Force => "Ψ_f",
+            Cost::Torque => "Ψ_τ",
+            Cost::SynergyTorque => "Ψ_η",
+        }
+    }
 }
 
 /// An optimum of one cost, with everything SPEC §6 asks to return.

@@ -49,7 +49,7 @@ impl StageKind {
             StageKind::Ingest | StageKind::Import => &[],
             StageKind::Pca | StageKind::Grasps => &["postures"],
             StageKind::Sweep => &["postures", "synergies"],
-            StageKind::Report => &["postures", "synergies", "grasps", "subsets", "summary"],
+            StageKind::Report => &["postures", "synergies", "grasps", "subsets", "summary", "forces"],
         }
     }
     /// Outputs this stage reads when an earlier stage writes them (and does without otherwise).
@@ -79,6 +79,7 @@ impl StageKind {
             StageKind::Sweep => &[
                 ("subsets", "subsets.parquet"),
                 ("summary", "summary.parquet"),
+                ("forces", "forces.parquet"),
             ],
             StageKind::Report => &[("index", "index.html")],
         }

@@ -415,6 +415,8 @@ pub struct Sticks {
     pub title: String,
     pub figures: Vec<String>,
     pub panels: Vec<Panel>,
+    /// Figures whose segments are drawn without a dot at each end (arrows, not limbs).
+    pub undotted: Vec<usize>,
 }
 
 /// Height of the legend strip under a [`Sticks`] figure's panels, px.
@@ -476,12 +478,14 @@ impl Plot for Sticks {
                 if segs.is_empty() {
                     continue;
                 }
-                chart.draw_series(segs.iter().flat_map(|(a, b, _)| {
-                    [
-                        Circle::new((a[0], a[1]), 2, c.filled()),
-                        Circle::new((b[0], b[1]), 2, c.filled()),
-                    ]
-                }))?;
+                if !self.undotted.contains(&k) {
+                    chart.draw_series(segs.iter().flat_map(|(a, b, _)| {
+                        [
+                            Circle::new((a[0], a[1]), 2, c.filled()),
+                            Circle::new((b[0], b[1]), 2, c.filled()),
+                        ]
+                    }))?;
+                }
                 chart.draw_series(segs.iter().map(|(a, b, _)| {
                     PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], c.stroke_width(2))
                 }))?;

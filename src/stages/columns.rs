@@ -146,3 +146,21 @@ pub mod grasps {
     pub const COUNTS: [&str; 5] = ["rank_g", "c", "h", "e", "p"];
     pub const STATUS: &str = "status";
 }
+
+/// The columns of `forces.parquet`, written by the sweep stage and read back by
+/// `forces::read_forces` (for the page's grasp drawings).
+pub mod forces {
+    const XYZ: [&str; 3] = ["x", "y", "z"];
+    /// `psi_f`, `psi_tau` or `psi_eta`: the cost minimised.
+    pub const COST: &str = "cost";
+    pub const STATUS: &str = "status";
+    /// The optimal Ψ: N for Ψ_f, N·mm for Ψ_τ and Ψ_η; null unless solved.
+    pub const VALUE: &str = "value";
+    /// The contact's force components in its frame C_i (tangent x, tangent y, normal: N;
+    /// normal moment: N·mm), null where its model has no such component or nothing was solved.
+    pub const COMPONENTS: [&str; 4] = ["f_tx_N", "f_ty_N", "f_n_N", "m_n_Nmm"];
+    /// The force on the object, axis `a` (0 = x), palm frame, N.
+    pub fn force(a: usize) -> String {
+        format!("force_{}_N", XYZ[a])
+    }
+}

@@ -1,7 +1,13 @@
-//! The page's plots as files: each rendered once as `plots/<stem>.svg` and `.png`.
+//! The page's plots as files: each rendered once as `plots/<stem>.svg` and `.png`; and the
+//! report stage's error about its own tables and plots (a bug, not bad input).
 
-use super::page_tables::bad;
 use crate::report::plots::{render, Plot};
+
+/// An error of the report stage about a table's column or a plot: the tables are this
+/// version's own outputs (the fingerprint says so), so it is a bug, not bad input.
+pub(super) fn bad(what: &str, e: impl Into<crate::Cause>) -> crate::Error {
+    crate::Error::internal(format!("stage report: {what}"), e)
+}
 
 /// A file of the report: its path relative to the reports folder, and its bytes.
 pub type ReportFile = (String, Vec<u8>);

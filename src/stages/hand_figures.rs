@@ -38,6 +38,7 @@ pub fn hand_sticks(hand: &Hand, title: String, postures: Vec<(String, Vec<f64>)>
         title,
         figures: postures.into_iter().map(|p| p.0).collect(),
         panels,
+        undotted: Vec::new(),
     }
 }
 
@@ -105,9 +106,14 @@ pub fn conventions_markdown(hand: &Hand, images: &str) -> String {
 pub const NORMAL_MM: f64 = 15.0;
 
 /// One object's grasp as grasps.parquet holds it: the hand at the object's mean posture, each
-/// contact's inward normal from its point ([`NORMAL_MM`] long, into the object), and the
-/// object's centre.
-pub fn grasp_sticks(hand: &Hand, g: &super::grasps::GraspRecord) -> Sticks {
+/// contact's inward normal from its point ([`NORMAL_MM`] long, into the object), the object's
+/// centre and, given an optimum of forces.parquet, each contact's force on the object as an
+/// arrow from its point, `mm_per_n` mm per N.
+pub fn grasp_sticks(
+    hand: &Hand,
+    g: &super::grasps::GraspRecord,
+    forces: Option<(&super::forces::FullSetOptimum, f64)>,
+) -> Sticks {
     let mut s = hand_sticks(
         hand,
         format!("the grasp of {}", g.object),
@@ -127,5 +133,59 @@ pub fn grasp_sticks(hand: &Hand, g: &super::grasps::GraspRecord) -> Sticks {
     // the centre as a dot: a segment of no length
     s.panels[0].segments.push(([c[0], c[1]], [c[0], c[1]], centre));
     s.panels[1].segments.push(([c[1], c[2]], [c[1], c[2]], centre));
+    if let Some((opt, mm_per_n)) = forces {
+        let arrows = s.figures.len();
+        s.undotted.push(arrows);
+        s.figures.push(format!("optimal contact forces, {} ({} mm per N)", opt.cost.symbol(), fmt_scale(mm_per_n)));
+        for (k, f) in g.contacts.iter().zip(&opt.contacts) {
+            let Some(f) = f.force else { continue };
+            let p = k.point;
+            let end: [f64; 3] = std::array::from_fn(|a| p[a] + mm_per_n * f[a]);
+            for (panel, (u, v)) in s.panels.iter_mut().zip([(0, 1), (1, 2)]) {
+                arrow(&mut panel.segments, [p[u], p[v]], [end[u], end[v]], arrows);
+            }
+        }
+    }
     s
+}
+
+/// A scale without trailing zeros (20, 2.5, 0.5).
+fn fmt_scale(v: f64) -> String {
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The scale (mm per N, 1, 2 or 5 times a power of ten) that draws the largest of `forces`
+/// (N) at most [`ARROW_MM`] long; None when there is no force to draw.
+pub fn arrow_scale(forces: impl IntoIterator<Item = [f64; 3]>) -> Option<f64> {
+    let largest = forces
+        .into_iter()
+        .map(|f| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt())
+        .fold(0.0, f64::max);
+    if !(largest > 0.0 && largest.is_finite()) {
+        return None;
+    }
+    let raw = ARROW_MM / largest;
+    let decade = 10f64.powf(raw.log10().floor());
+    [5.0, 2.0, 1.0].into_iter().map(|m| m * decade).find(|&v| v <= raw)
+}
+
+/// Length of the largest drawn contact force, at most, mm.
+pub const ARROW_MM: f64 = 25.0;
+
+/// A shaft from `a` to `b` and, when it is long enough to see, a head of two strokes at ±25°.
+fn arrow(segments: &mut Vec<([f64; 2], [f64; 2], usize)>, a: [f64; 2], b: [f64; 2], figure: usize) {
+    segments.push((a, b, figure));
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = (dx * dx + dy * dy).sqrt();
+    if len < 1.0 {
+        return;
+    }
+    let head = (0.3 * len).min(4.0);
+    let (ux, uy) = (dx / len, dy / len);
+    for t in [25f64.to_radians(), -25f64.to_radians()] {
+        let (c, s) = (t.cos(), t.sin());
+        let back = [-(ux * c - uy * s), -(ux * s + uy * c)];
+        segments.push((b, [b[0] + head * back[0], b[1] + head * back[1]], figure));
+    }
 }

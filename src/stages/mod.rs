@@ -11,6 +11,7 @@
 pub mod columns;
 pub mod grasps;
 mod figures;
+pub mod forces;
 pub mod hand_figures;
 pub mod import;
 mod names;

@@ -28,6 +28,8 @@ pub struct ReportInputs<'a> {
     pub grasps: &'a Table,
     pub subsets: &'a Table,
     pub summary: &'a Table,
+    /// The full synergy set's optimal contact forces.
+    pub forces: &'a Table,
     /// None when no stage checked recordings (an import pipeline reads none).
     pub quality: Option<&'a Table>,
     /// The profile's name and file, and the posture rule, as the dataset gives them.
@@ -222,10 +224,11 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     page_head(&mut page, r, trials, objects.len(), &syn);
     super::page_tables::page_quality(&mut page, r.quality)?;
     let grasps = super::grasps::read_grasps(r.grasps, &r.hand.joint_names_owned())
-        .map_err(|e| super::page_tables::bad("grasps.parquet", e))?;
+        .map_err(|e| super::figures::bad("grasps.parquet", e))?;
     let grasp_stems = object_stems(&grasps.iter().map(|g| g.object.clone()).collect::<Vec<_>>());
     super::page_tables::page_grasps(&mut page, &grasps, &grasp_stems, r.summary, r.limits_note)?;
-    page_grasp_drawings(&mut page, r.hand, &grasps, &grasp_stems, &mut figs)?;
+    let forces = super::forces::read_forces(r.forces).map_err(|e| super::figures::bad("forces.parquet", e))?;
+    super::page_tables::page_grasp_drawings(&mut page, r.hand, &grasps, &grasp_stems, &forces, &mut figs)?;
     page_synergies(&mut page, &syn, &synergy_figs);
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
@@ -590,31 +593,6 @@ fn page_force_closure(page: &mut String, syn_cols: &[String], rows: &SubsetRows,
 }
 
 /// The optimal-forces section: the cost plots per object.
-/// Each object's grasp drawn (`plots/grasp-<stem>`), in its own section the Grasps table
-/// links to.
-fn page_grasp_drawings(
-    page: &mut String,
-    hand: &Hand,
-    grasps: &[super::grasps::GraspRecord],
-    stems: &[String],
-    figs: &mut Figures,
-) -> crate::Result<()> {
-    let esc = html_escape;
-    writeln!(page, "<h2 id=\"grasp-drawings\">The grasps drawn</h2>\n<p>Each object's grasp as grasps.parquet holds it: the hand at the object's mean posture, the contacts with their inward normals ({} mm) and the object's centre, in the palm plane and from the side (palm frame, mm).</p>\n<div class=\"grid\">", super::hand_figures::NORMAL_MM).unwrap();
-    for (g, stem) in grasps.iter().zip(stems) {
-        let src = figs.add(&format!("grasp-{stem}"), &super::hand_figures::grasp_sticks(hand, g))?;
-        writeln!(
-            page,
-            "<div id=\"grasp-{stem}\"><h3>{}</h3><img src=\"{src}\" alt=\"the grasp of {}\"></div>",
-            esc(&g.object),
-            esc(&g.object)
-        )
-        .unwrap();
-    }
-    writeln!(page, "</div>").unwrap();
-    Ok(())
-}
-
 fn page_costs(page: &mut String, cost_figs: &[(String, String, String)]) {
     let esc = html_escape;
     writeln!(page, "<h2>Optimal forces per object</h2>\n<p>Ψ_f = ‖f‖ and Ψ_η = ‖Sᵀ Jᵀ f‖ along the nested-forward subsets S1…Ss; a gap is an infeasible subset (not force-closure).</p>\n<div class=\"grid\">").unwrap();

@@ -1,6 +1,7 @@
 //! The page's tables for a person: what the data check found (`quality.parquet`) and one row
 //! per object's grasp (`grasps.parquet` with `summary.parquet`'s smallest force-closure
-//! subset), each grasp with its status.
+//! subset), each grasp with its status; and each grasp drawn with the full synergy set's
+//! optimal contact forces (`forces.parquet`).
 
 use std::fmt::Write;
 
@@ -8,13 +9,12 @@ use crate::report::Table;
 
 use super::columns::{quality as Q, sweep as S};
 use super::grasps::{GraspRecord, OUTSIDE_LIMITS};
-use super::names::html_escape as esc;
-
-/// An error of the report stage about a table's column or a plot: the tables are this
-/// version's own outputs (the fingerprint says so), so it is a bug, not bad input.
-pub(super) fn bad(what: &str, e: impl Into<crate::Cause>) -> crate::Error {
-    crate::Error::internal(format!("stage report: {what}"), e)
-}
+use super::figures::{bad, Figures};
+use super::forces::FullSetOptimum;
+use super::hand_figures::{arrow_scale, grasp_sticks, ARROW_MM, NORMAL_MM};
+use super::names::{html_escape as esc, point_label};
+use crate::grasp::Cost;
+use crate::hand::Hand;
 
 // Column readers: each value by row, a null as None (or "" and false).
 pub(super) fn f64s(df: &Table, c: &str) -> crate::Result<Vec<Option<f64>>> {
@@ -164,5 +164,61 @@ pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], stems: &[String], 
         )
         .unwrap();
     }
+    Ok(())
+}
+
+/// The optimum drawn on a grasp's figure: of Ψ_f where the sweep minimised it (else the first
+/// cost it did), at the grasp's own stiffness point where the sweep has it (else its first).
+fn drawn_optimum<'a>(g: &GraspRecord, forces: &'a [FullSetOptimum]) -> Option<&'a FullSetOptimum> {
+    let mine: Vec<&FullSetOptimum> = forces.iter().filter(|o| o.object == g.object).collect();
+    let at_point = |o: &&&FullSetOptimum| o.k_stru == g.k_stru && o.k_ss == g.k_ss;
+    let point: Vec<&FullSetOptimum> = if mine.iter().any(|o| at_point(&o)) {
+        mine.iter().filter(at_point).copied().collect()
+    } else {
+        let first = mine.first()?;
+        mine.iter().filter(|o| o.k_stru == first.k_stru && o.k_ss == first.k_ss).copied().collect()
+    };
+    point
+        .iter()
+        .find(|o| o.cost == Cost::Force)
+        .or_else(|| point.first())
+        .copied()
+}
+
+/// Each object's grasp drawn (`plots/grasp-<stem>`), in its own section the Grasps table links
+/// to, with the optimal contact forces of the full synergy set as arrows.
+pub fn page_grasp_drawings(
+    page: &mut String,
+    hand: &Hand,
+    grasps: &[GraspRecord],
+    stems: &[String],
+    forces: &[FullSetOptimum],
+    figs: &mut Figures,
+) -> crate::Result<()> {
+    writeln!(page, "<h2 id=\"grasp-drawings\">The grasps drawn</h2>\n<p>Each object's grasp as grasps.parquet holds it: the hand at the object's mean posture, the contacts with their inward normals ({} mm) and the object's centre, in the palm plane and from the side (palm frame, mm). The arrows are the optimal contact forces of the full synergy set (forces.parquet): the force each contact exerts on the object, from its point, for Ψ_f where the sweep minimised it; each figure gives its scale, the largest force at most {} mm long.</p>\n<div class=\"grid\">", NORMAL_MM, ARROW_MM).unwrap();
+    for (g, stem) in grasps.iter().zip(stems) {
+        let opt = drawn_optimum(g, forces);
+        let drawn = opt.and_then(|o| arrow_scale(o.contacts.iter().filter_map(|k| k.force)).map(|s| (o, s)));
+        let src = figs.add(&format!("grasp-{stem}"), &grasp_sticks(hand, g, drawn))?;
+        let caption = match opt {
+            Some(o) => format!(
+                "{} = {} at {}: {}",
+                o.cost.symbol(),
+                o.value.map(|v| format!("{v:.4} {}", if o.cost == Cost::Force { "N" } else { "N·mm" })).unwrap_or_else(|| "—".into()),
+                point_label(o.k_ss, o.k_stru),
+                o.status
+            ),
+            None => "no optimal forces in forces.parquet".into(),
+        };
+        writeln!(
+            page,
+            "<div id=\"grasp-{stem}\"><h3>{}</h3><img src=\"{src}\" alt=\"the grasp of {}\"><p>{}</p></div>",
+            esc(&g.object),
+            esc(&g.object),
+            esc(&caption)
+        )
+        .unwrap();
+    }
+    writeln!(page, "</div>").unwrap();
     Ok(())
 }

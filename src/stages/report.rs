@@ -25,12 +25,13 @@ impl Stage for ReportStage {
             Some(p) => Some(read_parquet(&p)?),
             None => None,
         };
-        let (postures, synergies, grasps, subsets, summary) = (
+        let (postures, synergies, grasps, subsets, summary, forces) = (
             read("postures")?,
             read("synergies")?,
             read("grasps")?,
             read_parquet_columns(&io.input("subsets")?, Some(&SUBSET_COLUMNS))?,
             read("summary")?,
+            read("forces")?,
         );
         let files = report_files(&ReportInputs {
             dataset: &ds.name,
@@ -42,6 +43,7 @@ impl Stage for ReportStage {
             grasps: &grasps,
             subsets: &subsets,
             summary: &summary,
+            forces: &forces,
             quality: quality.as_ref(),
             profile: format!(
                 "{} ({}{})",

@@ -1,5 +1,6 @@
 //! Stage `sweep`: every chosen synergy subset of every object at every stiffness point →
-//! `subsets.parquet` and `summary.parquet`. Computed here with checkpoints per grasp (an
+//! `subsets.parquet` and `summary.parquet`, and the full set's optimal contact forces →
+//! `forces.parquet`. Computed here with checkpoints per grasp (an
 //! interrupted sweep resumes), or merged from the parts of a sharded sweep.
 
 use std::path::Path;
@@ -72,9 +73,11 @@ impl Stage for SweepStage<'_> {
             sweeps.len()
         ));
         let n = work.s_full.ncols();
+        let optima = super::forces::full_set_optima(&work);
         let outputs = vec![
             io.table("subsets", subsets_table(&sweeps, n)),
             io.table("summary", summary_table(&sweeps, n)),
+            io.table("forces", super::forces::forces_table(&optima)),
         ];
         Ok(Computed::new(outputs, notes))
     }
