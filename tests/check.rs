@@ -286,3 +286,54 @@ fn the_degrees_profile_reads_a_degrees_file_into_the_same_postures_as_the_radian
         }
     }
 }
+
+/// `drop_spikes = true`: the 50-rad sample is dropped before the posture rule, so the run gives
+/// exactly the reports of the same recordings without that row, and says so (a note in check
+/// and in quality.parquet, with the line); a spike on a trial's first sample, which has one
+/// neighbour only, is not dropped and stays an error.
+#[test]
+fn drop_spikes_removes_the_spike_before_the_posture_rule_and_says_so() {
+    let every = |f: &Fixture| {
+        f.edit("ds/dataset.toml", "rule = \"last-sample\"", "rule = \"every-sample\"");
+    };
+    let spiked = Fixture::new();
+    let csv = recordings(&spiked, 1.0, &[]);
+    every(&spiked);
+    spiked.set_field(line_of(3, 5), 8, "50.0");
+    spiked.edit("ds/dataset.toml", "[posture]", "drop_spikes = true\n[posture]");
+    let (code, out, _) = check(&spiked, "check");
+    assert_eq!(code, 0, "the dropped sample is not held against the limits:\n{out}");
+    finding(&out, "warning", "spike");
+    let dropped = finding(&out, "note", "spikes-dropped");
+    assert!(dropped.contains("1 row(s) with a spike") && dropped.contains(&format!("rec.csv:{} (object sewing_needle, trial 4)", line_of(3, 5))), "{dropped}");
+    let (ok, err) = spiked.run();
+    assert!(ok, "{err}");
+    // the reference: the same recordings with the spike's row taken out, and no dropping
+    let clean = Fixture::new();
+    let lines: Vec<&str> = csv.lines().collect();
+    let without: Vec<&str> = lines.iter().enumerate().filter(|(i, _)| i + 1 != line_of(3, 5)).map(|(_, l)| *l).collect();
+    fs::write(clean.path("ds/rec.csv"), without.join("\n") + "\n").unwrap();
+    every(&clean);
+    let (ok, err) = clean.run();
+    assert!(ok, "{err}");
+    for table in ["postures.parquet", "samples.parquet", "synergies.parquet", "grasps.parquet"] {
+        let a = handsyn::report::read_parquet(&spiked.path("reports/bad").join(table)).unwrap();
+        let b = handsyn::report::read_parquet(&clean.path("reports/bad").join(table)).unwrap();
+        assert!(a == b, "{table} differs from the recordings without the spike's row");
+    }
+    let q = handsyn::report::read_parquet(&spiked.path("reports/bad/quality.parquet")).unwrap();
+    let kind = q.column("kind").unwrap().str().unwrap().clone();
+    let row = (0..q.height()).find(|&i| kind.get(i) == Some("spikes-dropped")).expect("a spikes-dropped row");
+    assert_eq!(q.column("count").unwrap().u64().unwrap().get(row), Some(1));
+    assert_eq!(q.column("line").unwrap().u64().unwrap().get(row), Some(line_of(3, 5) as u64));
+    assert_eq!(q.column("worst_value").unwrap().f64().unwrap().get(row), None);
+    // a trial's first sample has one neighbour: never dropped
+    let first = Fixture::new();
+    recordings(&first, 1.0, &[]);
+    first.set_field(line_of(3, 0), 8, "50.0");
+    first.edit("ds/dataset.toml", "[posture]", "drop_spikes = true\n[posture]");
+    let (code, out, _) = check(&first, "check");
+    assert_eq!(code, 1, "{out}");
+    finding(&out, "error", "beyond-limits");
+    assert!(!out.contains("spikes-dropped"), "{out}");
+}

@@ -8,6 +8,8 @@
 //! - `units`: values that look like degrees where radians are declared, or the reverse;
 //! - `spike`: a sample more than [`SPIKE_JUMP_RAD`] from both neighbours, which agree (and
 //!   each of the first [`SPIKES_LISTED`] per channel as a `spike-sample` note);
+//! - `spikes-dropped`: under `drop_spikes = true`, the rows ingest drops (a spike on a channel
+//!   the profile reads), which are then not held against the hand's limits;
 //! - `constant-channel`, `duplicate-channel`: a dead sensor, a column written twice;
 //! - `unused-channel`: a channel the profile does not read (its range is shown), a warning
 //!   when no joint could take such a value;
@@ -16,19 +18,17 @@
 //! - `layout-without-trials`: an object of objects.toml the recordings never show;
 //!   `layout-default`: an object of the recordings objects.toml does not name.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::path::PathBuf;
 
 use faer::Mat;
 
 use super::config::{Dataset, PostureRule};
-use super::ingest::{csv_error, csv_reader, ingest, parse_number, FileLayout, Ingested};
+use super::ingest::ingest;
+use super::recording::{csv_error, csv_reader, parse_number, spike, FileLayout, SPIKE_JUMP_RAD};
+use super::trials::Ingested;
 use super::profile::OnLimit;
 use crate::error::Result;
-
-/// A jump, rad, that no joint makes between two samples and back: a spike is a sample this
-/// far from both neighbours while they are within half of it of each other.
-pub const SPIKE_JUMP_RAD: f64 = 0.5;
 
 /// Spikes listed one by one per channel (as `spike-sample` notes) after the first of them.
 pub const SPIKES_LISTED: usize = 20;
@@ -166,7 +166,24 @@ pub fn check(dataset: &Dataset, ingested: Option<&Ingested>) -> Result<CheckRepo
     let hand = &dataset.hand;
     let joints: Vec<&crate::hand::DhJoint> = hand.joints().collect();
     let mut findings = Vec::new();
-    let Scan { channels, beyond, trials, rows, twins } = scan(dataset, &joints)?;
+    // under drop_spikes, the rows ingest drops are not held against the hand's limits
+    let own_ingest = match ingested {
+        None if dataset.drop_spikes => ingest(dataset, &mut |_| {}).ok(),
+        _ => None,
+    };
+    let ingested = ingested.or(own_ingest.as_ref());
+    let dropped: HashSet<(usize, u64)> = ingested.map(|i| i.dropped.iter().copied().collect()).unwrap_or_default();
+    let Scan { channels, beyond, trials, rows, twins, first_dropped } = scan(dataset, &joints, &dropped)?;
+    if let Some(first) = first_dropped {
+        findings.push(Finding {
+            severity: Severity::Note,
+            kind: "spikes-dropped",
+            subject: None,
+            count: dropped.len() as u64,
+            worst: Some(first),
+            message: format!("{} row(s) with a spike on a channel the profile reads dropped before the posture rule (drop_spikes = true in dataset.toml); the first is located here", dropped.len()),
+        });
+    }
     let severity = match dataset.profile.on_limit {
         OnLimit::Error => Severity::Error,
         OnLimit::Warn => Severity::Warning,
@@ -237,11 +254,13 @@ struct Scan {
     rows: u64,
     /// Pairs of channels (indices into `channels`) equal on every row.
     twins: Vec<(usize, usize)>,
+    /// The first row ingest drops as a spike.
+    first_dropped: Option<Location>,
 }
 
 /// One pass over every recording: each channel's range, spikes and twins; each joint angle
 /// (rad) against the hand's limits; each trial's length.
-fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
+fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint], dropped: &HashSet<(usize, u64)>) -> Result<Scan> {
     let to_rad = dataset.units.to_rad();
     let profile_to_rad = dataset.profile.units.to_rad();
     let mut channels: Vec<ChannelScan> = Vec::new();
@@ -251,7 +270,8 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
     // pairs of channels (indices into `channels`) equal on every row so far
     let mut twins: Option<Vec<(usize, usize)>> = None;
     let mut row_values: Vec<f64> = Vec::new();
-    for path in &dataset.recordings {
+    let mut first_dropped = None;
+    for (file_idx, path) in dataset.recordings.iter().enumerate() {
         let (mut rdr, _) = csv_reader(path)?;
         let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
         let layout = FileLayout::new(dataset, path, &header, &dataset.hand.joint_names_owned())?;
@@ -314,6 +334,10 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
                 scan_value(ch, v, to_rad, line, &at);
             }
             twins.retain(|&(a, b)| row_values[a] == row_values[b]);
+            if dropped.contains(&(file_idx, line)) {
+                first_dropped.get_or_insert_with(|| at(f64::NAN));
+                continue;
+            }
             for (j, r) in layout.resolved.iter().enumerate() {
                 let q = r.angle(&values) * profile_to_rad;
                 let [lo, hi] = joints[j].limits;
@@ -331,6 +355,7 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint]) -> Result<Scan> {
         trials,
         rows,
         twins: twins.unwrap_or_default(),
+        first_dropped,
     })
 }
 
@@ -405,15 +430,14 @@ fn scan_value(ch: &mut ChannelScan, v: f64, to_rad: f64, line: u64, at: &dyn Fn(
     }
     // the previous sample a spike if it stands far from both of its neighbours, which agree
     if let [Some((a, _)), Some((b, b_line))] = ch.prev {
-        let (da, dv, span) = ((b - a).abs() * to_rad, (b - v).abs() * to_rad, (v - a).abs() * to_rad);
-        if da > SPIKE_JUMP_RAD && dv > SPIKE_JUMP_RAD && span < SPIKE_JUMP_RAD / 2.0 {
+        if let Some(jump) = spike(a, b, v, to_rad) {
             ch.spikes += 1;
             let mut loc = at(b);
             loc.line = b_line;
             if ch.spike_samples.len() < SPIKES_LISTED {
                 ch.spike_samples.push(loc.clone());
             }
-            keep_worst(&mut ch.worst_spike, da.min(dv), || loc);
+            keep_worst(&mut ch.worst_spike, jump, || loc);
         }
     }
     ch.prev = [ch.prev[1], Some((v, line))];

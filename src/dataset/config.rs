@@ -73,6 +73,8 @@ struct DatasetFile {
     #[serde(default)]
     columns: Option<KeyColumns>,
     posture: PostureRule,
+    #[serde(default)]
+    drop_spikes: bool,
 }
 
 /// A dataset folder, loaded: its `dataset.toml`, the hand model and the glove profile.
@@ -94,6 +96,8 @@ pub struct Dataset {
     pub objects: Option<Vec<String>>,
     pub columns: KeyColumns,
     pub posture: PostureRule,
+    /// Rows with a spike on a channel the profile reads are dropped before the posture rule.
+    pub drop_spikes: bool,
     /// Grasp layouts from `objects.toml` in the dataset folder (automatic rules without it).
     pub layouts: Layouts,
     /// The files this dataset is made of, each with a stable label (its role and its path as
@@ -211,6 +215,7 @@ impl Dataset {
                 time: None,
             }),
             posture: file.posture,
+            drop_spikes: file.drop_spikes,
             layouts,
             files,
             dir,

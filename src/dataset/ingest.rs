@@ -5,155 +5,15 @@
 //! every-sample rule, whose output is every sample.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use super::config::{Dataset, KeyColumns, PostureRule};
+use super::config::{Dataset, PostureRule};
 use super::posture::TrialAccumulator;
 use super::profile::OnLimit;
+use super::recording::{csv_error, csv_reader, parse_number, spike, FileLayout};
+use super::trials::{describe_key, Ingested, LimitWarning, Trials};
 use crate::error::{Error, Result};
-use crate::paths::{open_regular, LineBounded};
 use crate::quantity::{ANGLE, TIME};
-
-/// Longest line a recording may have (a glove row is well under a kilobyte).
-const MAX_LINE_BYTES: usize = 1 << 20;
-
-/// One trial and the posture its rule gives.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Trial {
-    pub subject: Option<String>,
-    pub object: String,
-    pub trial: String,
-    /// Recording file the trial came from.
-    pub file: PathBuf,
-    pub n_samples: u64,
-    /// Time of the first and last samples, s (when the recordings have time).
-    pub t_start: Option<f64>,
-    pub t_end: Option<f64>,
-    /// Posture, rad, hand joint order.
-    pub posture: Vec<f64>,
-}
-
-/// Mapped angles outside a joint's profile limits (when the profile says `on_limit = "warn"`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LimitWarning {
-    pub joint: String,
-    /// Samples outside the limits.
-    pub count: u64,
-    /// The first such sample: file, line, value and the limits, in the profile's units.
-    pub first_path: PathBuf,
-    pub first_line: u64,
-    pub first_value: f64,
-    /// The sample farthest outside the limits (the first of equals).
-    pub worst_path: PathBuf,
-    pub worst_line: u64,
-    pub worst_value: f64,
-    pub limits: [f64; 2],
-}
-
-impl LimitWarning {
-    /// How far `v` lies outside `[lo, hi]` (0 inside).
-    fn beyond(v: f64, [lo, hi]: [f64; 2]) -> f64 {
-        (lo - v).max(v - hi).max(0.0)
-    }
-}
-
-impl std::fmt::Display for LimitWarning {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "joint {}: {} sample(s) outside limits [{}, {}]; worst at {}:{} ({}), first at {}:{} ({})",
-            self.joint,
-            self.count,
-            self.limits[0],
-            self.limits[1],
-            self.worst_path.display(),
-            self.worst_line,
-            self.worst_value,
-            self.first_path.display(),
-            self.first_line,
-            self.first_value
-        )
-    }
-}
-
-/// An object's mean grasp posture over its trials (SPEC §8).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObjectMean {
-    pub object: String,
-    /// Trials averaged.
-    pub n_trials: usize,
-    /// rad, hand joint order.
-    pub posture: Vec<f64>,
-}
-
-/// What ingest produces for a dataset.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Ingested {
-    pub joint_names: Vec<String>,
-    /// Objects in report order (declared order, else first appearance).
-    pub objects: Vec<String>,
-    /// Trials grouped by object in `objects` order, first appearance within an object.
-    pub trials: Vec<Trial>,
-    /// Every sample's posture, row-major (rows × n joints), under the every-sample rule.
-    pub samples: Option<Vec<f64>>,
-    /// Data rows read, over all files.
-    pub n_rows: u64,
-    pub warnings: Vec<LimitWarning>,
-}
-
-impl Ingested {
-    /// The postures that enter PCA, row-major: every sample under the every-sample rule,
-    /// otherwise one per trial.
-    pub fn pca_postures(&self) -> Vec<f64> {
-        match &self.samples {
-            Some(s) => s.clone(),
-            None => self
-                .trials
-                .iter()
-                .flat_map(|t| t.posture.iter().copied())
-                .collect(),
-        }
-    }
-
-    /// Per-object mean posture (arithmetic mean over the object's trials, SPEC §8), with the
-    /// number of trials, in `objects` order.
-    pub fn object_means(&self) -> Vec<ObjectMean> {
-        let n = self.joint_names.len();
-        self.objects
-            .iter()
-            .map(|o| {
-                let mut mean = vec![0.0; n];
-                let mut k = 0usize;
-                for t in self.trials.iter().filter(|t| &t.object == o) {
-                    k += 1;
-                    mean.iter_mut().zip(&t.posture).for_each(|(m, q)| *m += q);
-                }
-                mean.iter_mut().for_each(|m| *m /= k as f64);
-                ObjectMean {
-                    object: o.clone(),
-                    n_trials: k,
-                    posture: mean,
-                }
-            })
-            .collect()
-    }
-}
-
-/// A joint's linear map resolved against one file's header.
-pub(super) struct ResolvedJoint {
-    /// (index into the row's parsed sensor values, factor in profile units per recorded unit)
-    pub(super) terms: Vec<(usize, f64)>,
-    pub(super) offset: f64,
-    pub(super) limits: [f64; 2],
-}
-
-impl ResolvedJoint {
-    /// The joint's angle in the profile's units from the row's sensor values.
-    #[inline]
-    pub(super) fn angle(&self, values: &[f64]) -> f64 {
-        self.offset + self.terms.iter().map(|&(s, f)| f * values[s]).sum::<f64>()
-    }
-}
 
 /// Reads every recording of `dataset` and applies its posture rule.
 /// `progress` is called now and then with the bytes read so far over all files.
@@ -178,6 +38,7 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
         samples: matches!(rule, PostureRule::EverySample {}).then(Vec::new),
         warnings: vec![None; n],
         n_rows: 0,
+        dropped: Vec::new(),
     };
     let mut bytes_before = 0u64;
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
@@ -191,6 +52,12 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
             layout: &layout,
             joint_names: &joint_names,
             last_key: None,
+            spikes: dataset.drop_spikes.then(|| SpikeFilter {
+                to_rad: dataset.units.to_rad(),
+                before: None,
+                held: None,
+                spare: Vec::new(),
+            }),
         };
         let mut record = csv::ByteRecord::new();
         let mut values = vec![0.0; layout.sensor_cols.len()];
@@ -207,183 +74,11 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
             }
             reading.row(&record, &mut values, &mut q, &mut st)?;
         }
+        reading.flush(&mut q, &mut st)?;
         bytes_before += file_len;
         progress(bytes_before);
     }
     st.finish(dataset, joint_names)
-}
-
-/// A recording's CSV reader (fields trimmed, lines bounded) and the file's length in bytes.
-pub(super) fn csv_reader(
-    path: &Path,
-) -> Result<(csv::Reader<LineBounded<std::io::BufReader<std::fs::File>>>, u64)> {
-    let file = open_regular(path)?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(LineBounded::new(
-            std::io::BufReader::with_capacity(1 << 16, file),
-            MAX_LINE_BYTES,
-        ));
-    Ok((rdr, len))
-}
-
-/// The trials found so far, over every recording file.
-struct Trials {
-    keys: HashMap<(Option<String>, String, String), usize>,
-    /// (subject, object, trial) per trial, in order of first appearance.
-    trial_keys: Vec<(Option<String>, String, String)>,
-    /// The recording file of each trial.
-    trial_file: Vec<usize>,
-    accs: Vec<TrialAccumulator>,
-    object_order: Vec<String>,
-    /// Every sample's posture under the every-sample rule, row-major.
-    samples: Option<Vec<f64>>,
-    /// The first out-of-limit sample per joint and the count (profiles with on_limit = "warn").
-    warnings: Vec<Option<LimitWarning>>,
-    n_rows: u64,
-}
-
-/// Where one recording file keeps what: its header, key columns, and the profile's joints
-/// resolved to its sensor columns.
-pub(super) struct FileLayout {
-    pub(super) names: Vec<String>,
-    pub(super) subject_col: Option<usize>,
-    pub(super) object_col: usize,
-    pub(super) trial_col: usize,
-    pub(super) time_col: Option<usize>,
-    /// Sensor columns the profile uses, each parsed once per row.
-    pub(super) sensor_cols: Vec<usize>,
-    pub(super) resolved: Vec<ResolvedJoint>,
-}
-
-impl FileLayout {
-    /// Checks the header (no empty or repeated names; the key columns the dataset and the
-    /// posture rule need) and resolves the profile's terms to its columns.
-    pub(super) fn new(
-        dataset: &Dataset,
-        path: &Path,
-        header: &csv::ByteRecord,
-        joint_names: &[String],
-    ) -> Result<FileLayout> {
-        let names: Vec<String> = header
-            .iter()
-            .map(|h| String::from_utf8_lossy(h).into_owned())
-            .collect();
-        let mut index: HashMap<&str, usize> = HashMap::new();
-        for (i, name) in names.iter().enumerate() {
-            if name.is_empty() {
-                return Err(Error::csv(
-                    path,
-                    1,
-                    None,
-                    format!("header field {} is empty", i + 1),
-                ));
-            }
-            if let Some(prev) = index.insert(name.as_str(), i) {
-                return Err(Error::csv(
-                    path,
-                    1,
-                    Some(name),
-                    format!("column appears twice (fields {} and {})", prev + 1, i + 1),
-                ));
-            }
-        }
-        let key_col = |configured: &Option<String>,
-                       default: &str,
-                       required: bool,
-                       what: &str|
-         -> Result<Option<usize>> {
-            let explicit = configured.is_some();
-            let name = configured.as_deref().unwrap_or(default);
-            match index.get(name) {
-                Some(&i) => Ok(Some(i)),
-                None if required || explicit => Err(Error::csv(
-                    path,
-                    1,
-                    Some(name),
-                    format!(
-                        "the {what} column is missing (set `columns.{what}` in {})",
-                        dataset.config_path.display()
-                    ),
-                )),
-                None => Ok(None),
-            }
-        };
-        let required = |c: Option<usize>, what: &str| {
-            c.ok_or_else(|| Error::csv(path, 1, Some(what), "column missing"))
-        };
-        let c = &dataset.columns;
-        let subject_col = key_col(&c.subject, KeyColumns::DEFAULT_SUBJECT, false, "subject")?;
-        let object_col = required(key_col(&c.object, KeyColumns::DEFAULT_OBJECT, true, "object")?, "object")?;
-        let trial_col = required(key_col(&c.trial, KeyColumns::DEFAULT_TRIAL, true, "trial")?, "trial")?;
-        let time_col = key_col(&c.time, KeyColumns::DEFAULT_TIME, false, "time")?;
-        if time_col.is_none() && matches!(dataset.posture, PostureRule::FinalWindow { .. }) {
-            return Err(Error::csv(
-                path,
-                1,
-                Some(c.time.as_deref().unwrap_or(KeyColumns::DEFAULT_TIME)),
-                "the final-window posture rule needs a time column, and this file has none",
-            ));
-        }
-        let (sensor_cols, resolved) = resolve_profile(dataset, path, &names, &index, joint_names)?;
-        Ok(FileLayout {
-            names,
-            subject_col,
-            object_col,
-            trial_col,
-            time_col,
-            sensor_cols,
-            resolved,
-        })
-    }
-}
-
-/// The profile's joints as sums of terms over sensor slots (each sensor column parsed once per
-/// row), with the factor from the recorded unit to the profile's unit folded in.
-fn resolve_profile(
-    dataset: &Dataset,
-    path: &Path,
-    names: &[String],
-    index: &HashMap<&str, usize>,
-    joint_names: &[String],
-) -> Result<(Vec<usize>, Vec<ResolvedJoint>)> {
-    let profile = &dataset.profile;
-    // recorded unit → profile unit, then profile unit → rad
-    let unit_factor = dataset.units.to_rad() / profile.units.to_rad();
-    let mut sensor_cols: Vec<usize> = Vec::new();
-    let mut resolved: Vec<ResolvedJoint> = Vec::with_capacity(joint_names.len());
-    for (j, map) in profile.joints.iter().enumerate() {
-        let mut terms = Vec::with_capacity(map.terms.len());
-        for (k, t) in map.terms.iter().enumerate() {
-            let Some(&col) = index.get(t.column.as_str()) else {
-                return Err(Error::config(
-                    &profile.path,
-                    format!("joint.{}.terms[{k}].column", joint_names[j]),
-                    format!(
-                        "column `{}` is not in {} (its columns: {})",
-                        t.column,
-                        path.display(),
-                        names.join(" ")
-                    ),
-                ));
-            };
-            let slot = match sensor_cols.iter().position(|&s| s == col) {
-                Some(s) => s,
-                None => {
-                    sensor_cols.push(col);
-                    sensor_cols.len() - 1
-                }
-            };
-            terms.push((slot, t.factor * unit_factor));
-        }
-        resolved.push(ResolvedJoint {
-            terms,
-            offset: map.offset,
-            limits: map.limits,
-        });
-    }
-    Ok((sensor_cols, resolved))
 }
 
 /// Reading the rows of one recording file.
@@ -396,10 +91,35 @@ struct Reading<'a> {
     /// The last row's (subject, object, trial) and trial index: consecutive rows of one trial
     /// skip the hash lookup.
     last_key: Option<(Vec<u8>, Vec<u8>, Vec<u8>, usize)>,
+    /// Under `drop_spikes`, the rows not yet taken.
+    spikes: Option<SpikeFilter>,
+}
+
+/// Under `drop_spikes = true`: each row waits for the next row of its trial, which tells
+/// whether it is a spike on one of the channels the profile reads (far from both neighbours,
+/// [`spike`], the data check's rule), to be dropped before the posture rule. A trial's first
+/// and last rows have one neighbour only and are always taken.
+struct SpikeFilter {
+    /// Recorded unit → rad.
+    to_rad: f64,
+    /// The sensor values of the row before the held one, in the same trial.
+    before: Option<Vec<f64>>,
+    held: Option<Held>,
+    /// A buffer to reuse for the next held row.
+    spare: Vec<f64>,
+}
+
+/// A row read and not yet taken.
+struct Held {
+    values: Vec<f64>,
+    t: f64,
+    trial: usize,
+    line: u64,
 }
 
 impl Reading<'_> {
-    /// One data row: its joint angles (checked against the profile's limits) into its trial.
+    /// One data row: its joint angles (checked against the profile's limits) into its trial;
+    /// under `drop_spikes`, the row before it of its trial, unless that one is a spike.
     #[inline]
     fn row(
         &mut self,
@@ -422,14 +142,80 @@ impl Reading<'_> {
             }
             None => f64::NAN,
         };
-        self.joint_angles(values, q, line, &mut st.warnings)?;
+        if self.spikes.is_none() {
+            self.joint_angles(values, q, line, &mut st.warnings)?;
+            let idx = self.trial_of(record, line, st)?;
+            self.check_time(idx, t, st.accs[idx].t_last(), line, st)?;
+            return self.take(idx, t, q, st);
+        }
         let idx = self.trial_of(record, line, st)?;
-        let acc = &mut st.accs[idx];
-        if let (Some(prev), false) = (acc.t_last(), t.is_nan()) {
+        let last_t = match self.spikes.as_ref().and_then(|f| f.held.as_ref()) {
+            Some(h) if h.trial == idx => Some(h.t),
+            _ => st.accs[idx].t_last(),
+        };
+        self.check_time(idx, t, last_t, line, st)?;
+        let Some(mut f) = self.spikes.take() else { return Ok(()) };
+        let kept = match f.held.take() {
+            Some(h) if h.trial == idx => {
+                let is_spike = f.before.as_ref().is_some_and(|b| {
+                    (0..values.len()).any(|s| spike(b[s], h.values[s], values[s], f.to_rad).is_some())
+                });
+                if is_spike {
+                    st.dropped.push((self.file_idx, h.line));
+                } else {
+                    self.take_held(&h, q, st)?;
+                }
+                // the raw neighbour, as the data check sees it
+                f.before.replace(h.values)
+            }
+            Some(h) => {
+                self.take_held(&h, q, st)?;
+                f.before.take();
+                Some(h.values)
+            }
+            None => f.before.take(),
+        };
+        let mut buf = kept.unwrap_or_else(|| std::mem::take(&mut f.spare));
+        buf.clear();
+        buf.extend_from_slice(values);
+        f.held = Some(Held { values: buf, t, trial: idx, line });
+        self.spikes = Some(f);
+        Ok(())
+    }
+
+    /// The end of the file: the held row, the last of its trial, is taken.
+    fn flush(&mut self, q: &mut [f64], st: &mut Trials) -> Result<()> {
+        if let Some(h) = self.spikes.as_mut().and_then(|f| {
+            f.before = None;
+            f.held.take()
+        }) {
+            self.take_held(&h, q, st)?;
+        }
+        Ok(())
+    }
+
+    /// A held row taken: its joint angles, into its trial.
+    fn take_held(&self, h: &Held, q: &mut [f64], st: &mut Trials) -> Result<()> {
+        self.joint_angles(&h.values, q, h.line, &mut st.warnings)?;
+        self.take(h.trial, h.t, q, st)
+    }
+
+    /// The joint angles `q` of a row at time `t` into trial `idx` (and the samples).
+    fn take(&self, idx: usize, t: f64, q: &[f64], st: &mut Trials) -> Result<()> {
+        st.accs[idx].push(t, q);
+        if let Some(s) = &mut st.samples {
+            s.extend_from_slice(q);
+        }
+        Ok(())
+    }
+
+    /// Time never goes backwards within a trial: `t` after the trial's last time read.
+    fn check_time(&self, idx: usize, t: f64, last: Option<f64>, line: u64, st: &Trials) -> Result<()> {
+        if let (Some(prev), false) = (last, t.is_nan()) {
             if t < prev {
-                let time_name = layout.time_col.map(|c| names[c].as_str());
+                let time_name = self.layout.time_col.map(|c| self.layout.names[c].as_str());
                 return Err(Error::csv(
-                    path,
+                    self.path,
                     line,
                     time_name,
                     format!(
@@ -438,10 +224,6 @@ impl Reading<'_> {
                     ),
                 ));
             }
-        }
-        acc.push(t, q);
-        if let Some(s) = &mut st.samples {
-            s.extend_from_slice(q);
         }
         Ok(())
     }
@@ -590,105 +372,5 @@ impl Reading<'_> {
         };
         self.last_key = Some((subj.unwrap_or(b"").to_vec(), obj.to_vec(), tri.to_vec(), i));
         Ok(i)
-    }
-}
-
-impl Trials {
-    /// The trials in report order (declared objects first, else order of appearance), each
-    /// with its posture by the rule; declared objects without trials and empty recordings
-    /// are errors.
-    fn finish(self, dataset: &Dataset, joint_names: Vec<String>) -> Result<Ingested> {
-        let objects = match &dataset.objects {
-            Some(declared) => {
-                for o in declared {
-                    if !self.object_order.contains(o) {
-                        return Err(Error::data(
-                            dataset.config_path.display().to_string(),
-                            format!("object `{o}` is declared but has no trials in the recordings"),
-                        ));
-                    }
-                }
-                declared.clone()
-            }
-            None => self.object_order,
-        };
-        if self.accs.is_empty() {
-            return Err(Error::data(
-                dataset.config_path.display().to_string(),
-                "the recordings hold no data rows",
-            ));
-        }
-        let mut trials: Vec<Trial> = Vec::with_capacity(self.accs.len());
-        for o in &objects {
-            for (i, key) in self.trial_keys.iter().enumerate().filter(|(_, k)| &k.1 == o) {
-                let acc = &self.accs[i];
-                trials.push(Trial {
-                    subject: key.0.clone(),
-                    object: key.1.clone(),
-                    trial: key.2.clone(),
-                    file: dataset.recordings[self.trial_file[i]].clone(),
-                    n_samples: acc.n_samples,
-                    t_start: acc.t_start,
-                    t_end: acc.t_last(),
-                    posture: acc.posture(),
-                });
-            }
-        }
-        Ok(Ingested {
-            joint_names,
-            objects,
-            trials,
-            samples: self.samples,
-            n_rows: self.n_rows,
-            warnings: self.warnings.into_iter().flatten().collect(),
-        })
-    }
-}
-
-fn describe_key(key: &(Option<String>, String, String)) -> String {
-    match &key.0 {
-        Some(s) => format!("(subject {s}, object {}, trial {})", key.1, key.2),
-        None => format!("(object {}, trial {})", key.1, key.2),
-    }
-}
-
-pub(super) fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -> Result<f64> {
-    let text = std::str::from_utf8(field)
-        .map_err(|_| Error::csv(path, line, Some(column), "not valid UTF-8"))?;
-    if text.is_empty() {
-        return Err(Error::csv(
-            path,
-            line,
-            Some(column),
-            "empty value where a number is expected",
-        ));
-    }
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(Error::csv(
-            path,
-            line,
-            Some(column),
-            format!("`{text}` is not a finite number"),
-        )),
-        Err(_) => Err(Error::csv(
-            path,
-            line,
-            Some(column),
-            format!("`{text}` is not a number"),
-        )),
-    }
-}
-
-pub(super) fn csv_error(path: &Path, e: csv::Error) -> Error {
-    let line = e.position().map(|p| p.line()).unwrap_or(0);
-    match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => {
-            let message = format!("row has {len} fields, the header has {expected_len}");
-            Error::csv(path, line, None, message)
-        }
-        _ => Error::csv(path, line, None, e),
     }
 }

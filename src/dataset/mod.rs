@@ -7,10 +7,14 @@ mod ingest;
 mod layouts;
 mod posture;
 mod profile;
+mod recording;
+mod trials;
 
-pub use check::{check, Channel, CheckReport, Finding, Location, Severity, PLAUSIBLE_JOINT_RAD, SPIKE_JUMP_RAD};
+pub use check::{check, Channel, CheckReport, Finding, Location, Severity, PLAUSIBLE_JOINT_RAD};
+pub use recording::SPIKE_JUMP_RAD;
 pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
-pub use ingest::{ingest, Ingested, LimitWarning, ObjectMean, Trial};
+pub use ingest::ingest;
+pub use trials::{Ingested, LimitWarning, ObjectMean, Trial};
 pub use layouts::{LayoutSpec, Layouts};
 pub use posture::window_mean;
 pub use profile::{AngleUnit, GloveZero, JointMap, OnLimit, Profile, Term};

@@ -246,7 +246,7 @@ impl Stage for IngestStage {
         }
         outputs.push(io.table("quality", quality_table(&quality)));
         let count = |s: dataset::Severity| quality.findings.iter().filter(|f| f.severity == s).count();
-        let notes = vec![
+        let mut notes = vec![
             format!(
                 "{} rows, {} trials, {} objects",
                 ing.n_rows,
@@ -260,6 +260,9 @@ impl Stage for IngestStage {
                 io.config.outputs.get("quality").map(|p| p.display().to_string()).unwrap_or_default()
             ),
         ];
+        if ds.drop_spikes {
+            notes.push(format!("drop_spikes: {} row(s) with a spike dropped before the posture rule", ing.dropped.len()));
+        }
         Ok(Computed {
             outputs,
             notes,

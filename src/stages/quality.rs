@@ -22,7 +22,7 @@ pub fn quality_table(report: &CheckReport) -> Table {
         Column::new(C::SUBJECT, worst(&|w| w.subject.clone())),
         Column::new(C::OBJECT, worst(&|w| Some(w.object.clone()))),
         Column::new(C::TRIAL, worst(&|w| Some(w.trial.clone()))),
-        Column::new(C::WORST_VALUE, f.iter().map(|x| x.worst.as_ref().map(|w| w.value)).collect::<Vec<_>>()),
+        Column::new(C::WORST_VALUE, f.iter().map(|x| x.worst.as_ref().map(|w| w.value).filter(|v| v.is_finite())).collect::<Vec<_>>()),
         Column::new(C::FILE, worst(&|w| Some(w.path.display().to_string()))),
         Column::new(C::LINE, f.iter().map(|x| x.worst.as_ref().map(|w| w.line)).collect::<Vec<_>>()),
         Column::new(C::MESSAGE, f.iter().map(|x| x.message.clone()).collect::<Vec<_>>()),
