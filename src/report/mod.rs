@@ -11,4 +11,4 @@ pub use files::{
     commit, discard, read_parquet, read_parquet_columns, write_temp, write_text_atomic, Content,
     Output,
 };
-pub use table::{Cells, Column, ColumnError, Kind, StrCells, Table, Values};
+pub use table::{Cells, Column, ColumnError, Kind, StrCells, Strings, Table, Values};

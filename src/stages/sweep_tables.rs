@@ -1,7 +1,7 @@
 //! The sweep's tables: `subsets.parquet` and `summary.parquet` written from the grasps'
 //! results and read back (the shard merge, checkpoints, the report).
 
-use crate::report::{Column, Table};
+use crate::report::{Column, Strings, Table};
 
 use super::columns::{status, sweep as C};
 
@@ -58,21 +58,14 @@ pub fn status_counts(sweeps: &[GraspSweep]) -> [u64; Status::ALL.len()] {
 /// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.
 pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
     let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
-    let mut object = Vec::with_capacity(rows);
+    // string columns coded as they are filled: a String or &str per row would take more
+    // memory than the whole table
+    let (mut object, mut name, mut fc_status) = (Strings::default(), Strings::default(), Strings::default());
+    let mut st: [Strings; 3] = Default::default();
     let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let (mut mask, mut name, mut size, mut e_s) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
-    let (mut fc, mut margin, mut fc_status) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
-    let mut val: [Vec<Option<f64>>; 3] = Default::default();
-    let mut st: [Vec<&'static str>; 3] = Default::default();
+    let (mut mask, mut size, mut e_s) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (mut fc, mut margin) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let mut val: [Vec<Option<f64>>; 3] = std::array::from_fn(|_| Vec::with_capacity(rows));
     let (mut fwd, mut bwd, mut single) = (
         Vec::with_capacity(rows),
         Vec::with_capacity(rows),
@@ -82,21 +75,21 @@ pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
     let mut fallbacks: Vec<u32> = Vec::with_capacity(rows);
     for s in sweeps {
         for r in &s.results {
-            object.push(s.object.clone());
+            object.push(Some(&s.object));
             kss.push(s.k_ss);
             kst.push(s.k_stru);
             mask.push(r.mask);
-            name.push(subset_name(r.mask));
+            name.push(Some(&subset_name(r.mask)));
             let k = r.mask.count_ones();
             size.push(k);
             e_s.push(r.e_s as u32);
             fc.push(r.force_closure);
             margin.push(r.margin);
-            fc_status.push(status::name(r.fc_status));
+            fc_status.push(Some(status::name(r.fc_status)));
             // columns in Cost::ALL order, as C::COSTS names them
             for (i, (_, c)) in r.costs.iter().enumerate() {
                 val[i].push(c.and_then(|c| c.value));
-                st[i].push(c.map(|c| status::name(c.status)).unwrap_or(status::NOT_COMPUTED));
+                st[i].push(Some(c.map(|c| status::name(c.status)).unwrap_or(status::NOT_COMPUTED)));
             }
             fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
             bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
