@@ -256,6 +256,15 @@ impl<'a> StrCells<'a> {
     }
 }
 
+impl std::ops::Index<usize> for StrCells<'_> {
+    type Output = str;
+    /// Row `i`'s string, "" for a null; panics past the end, as a slice does.
+    fn index(&self, i: usize) -> &str {
+        assert!(i < self.len(), "row {i} of a column of {}", self.len());
+        self.0.get(i).unwrap_or_default()
+    }
+}
+
 impl Column {
     pub fn new(name: impl Into<String>, values: impl Into<Values>) -> Column {
         Column {

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::report::Table;
+use crate::report::{Cells, StrCells, Table};
 
 use super::columns::{postures as P, status, sweep as C, synergies as Y};
 use crate::force::Status;
@@ -127,18 +127,19 @@ pub const SUBSET_COLUMNS: [&str; 15] = [
 
 /// The columns of `subsets.parquet` the page reads, and its stiffness points in table order.
 struct SubsetRows<'a> {
-    obj: Vec<&'a str>,
-    kss: Vec<Option<f64>>,
-    kst: Vec<Option<f64>>,
-    size: Vec<Option<u32>>,
+    // string columns as views of the table's own (coded) cells, not a &str per row
+    obj: StrCells<'a>,
+    kss: Cells<'a, f64>,
+    kst: Cells<'a, f64>,
+    size: Cells<'a, u32>,
     fwd: Vec<bool>,
     single: Vec<bool>,
     fc: Vec<bool>,
-    name: Vec<&'a str>,
-    psi_f: Vec<Option<f64>>,
-    psi_eta: Vec<Option<f64>>,
-    iters: Vec<Option<u32>>,
-    statuses: Vec<(&'static str, Vec<&'a str>)>,
+    name: StrCells<'a>,
+    psi_f: Cells<'a, f64>,
+    psi_eta: Cells<'a, f64>,
+    iters: Cells<'a, u32>,
+    statuses: Vec<(&'static str, StrCells<'a>)>,
     points: Vec<(f64, f64)>,
     rows_by_object: std::collections::BTreeMap<String, Vec<usize>>,
 }
@@ -156,25 +157,28 @@ impl SubsetRows<'_> {
 }
 
 fn read_subset_rows<'a>(r: &ReportInputs<'a>) -> crate::Result<SubsetRows<'a>> {
-    let obj = strs(r.subsets, C::OBJECT)?;
-    let kss = f64s(r.subsets, C::K_SS)?;
-    let kst = f64s(r.subsets, C::K_STRU)?;
-    let size = u32s(r.subsets, C::SIZE)?;
+    let cells = |c: &str| r.subsets.column(c).and_then(|x| x.str()).map_err(|e| super::figures::bad(c, e));
+    let obj = cells(C::OBJECT)?;
+    let numbers = |c: &str| r.subsets.column(c).and_then(|x| x.f64()).map_err(|e| super::figures::bad(c, e));
+    let counts = |c: &str| r.subsets.column(c).and_then(|x| x.u32()).map_err(|e| super::figures::bad(c, e));
+    let kss = numbers(C::K_SS)?;
+    let kst = numbers(C::K_STRU)?;
+    let size = counts(C::SIZE)?;
     let fwd = bools(r.subsets, C::NESTED_FORWARD)?;
     let single = bools(r.subsets, C::SINGLE)?;
     let fc = bools(r.subsets, C::FORCE_CLOSURE)?;
-    let name = strs(r.subsets, C::SYNERGIES)?;
-    let psi_f = f64s(r.subsets, C::COSTS[0].0)?;
-    let psi_eta = f64s(r.subsets, C::COSTS[2].0)?;
-    let iters = u32s(r.subsets, C::ITERATIONS)?;
-    let statuses: Vec<(&'static str, Vec<&str>)> = vec![
-        ("force closure", strs(r.subsets, C::FC_STATUS)?),
-        ("Ψ_f", strs(r.subsets, C::COSTS[0].1)?),
-        ("Ψ_τ", strs(r.subsets, C::COSTS[1].1)?),
-        ("Ψ_η", strs(r.subsets, C::COSTS[2].1)?),
+    let name = cells(C::SYNERGIES)?;
+    let psi_f = numbers(C::COSTS[0].0)?;
+    let psi_eta = numbers(C::COSTS[2].0)?;
+    let iters = counts(C::ITERATIONS)?;
+    let statuses: Vec<(&'static str, StrCells)> = vec![
+        ("force closure", cells(C::FC_STATUS)?),
+        ("Ψ_f", cells(C::COSTS[0].1)?),
+        ("Ψ_τ", cells(C::COSTS[1].1)?),
+        ("Ψ_η", cells(C::COSTS[2].1)?),
     ];
     let mut points: Vec<(f64, f64)> = Vec::new();
-    for (a, b) in kss.iter().zip(&kst) {
+    for (a, b) in kss.iter().zip(kst.iter()) {
         let p = (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN));
         if !points.contains(&p) {
             points.push(p);
@@ -182,7 +186,7 @@ fn read_subset_rows<'a>(r: &ReportInputs<'a>) -> crate::Result<SubsetRows<'a>> {
     }
     let mut rows_by_object: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
     for (i, o) in obj.iter().enumerate() {
-        rows_by_object.entry(o.to_string()).or_default().push(i);
+        rows_by_object.entry(o.unwrap_or_default().to_string()).or_default().push(i);
     }
 
     Ok(SubsetRows {
@@ -344,8 +348,8 @@ fn cost_figures(
                 .map(|&(a, b)| Series {
                     name: point_label(a, b),
                     points: rows_of(o)
-                        .filter(|&i| fwd[i] && kss[i] == Some(a) && kst[i] == Some(b))
-                        .map(|i| (size[i].unwrap_or(0) as f64, values[i]))
+                        .filter(|&i| fwd[i] && kss.get(i) == Some(a) && kst.get(i) == Some(b))
+                        .map(|i| (size.get(i).unwrap_or(0) as f64, values.get(i)))
                         .collect(),
                 })
                 .filter(|s| !s.points.is_empty())
@@ -425,8 +429,8 @@ fn fc_figures(
                         rows_of(o)
                             .find(|&i| {
                                 single[i]
-                                    && kss[i] == Some(a)
-                                    && kst[i] == Some(b)
+                                    && kss.get(i) == Some(a)
+                                    && kst.get(i) == Some(b)
                                     && name[i] == syn_cols[k]
                             })
                             .map(|i| fc[i])
@@ -618,15 +622,15 @@ fn page_solves(page: &mut String, rows: &SubsetRows) {
     for i in 0..obj.len() {
         for (what, st) in statuses {
             let clean = [status::name(Status::Optimal), status::name(Status::Infeasible), status::NOT_COMPUTED];
-            if !clean.contains(&st[i]) {
-                failed.push((i, *what, st[i]));
+            if !clean.contains(&&st[i]) {
+                failed.push((i, *what, &st[i]));
             }
         }
     }
     let mut by_status: std::collections::BTreeMap<&str, usize> = Default::default();
     for (_, st) in statuses {
-        for s in st.iter().filter(|s| **s != status::NOT_COMPUTED) {
-            *by_status.entry(*s).or_default() += 1;
+        for s in st.iter().flatten().filter(|s| *s != status::NOT_COMPUTED) {
+            *by_status.entry(s).or_default() += 1;
         }
     }
     let listed: Vec<String> = by_status.iter().map(|(s, c)| format!("{} {c}", esc(s))).collect();
@@ -645,16 +649,16 @@ fn page_solves(page: &mut String, rows: &SubsetRows) {
     if !failed.is_empty() {
         writeln!(page, "<table>\n<tr><th class=\"l\">object</th><th class=\"l\">stiffness point</th><th class=\"l\">subset</th><th class=\"l\">problem</th><th class=\"l\">status</th></tr>").unwrap();
         for (i, what, st) in failed.iter().take(50) {
-            writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{what}</td><td class=\"l\">{}</td></tr>", esc(&obj[*i]), esc(&point_label(kss[*i].unwrap_or(f64::NAN), kst[*i].unwrap_or(f64::NAN))), name[*i], esc(st)).unwrap();
+            writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{what}</td><td class=\"l\">{}</td></tr>", esc(&obj[*i]), esc(&point_label(kss.get(*i).unwrap_or(f64::NAN), kst.get(*i).unwrap_or(f64::NAN))), &name[*i], esc(st)).unwrap();
         }
         writeln!(page, "</table>").unwrap();
     }
     let mut slow: Vec<usize> = (0..obj.len()).collect();
     // most interior-point iterations first; ties in table order (stable sort)
-    slow.sort_by_key(|&i| std::cmp::Reverse(iters[i].unwrap_or(0)));
+    slow.sort_by_key(|&i| std::cmp::Reverse(iters.get(i).unwrap_or(0)));
     writeln!(page, "<p>The slowest subsets (interior-point iterations of their own solves: force closure and the costs):</p>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">stiffness point</th><th class=\"l\">subset</th><th>iterations</th></tr>").unwrap();
     for &i in slow.iter().take(10) {
-        writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td></tr>", esc(&obj[i]), esc(&point_label(kss[i].unwrap_or(f64::NAN), kst[i].unwrap_or(f64::NAN))), name[i], iters[i].unwrap_or(0)).unwrap();
+        writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td></tr>", esc(&obj[i]), esc(&point_label(kss.get(i).unwrap_or(f64::NAN), kst.get(i).unwrap_or(f64::NAN))), &name[i], iters.get(i).unwrap_or(0)).unwrap();
     }
     writeln!(page, "</table>").unwrap();
 }

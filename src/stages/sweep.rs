@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use super::stage::{Computed, Stage, StageIo};
 use super::sweep_tables::{
     count_fallbacks, read_results, status_counts, subsets_table, summary_table, GraspSweep,
+    SubsetsTable,
     Merged,
 };
 use super::sweep_work::SweepWork;
@@ -74,9 +75,15 @@ impl Stage for SweepStage<'_> {
         ));
         let n = work.s_full.ncols();
         let optima = super::forces::full_set_optima(&work);
+        let summary = summary_table(&sweeps, n);
+        // each grasp's results let go once in the table: the two are never held whole at once
+        let mut subsets = SubsetsTable::with_rows(sweeps.iter().map(|s| s.results.len()).sum());
+        for s in sweeps {
+            subsets.push(&s, n);
+        }
         let outputs = vec![
-            io.table("subsets", subsets_table(&sweeps, n)),
-            io.table("summary", summary_table(&sweeps, n)),
+            io.table("subsets", subsets.finish()),
+            io.table("summary", summary),
             io.table("forces", super::forces::forces_table(&optima)),
         ];
         Ok(Computed::new(outputs, notes))

@@ -57,73 +57,119 @@ pub fn status_counts(sweeps: &[GraspSweep]) -> [u64; Status::ALL.len()] {
 
 /// `subsets.parquet`: one row per (object, k_ss, k_stru, subset). Columns in `reports/README.md`.
 pub fn subsets_table(sweeps: &[GraspSweep], n: usize) -> Table {
-    let rows: usize = sweeps.iter().map(|s| s.results.len()).sum();
-    // string columns coded as they are filled: a String or &str per row would take more
-    // memory than the whole table
-    let (mut object, mut name, mut fc_status) = (Strings::default(), Strings::default(), Strings::default());
-    let mut st: [Strings; 3] = Default::default();
-    let (mut kss, mut kst) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let (mut mask, mut size, mut e_s) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let (mut fc, mut margin) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-    let mut val: [Vec<Option<f64>>; 3] = std::array::from_fn(|_| Vec::with_capacity(rows));
-    let (mut fwd, mut bwd, mut single) = (
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-        Vec::with_capacity(rows),
-    );
-    let mut iterations: Vec<u32> = Vec::with_capacity(rows);
-    let mut fallbacks: Vec<u32> = Vec::with_capacity(rows);
+    let mut t = SubsetsTable::with_rows(sweeps.iter().map(|s| s.results.len()).sum());
     for s in sweeps {
-        for r in &s.results {
-            object.push(Some(&s.object));
-            kss.push(s.k_ss);
-            kst.push(s.k_stru);
-            mask.push(r.mask);
-            name.push(Some(&subset_name(r.mask)));
-            let k = r.mask.count_ones();
-            size.push(k);
-            e_s.push(r.e_s as u32);
-            fc.push(r.force_closure);
-            margin.push(r.margin);
-            fc_status.push(Some(status::name(r.fc_status)));
-            // columns in Cost::ALL order, as C::COSTS names them
-            for (i, (_, c)) in r.costs.iter().enumerate() {
-                val[i].push(c.and_then(|c| c.value));
-                st[i].push(Some(c.map(|c| status::name(c.status)).unwrap_or(status::NOT_COMPUTED)));
-            }
-            fwd.push(r.mask == crate::sweep::forward_mask(k as usize));
-            bwd.push(r.mask == crate::sweep::backward_mask(n, k as usize));
-            single.push(k == 1);
-            iterations.push(r.iterations);
-            fallbacks.push(r.fallbacks);
+        t.push(s, n);
+    }
+    t.finish()
+}
+
+/// [`subsets_table`] filled grasp by grasp, so that a caller can let each grasp's results go
+/// once they are in the table. String columns are coded as they are filled: a String or &str
+/// per row would take more memory than the whole table.
+pub struct SubsetsTable {
+    rows: usize,
+    object: Strings,
+    name: Strings,
+    fc_status: Strings,
+    cost_status: [Strings; 3],
+    k_ss: Vec<f64>,
+    k_stru: Vec<f64>,
+    mask: Vec<u64>,
+    size: Vec<u32>,
+    e_s: Vec<u32>,
+    fc: Vec<bool>,
+    margin: Vec<Option<f64>>,
+    cost_value: [Vec<Option<f64>>; 3],
+    forward: Vec<bool>,
+    backward: Vec<bool>,
+    single: Vec<bool>,
+    iterations: Vec<u32>,
+    fallbacks: Vec<u32>,
+}
+
+impl SubsetsTable {
+    /// An empty table with room for `rows` rows.
+    pub fn with_rows(rows: usize) -> SubsetsTable {
+        SubsetsTable {
+            rows: 0,
+            object: Strings::default(),
+            name: Strings::default(),
+            fc_status: Strings::default(),
+            cost_status: Default::default(),
+            k_ss: Vec::with_capacity(rows),
+            k_stru: Vec::with_capacity(rows),
+            mask: Vec::with_capacity(rows),
+            size: Vec::with_capacity(rows),
+            e_s: Vec::with_capacity(rows),
+            fc: Vec::with_capacity(rows),
+            margin: Vec::with_capacity(rows),
+            cost_value: std::array::from_fn(|_| Vec::with_capacity(rows)),
+            forward: Vec::with_capacity(rows),
+            backward: Vec::with_capacity(rows),
+            single: Vec::with_capacity(rows),
+            iterations: Vec::with_capacity(rows),
+            fallbacks: Vec::with_capacity(rows),
         }
     }
-    let [v0, v1, v2] = val;
-    let [s0, s1, s2] = st;
-    let cols = vec![
-        Column::new(C::OBJECT, object),
-        Column::new(C::K_SS, kss),
-        Column::new(C::K_STRU, kst),
-        Column::new(C::MASK, mask),
-        Column::new(C::SYNERGIES, name),
-        Column::new(C::SIZE, size),
-        Column::new(C::E_S, e_s),
-        Column::new(C::FORCE_CLOSURE, fc),
-        Column::new(C::FC_MARGIN, margin),
-        Column::new(C::FC_STATUS, fc_status),
-        Column::new(C::COSTS[0].0, v0),
-        Column::new(C::COSTS[0].1, s0),
-        Column::new(C::COSTS[1].0, v1),
-        Column::new(C::COSTS[1].1, s1),
-        Column::new(C::COSTS[2].0, v2),
-        Column::new(C::COSTS[2].1, s2),
-        Column::new(C::NESTED_FORWARD, fwd),
-        Column::new(C::NESTED_BACKWARD, bwd),
-        Column::new(C::SINGLE, single),
-        Column::new(C::ITERATIONS, iterations),
-        Column::new(C::FALLBACKS, fallbacks),
-    ];
-    Table::new(rows, cols)
+
+    /// Appends the rows of one grasp (`n`: columns of the full synergy matrix).
+    pub fn push(&mut self, s: &GraspSweep, n: usize) {
+        for r in &s.results {
+            self.rows += 1;
+            self.object.push(Some(&s.object));
+            self.k_ss.push(s.k_ss);
+            self.k_stru.push(s.k_stru);
+            self.mask.push(r.mask);
+            self.name.push(Some(&subset_name(r.mask)));
+            let k = r.mask.count_ones();
+            self.size.push(k);
+            self.e_s.push(r.e_s as u32);
+            self.fc.push(r.force_closure);
+            self.margin.push(r.margin);
+            self.fc_status.push(Some(status::name(r.fc_status)));
+            // columns in Cost::ALL order, as C::COSTS names them
+            for (i, (_, c)) in r.costs.iter().enumerate() {
+                self.cost_value[i].push(c.and_then(|c| c.value));
+                self.cost_status[i].push(Some(c.map(|c| status::name(c.status)).unwrap_or(status::NOT_COMPUTED)));
+            }
+            self.forward.push(r.mask == crate::sweep::forward_mask(k as usize));
+            self.backward.push(r.mask == crate::sweep::backward_mask(n, k as usize));
+            self.single.push(k == 1);
+            self.iterations.push(r.iterations);
+            self.fallbacks.push(r.fallbacks);
+        }
+    }
+
+    /// The table of every row pushed.
+    pub fn finish(self) -> Table {
+        let [v0, v1, v2] = self.cost_value;
+        let [s0, s1, s2] = self.cost_status;
+        let cols = vec![
+            Column::new(C::OBJECT, self.object),
+            Column::new(C::K_SS, self.k_ss),
+            Column::new(C::K_STRU, self.k_stru),
+            Column::new(C::MASK, self.mask),
+            Column::new(C::SYNERGIES, self.name),
+            Column::new(C::SIZE, self.size),
+            Column::new(C::E_S, self.e_s),
+            Column::new(C::FORCE_CLOSURE, self.fc),
+            Column::new(C::FC_MARGIN, self.margin),
+            Column::new(C::FC_STATUS, self.fc_status),
+            Column::new(C::COSTS[0].0, v0),
+            Column::new(C::COSTS[0].1, s0),
+            Column::new(C::COSTS[1].0, v1),
+            Column::new(C::COSTS[1].1, s1),
+            Column::new(C::COSTS[2].0, v2),
+            Column::new(C::COSTS[2].1, s2),
+            Column::new(C::NESTED_FORWARD, self.forward),
+            Column::new(C::NESTED_BACKWARD, self.backward),
+            Column::new(C::SINGLE, self.single),
+            Column::new(C::ITERATIONS, self.iterations),
+            Column::new(C::FALLBACKS, self.fallbacks),
+        ];
+        Table::new(self.rows, cols)
+    }
 }
 
 /// `summary.parquet`: per (object, k_ss, k_stru, subset size) over the visited subsets.
