@@ -39,57 +39,63 @@ pub struct FullSetOptimum {
 /// Each grasp of `work` (points, then objects in dataset order) solved for each cost the sweep
 /// asks for, with every synergy: f = E_s y, S = S̃.
 pub fn full_set_optima(work: &SweepWork) -> Vec<FullSetOptimum> {
-    let units: Vec<(usize, usize, Cost)> = (0..work.points.len())
+    let grasps: Vec<(usize, usize)> = (0..work.points.len())
         .flat_map(|pi| (0..work.grasps[pi].len()).map(move |oi| (pi, oi)))
-        .flat_map(|(pi, oi)| work.settings.costs.iter().map(move |&c| (pi, oi, c)))
         .collect();
-    units
+    let per_grasp: Vec<Vec<FullSetOptimum>> = grasps
         .par_iter()
-        .map(|&(pi, oi, cost)| {
+        .map(|&(pi, oi)| {
             let g = &work.grasps[pi][oi];
-            let sub = g.matrices.synergy_subspace(&work.s_full);
-            let opt = optimal_grasp_force(
-                &g.matrices,
-                &sub,
-                &cones_of(g),
-                cost,
-                work.settings.f_min,
-                &work.settings.solver,
-            );
-            let mut at = 0;
-            let contacts = g
-                .placed
-                .contacts
-                .iter()
-                .zip(&g.limb_names)
-                .map(|(k, limb)| {
-                    let dims = k.model.dims();
-                    let block = opt.f.as_ref().map(|f| &f[at..at + dims]);
-                    at += dims;
-                    let mut components = [None; 4];
-                    if let Some(b) = block {
-                        for (&(angular, axis), v) in k.model.components().iter().zip(b) {
-                            components[if angular { 3 } else { axis }] = Some(*v);
-                        }
-                    }
-                    ContactForce {
-                        limb: limb.clone(),
-                        components,
-                        force: block.map(|b| contact_wrench(k, b).0.into()),
-                    }
-                })
-                .collect();
-            FullSetOptimum {
-                object: g.object.clone(),
-                k_ss: work.points[pi].k_ss(),
-                k_stru: work.points[pi].k_stru(),
-                cost,
-                status: status::name(solved_or(opt.status, opt.f.is_some())).to_string(),
-                value: opt.value.filter(|_| opt.f.is_some()),
-                contacts,
+            let (sub, cones) = (g.matrices.synergy_subspace(&work.s_full), cones_of(g));
+            work.settings.costs.iter().map(|&cost| full_set_optimum(work, pi, oi, &sub, &cones, cost)).collect()
+        })
+        .collect();
+    per_grasp.into_iter().flatten().collect()
+}
+
+/// The optimum of `cost` over the full set `sub` of the grasp of object `oi` at point `pi`.
+fn full_set_optimum(
+    work: &SweepWork,
+    pi: usize,
+    oi: usize,
+    sub: &crate::grasp::SynergySubspace,
+    cones: &[crate::force::ContactCone],
+    cost: Cost,
+) -> FullSetOptimum {
+    let g = &work.grasps[pi][oi];
+    let opt = optimal_grasp_force(&g.matrices, sub, cones, cost, work.settings.f_min, &work.settings.solver);
+    let mut at = 0;
+    let contacts = g
+        .placed
+        .contacts
+        .iter()
+        .zip(&g.limb_names)
+        .map(|(k, limb)| {
+            let dims = k.model.dims();
+            let block = opt.f.as_ref().and_then(|f| f.get(at..at + dims));
+            at += dims;
+            let mut components = [None; 4];
+            if let Some(b) = block {
+                for (&(angular, axis), v) in k.model.components().iter().zip(b) {
+                    components[if angular { 3 } else { axis }] = Some(*v);
+                }
+            }
+            ContactForce {
+                limb: limb.clone(),
+                components,
+                force: block.map(|b| contact_wrench(k, b).0.into()),
             }
         })
-        .collect()
+        .collect();
+    FullSetOptimum {
+        object: g.object.clone(),
+        k_ss: work.points[pi].k_ss(),
+        k_stru: work.points[pi].k_stru(),
+        cost,
+        status: status::name(solved_or(opt.status, opt.f.is_some())).to_string(),
+        value: opt.value.filter(|_| opt.f.is_some()),
+        contacts,
+    }
 }
 
 /// The status as solved; an optimum claimed without forces would be a bug of the backend, so
