@@ -146,7 +146,8 @@ impl Reading<'_> {
             self.joint_angles(values, q, line, &mut st.warnings)?;
             let idx = self.trial_of(record, line, st)?;
             self.check_time(idx, t, st.accs[idx].t_last(), line, st)?;
-            return self.take(idx, t, q, st);
+            self.take(idx, t, q, st);
+            return Ok(());
         }
         let idx = self.trial_of(record, line, st)?;
         let last_t = match self.spikes.as_ref().and_then(|f| f.held.as_ref()) {
@@ -197,16 +198,16 @@ impl Reading<'_> {
     /// A held row taken: its joint angles, into its trial.
     fn take_held(&self, h: &Held, q: &mut [f64], st: &mut Trials) -> Result<()> {
         self.joint_angles(&h.values, q, h.line, &mut st.warnings)?;
-        self.take(h.trial, h.t, q, st)
+        self.take(h.trial, h.t, q, st);
+        Ok(())
     }
 
     /// The joint angles `q` of a row at time `t` into trial `idx` (and the samples).
-    fn take(&self, idx: usize, t: f64, q: &[f64], st: &mut Trials) -> Result<()> {
+    fn take(&self, idx: usize, t: f64, q: &[f64], st: &mut Trials) {
         st.accs[idx].push(t, q);
         if let Some(s) = &mut st.samples {
             s.extend_from_slice(q);
         }
-        Ok(())
     }
 
     /// Time never goes backwards within a trial: `t` after the trial's last time read.

@@ -336,6 +336,13 @@ impl Column {
     }
 }
 
+/// Every row's value, `get(i)` for row i, a null refused as a finding in column `name`.
+fn every<T>(name: &str, n: usize, get: impl Fn(usize) -> Option<T>) -> Result<Vec<T>, crate::Cause> {
+    (0..n)
+        .map(|i| get(i).ok_or_else(|| crate::Cause::from(format!("row {i}: null")).in_column(name)))
+        .collect()
+}
+
 /// Columns of equal length, in order.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Table {
@@ -344,6 +351,25 @@ pub struct Table {
 }
 
 impl Table {
+    /// Every row's value of the f64 column `name`; a missing column, another type or a null
+    /// (naming its row) refused.
+    pub fn f64_values(&self, name: &str) -> Result<Vec<f64>, crate::Cause> {
+        let c = self.column(name)?.f64()?;
+        every(name, self.height(), |i| c.get(i))
+    }
+
+    /// [`Table::f64_values`] for a u32 column.
+    pub fn u32_values(&self, name: &str) -> Result<Vec<u32>, crate::Cause> {
+        let c = self.column(name)?.u32()?;
+        every(name, self.height(), |i| c.get(i))
+    }
+
+    /// [`Table::f64_values`] for a string column.
+    pub fn str_values(&self, name: &str) -> Result<Vec<String>, crate::Cause> {
+        let c = self.column(name)?.str()?;
+        every(name, self.height(), |i| c.get(i).map(str::to_owned))
+    }
+
     /// A table of `height` rows. Every column must have `height` cells: the stages build
     /// their columns from the same rows, so a mismatch is a bug in the program, not in its
     /// input.

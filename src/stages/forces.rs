@@ -154,22 +154,11 @@ pub fn forces_table(optima: &[FullSetOptimum]) -> Table {
 /// point, cost) in the table's order.
 pub fn read_forces(df: &Table) -> Result<Vec<FullSetOptimum>, Cause> {
     let n = df.height();
-    let strs = |name: &str| -> Result<Vec<String>, Cause> {
-        let c = df.column(name)?.str()?;
-        (0..n)
-            .map(|i| c.get(i).map(str::to_owned).ok_or_else(|| Cause::from(format!("row {i}: null")).in_column(name)))
-            .collect()
-    };
+    let strs = |name: &str| df.str_values(name);
+    let f64s = |name: &str| df.f64_values(name);
     let opt_f64s = |name: &str| -> Result<Vec<Option<f64>>, Cause> {
         let c = df.column(name)?.f64()?;
         Ok((0..n).map(|i| c.get(i)).collect())
-    };
-    let f64s = |name: &str| -> Result<Vec<f64>, Cause> {
-        opt_f64s(name)?
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| v.ok_or_else(|| Cause::from(format!("row {i}: null")).in_column(name)))
-            .collect()
     };
     let (object, st, limb) = (strs(C::OBJECT)?, strs(F::STATUS)?, strs(G::LIMB)?);
     let cost: Vec<Cost> = strs(F::COST)?

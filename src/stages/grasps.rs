@@ -211,25 +211,10 @@ pub struct GraspRecord {
 /// order; the object-level values are those of the object's first row.
 pub fn read_grasps(df: &Table, joint_names: &[String]) -> std::result::Result<Vec<GraspRecord>, crate::Cause> {
     use crate::Cause;
-    // every row's value, a null refused
-    fn every<T>(name: &str, n: usize, get: impl Fn(usize) -> Option<T>) -> std::result::Result<Vec<T>, Cause> {
-        (0..n)
-            .map(|i| get(i).ok_or_else(|| Cause::from(format!("row {i}: null")).in_column(name)))
-            .collect()
-    }
     let n = df.height();
-    let f64s = |name: &str| -> std::result::Result<Vec<f64>, Cause> {
-        let c = df.column(name)?.f64()?;
-        every(name, n, |i| c.get(i))
-    };
-    let strs = |name: &str| -> std::result::Result<Vec<String>, Cause> {
-        let c = df.column(name)?.str()?;
-        every(name, n, |i| c.get(i).map(str::to_owned))
-    };
-    let u32s = |name: &str| -> std::result::Result<Vec<u32>, Cause> {
-        let c = df.column(name)?.u32()?;
-        every(name, n, |i| c.get(i))
-    };
+    let f64s = |name: &str| df.f64_values(name);
+    let strs = |name: &str| df.str_values(name);
+    let u32s = |name: &str| df.u32_values(name);
     let axes = |f: fn(usize) -> String| -> std::result::Result<[Vec<f64>; 3], Cause> {
         Ok([f64s(&f(0))?, f64s(&f(1))?, f64s(&f(2))?])
     };

@@ -170,19 +170,13 @@ pub fn page_grasps(page: &mut String, grasps: &[GraspRecord], stems: &[String], 
 /// The optimum drawn on a grasp's figure: of Ψ_f where the sweep minimised it (else the first
 /// cost it did), at the grasp's own stiffness point where the sweep has it (else its first).
 fn drawn_optimum<'a>(g: &GraspRecord, forces: &'a [FullSetOptimum]) -> Option<&'a FullSetOptimum> {
-    let mine: Vec<&FullSetOptimum> = forces.iter().filter(|o| o.object == g.object).collect();
-    let at_point = |o: &&&FullSetOptimum| o.k_stru == g.k_stru && o.k_ss == g.k_ss;
-    let point: Vec<&FullSetOptimum> = if mine.iter().any(|o| at_point(&o)) {
-        mine.iter().filter(at_point).copied().collect()
-    } else {
-        let first = mine.first()?;
-        mine.iter().filter(|o| o.k_stru == first.k_stru && o.k_ss == first.k_ss).copied().collect()
+    let mine = || forces.iter().filter(|o| o.object == g.object);
+    let (k_stru, k_ss) = match mine().find(|o| o.k_stru == g.k_stru && o.k_ss == g.k_ss) {
+        Some(o) => (o.k_stru, o.k_ss),
+        None => mine().next().map(|o| (o.k_stru, o.k_ss))?,
     };
-    point
-        .iter()
-        .find(|o| o.cost == Cost::Force)
-        .or_else(|| point.first())
-        .copied()
+    let at_point = || mine().filter(move |o| o.k_stru == k_stru && o.k_ss == k_ss);
+    at_point().find(|o| o.cost == Cost::Force).or_else(|| at_point().next())
 }
 
 /// Each object's grasp drawn (`plots/grasp-<stem>`), in its own section the Grasps table links
