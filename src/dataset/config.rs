@@ -25,6 +25,15 @@ pub enum PostureRule {
     /// Every sample is a posture (time-series PCA); each sample weighs the same. The trial's own
     /// posture, used for the per-object mean, is its last sample.
     EverySample {},
+    /// Time-weighted mean over the whole trial (the trapezoidal rule in time, as
+    /// [`super::window_mean`] over the trial's span; by sample index where the recordings have
+    /// no time column).
+    TrialMean {},
+    /// Every trial resampled to `samples` postures evenly spaced in time from its first sample
+    /// to its last, by linear interpolation (by sample index where the recordings have no time
+    /// column): time-normalised time-series PCA, each trial weighing the same. The trial's own
+    /// posture, used for the per-object mean, is its last sample.
+    Resample { samples: u32 },
 }
 
 impl PostureRule {
@@ -36,9 +45,37 @@ impl PostureRule {
                 format!("the time-weighted mean of each trial's final {window_s} s")
             }
             PostureRule::EverySample {} => "every sample (time-series PCA)".into(),
+            PostureRule::TrialMean {} => "the time-weighted mean of each whole trial".into(),
+            PostureRule::Resample { samples } => format!(
+                "each trial resampled to {samples} postures evenly spaced in time (time-series PCA, every trial weighing the same)"
+            ),
+        }
+    }
+
+    /// Whether the rule gives PCA many postures per trial (`samples.parquet`) rather than one.
+    pub fn samples_per_trial(&self) -> bool {
+        matches!(self, PostureRule::EverySample {} | PostureRule::Resample { .. })
+    }
+
+    /// Checks the rule's numbers; `field` names the table they came from (e.g. `posture`).
+    pub fn check(&self, path: &Path, field: &str) -> Result<()> {
+        match *self {
+            PostureRule::FinalWindow { window_s } => crate::quantity::DURATION
+                .check(window_s)
+                .map(|_| ())
+                .map_err(|e| Error::config(path, format!("{field}.window_s"), e)),
+            PostureRule::Resample { samples } if !(2..=MAX_RESAMPLE).contains(&samples) => Err(Error::config(
+                path,
+                format!("{field}.samples"),
+                format!("{samples} is out of range: a trial is resampled to 2 to {MAX_RESAMPLE} postures"),
+            )),
+            _ => Ok(()),
         }
     }
 }
+
+/// Most postures a trial may be resampled to.
+pub const MAX_RESAMPLE: u32 = 100_000;
 
 /// Names of the key columns in the recordings. `subject` and `time` may be absent from the file
 /// unless named explicitly here.
@@ -141,11 +178,7 @@ impl Dataset {
                 format!("`{}` is not a valid dataset name (letters, digits, '-', '_', '.'; it names the reports folder)", file.name),
             ));
         }
-        if let PostureRule::FinalWindow { window_s } = file.posture {
-            crate::quantity::DURATION
-                .check(window_s)
-                .map_err(|e| Error::config(&config_path, "posture.window_s", e))?;
-        }
+        file.posture.check(&config_path, "posture")?;
         if let Some(objects) = &file.objects {
             let mut seen = std::collections::HashSet::new();
             for (i, o) in objects.iter().enumerate() {

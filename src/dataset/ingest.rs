@@ -11,7 +11,7 @@ use super::config::{Dataset, PostureRule};
 use super::posture::TrialAccumulator;
 use super::profile::OnLimit;
 use super::recording::{csv_error, csv_reader, parse_number, spike, FileLayout};
-use super::trials::{describe_key, Ingested, LimitWarning, Trials};
+use super::trials::{describe_key, Ingested, LimitWarning, Samples, Trials};
 use crate::error::{Error, Result};
 use crate::quantity::{ANGLE, TIME};
 
@@ -35,7 +35,8 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
         trial_file: Vec::new(),
         accs: Vec::new(),
         object_order: Vec::new(),
-        samples: matches!(rule, PostureRule::EverySample {}).then(Vec::new),
+        samples: matches!(rule, PostureRule::EverySample {})
+            .then(|| Samples { rows: Vec::new(), trial: Vec::new(), t: Vec::new() }),
         warnings: vec![None; n],
         n_rows: 0,
         dropped: Vec::new(),
@@ -206,7 +207,9 @@ impl Reading<'_> {
     fn take(&self, idx: usize, t: f64, q: &[f64], st: &mut Trials) {
         st.accs[idx].push(t, q);
         if let Some(s) = &mut st.samples {
-            s.extend_from_slice(q);
+            s.rows.extend_from_slice(q);
+            s.trial.push(idx as u32);
+            s.t.push(t);
         }
     }
 

@@ -14,7 +14,7 @@ pub use check::{check, Channel, CheckReport, Finding, Location, Severity, PLAUSI
 pub use recording::SPIKE_JUMP_RAD;
 pub use config::{Dataset, DatasetFiles, KeyColumns, PostureRule};
 pub use ingest::ingest;
-pub use trials::{Ingested, LimitWarning, ObjectMean, Trial};
+pub use trials::{Ingested, LimitWarning, ObjectMean, Samples, Trial};
 pub use layouts::{LayoutSpec, Layouts};
-pub use posture::window_mean;
+pub use posture::{resample, window_mean};
 pub use profile::{AngleUnit, GloveZero, JointMap, OnLimit, Profile, Term};

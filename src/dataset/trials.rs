@@ -85,8 +85,9 @@ pub struct Ingested {
     pub objects: Vec<String>,
     /// Trials grouped by object in `objects` order, first appearance within an object.
     pub trials: Vec<Trial>,
-    /// Every sample's posture, row-major (rows × n joints), under the every-sample rule.
-    pub samples: Option<Vec<f64>>,
+    /// The postures PCA takes under the every-sample and resample rules, each labelled with
+    /// its trial.
+    pub samples: Option<Samples>,
     /// Data rows read, over all files.
     pub n_rows: u64,
     pub warnings: Vec<LimitWarning>,
@@ -100,7 +101,7 @@ impl Ingested {
     /// otherwise one per trial.
     pub fn pca_postures(&self) -> Vec<f64> {
         match &self.samples {
-            Some(s) => s.clone(),
+            Some(s) => s.rows.clone(),
             None => self
                 .trials
                 .iter()
@@ -133,6 +134,19 @@ impl Ingested {
     }
 }
 
+/// Postures of many per trial (every-sample: every sample, in reading order; resample: each
+/// trial's resampled postures, trial by trial in report order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Samples {
+    /// Row-major, one row of n joint angles (rad) per posture.
+    pub rows: Vec<f64>,
+    /// Each row's trial: an index into [`Ingested::trials`].
+    pub trial: Vec<u32>,
+    /// Each row's time, s (NaN where the recordings have no time; under the resample rule
+    /// without time, the sample index the trial was resampled by).
+    pub t: Vec<f64>,
+}
+
 /// The trials found so far, over every recording file.
 pub(super) struct Trials {
     pub(super) keys: HashMap<(Option<String>, String, String), usize>,
@@ -142,8 +156,9 @@ pub(super) struct Trials {
     pub(super) trial_file: Vec<usize>,
     pub(super) accs: Vec<TrialAccumulator>,
     pub(super) object_order: Vec<String>,
-    /// Every sample's posture under the every-sample rule, row-major.
-    pub(super) samples: Option<Vec<f64>>,
+    /// Under the every-sample rule, every sample as read, its trial an index into
+    /// `trial_keys` (made report order by `finish`).
+    pub(super) samples: Option<Samples>,
     /// The first out-of-limit sample per joint and the count (profiles with on_limit = "warn").
     pub(super) warnings: Vec<Option<LimitWarning>>,
     pub(super) n_rows: u64,
@@ -177,9 +192,22 @@ impl Trials {
             ));
         }
         let mut trials: Vec<Trial> = Vec::with_capacity(self.accs.len());
+        // reading order → report order of the trials
+        let mut report_index = vec![0u32; self.accs.len()];
+        let mut samples = self.samples;
+        let resampling = matches!(dataset.posture, super::PostureRule::Resample { .. });
+        if resampling {
+            samples = Some(Samples { rows: Vec::new(), trial: Vec::new(), t: Vec::new() });
+        }
         for o in &objects {
             for (i, key) in self.trial_keys.iter().enumerate().filter(|(_, k)| &k.1 == o) {
                 let acc = &self.accs[i];
+                report_index[i] = trials.len() as u32;
+                if let (Some(s), Some((t, rows))) = (samples.as_mut().filter(|_| resampling), acc.resampled()) {
+                    s.trial.extend(std::iter::repeat(trials.len() as u32).take(t.len()));
+                    s.t.extend(t);
+                    s.rows.extend(rows);
+                }
                 trials.push(Trial {
                     subject: key.0.clone(),
                     object: key.1.clone(),
@@ -192,11 +220,14 @@ impl Trials {
                 });
             }
         }
+        if let Some(s) = samples.as_mut().filter(|_| !resampling) {
+            s.trial.iter_mut().for_each(|i| *i = report_index[*i as usize]);
+        }
         Ok(Ingested {
             joint_names,
             objects,
             trials,
-            samples: self.samples,
+            samples,
             n_rows: self.n_rows,
             warnings: self.warnings.into_iter().flatten().collect(),
             dropped: self.dropped,

@@ -8,10 +8,12 @@ use serde::Deserialize;
 
 use crate::error::{Error, Result};
 use crate::paths::read_toml;
-use crate::force::{Solver, SolverSettings};
-use crate::grasp::{Cost, Stiffness, NOMINAL_K_SS, NOMINAL_K_STRU};
+use crate::grasp::{Stiffness, NOMINAL_K_SS, NOMINAL_K_STRU};
 use crate::paths::join_normalized;
-use crate::sweep::SubsetFamily;
+pub use super::sweep_params::{StiffnessGrid, SweepParams, NOMINAL_F_MIN};
+use super::sweep_params::{sweep_params, SweepEntry};
+pub use super::synergy_params::{AnalysisParams, CrossValidation, PcaParams};
+use super::synergy_params::{analysis_params, ingest_params, pca_params, AnalysisEntry, IngestEntry, PcaEntry};
 
 /// A kind of stage, in dependency order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
@@ -22,8 +24,11 @@ pub enum StageKind {
     /// A published synergy matrix and posture (CSV) → `synergies.parquet` and
     /// `postures.parquet` (every object at that posture), in place of ingest and PCA.
     Import,
-    /// Postures → `synergies.parquet`, `variance.parquet`.
+    /// Postures → `synergies.parquet`, `variance.parquet` (and per group, with `group_by`).
     Pca,
+    /// Postures and synergies → `reconstruction.parquet`, `similarity.parquet`,
+    /// `bootstrap.parquet`.
+    SynergyAnalysis,
     /// Per-object mean postures and layouts → `grasps.parquet`.
     Grasps,
     /// Synergy subsets × stiffness grid → `subsets.parquet`, `summary.parquet`.
@@ -38,6 +43,7 @@ impl StageKind {
             StageKind::Ingest => "ingest",
             StageKind::Import => "import",
             StageKind::Pca => "pca",
+            StageKind::SynergyAnalysis => "synergy-analysis",
             StageKind::Grasps => "grasps",
             StageKind::Sweep => "sweep",
             StageKind::Report => "report",
@@ -48,14 +54,15 @@ impl StageKind {
         match self {
             StageKind::Ingest | StageKind::Import => &[],
             StageKind::Pca | StageKind::Grasps => &["postures"],
-            StageKind::Sweep => &["postures", "synergies"],
+            StageKind::Sweep | StageKind::SynergyAnalysis => &["postures", "synergies"],
             StageKind::Report => &["postures", "synergies", "grasps", "subsets", "summary", "forces"],
         }
     }
     /// Outputs this stage reads when an earlier stage writes them (and does without otherwise).
     pub fn wants(self) -> &'static [&'static str] {
         match self {
-            StageKind::Report => &["variance", "quality"],
+            StageKind::Report => &["variance", "quality", "variance_by_group", "reconstruction", "similarity", "bootstrap"],
+            StageKind::SynergyAnalysis => &["synergies_by_group"],
             _ => &[],
         }
     }
@@ -74,6 +81,13 @@ impl StageKind {
             StageKind::Pca => &[
                 ("synergies", "synergies.parquet"),
                 ("variance", "variance.parquet"),
+                ("synergies_by_group", "synergies_by_group.parquet"),
+                ("variance_by_group", "variance_by_group.parquet"),
+            ],
+            StageKind::SynergyAnalysis => &[
+                ("reconstruction", "reconstruction.parquet"),
+                ("similarity", "similarity.parquet"),
+                ("bootstrap", "bootstrap.parquet"),
             ],
             StageKind::Grasps => &[("grasps", "grasps.parquet")],
             StageKind::Sweep => &[
@@ -91,40 +105,22 @@ impl StageKind {
 #[derive(Debug, Deserialize)]
 #[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
 enum StageEntry {
-    Ingest {
-        #[serde(default)]
-        outputs: BTreeMap<String, String>,
-    },
+    Ingest(IngestEntry),
     Import {
         #[serde(default)]
         outputs: BTreeMap<String, String>,
         dir: Option<PathBuf>,
         tolerance: Option<f64>,
     },
-    Pca {
-        #[serde(default)]
-        outputs: BTreeMap<String, String>,
-    },
+    Pca(PcaEntry),
+    SynergyAnalysis(AnalysisEntry),
     Grasps {
         #[serde(default)]
         outputs: BTreeMap<String, String>,
         k_stru: Option<f64>,
         k_ss: Option<f64>,
     },
-    Sweep {
-        #[serde(default)]
-        outputs: BTreeMap<String, String>,
-        k_stru: Option<OneOrMany>,
-        k_ss: Option<OneOrMany>,
-        f_min: Option<f64>,
-        costs: Option<Vec<String>>,
-        subsets: Option<Vec<SubsetFamily>>,
-        solver: Option<Solver>,
-        tolerances: Option<Tolerances>,
-        // signed, so that a negative count is our message at its field, not serde's
-        max_iter: Option<i64>,
-        stiffness: Option<StiffnessGrid>,
-    },
+    Sweep(SweepEntry),
     Report {
         #[serde(default)]
         outputs: BTreeMap<String, String>,
@@ -134,21 +130,23 @@ enum StageEntry {
 impl StageEntry {
     fn kind(&self) -> StageKind {
         match self {
-            StageEntry::Ingest { .. } => StageKind::Ingest,
+            StageEntry::Ingest(_) => StageKind::Ingest,
             StageEntry::Import { .. } => StageKind::Import,
-            StageEntry::Pca { .. } => StageKind::Pca,
+            StageEntry::Pca(_) => StageKind::Pca,
+            StageEntry::SynergyAnalysis(_) => StageKind::SynergyAnalysis,
             StageEntry::Grasps { .. } => StageKind::Grasps,
-            StageEntry::Sweep { .. } => StageKind::Sweep,
+            StageEntry::Sweep(_) => StageKind::Sweep,
             StageEntry::Report { .. } => StageKind::Report,
         }
     }
     fn outputs(&self) -> &BTreeMap<String, String> {
         match self {
-            StageEntry::Ingest { outputs }
+            StageEntry::Ingest(IngestEntry { outputs, .. })
             | StageEntry::Import { outputs, .. }
-            | StageEntry::Pca { outputs }
+            | StageEntry::Pca(PcaEntry { outputs, .. })
+            | StageEntry::SynergyAnalysis(AnalysisEntry { outputs, .. })
             | StageEntry::Grasps { outputs, .. }
-            | StageEntry::Sweep { outputs, .. }
+            | StageEntry::Sweep(SweepEntry { outputs, .. })
             | StageEntry::Report { outputs } => outputs,
         }
     }
@@ -157,53 +155,15 @@ impl StageEntry {
 /// A stage's typed parameters, one variant per stage kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StageParams {
-    Ingest,
+    /// A posture rule in place of the dataset's.
+    Ingest(Option<crate::dataset::PostureRule>),
     Import(ImportParams),
-    Pca,
+    Pca(PcaParams),
+    SynergyAnalysis(AnalysisParams),
     /// The one stiffness point of `grasps.parquet`.
     Grasps(Stiffness),
     Sweep(SweepParams),
     Report,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
-enum OneOrMany {
-    One(f64),
-    Many(Vec<f64>),
-}
-
-impl OneOrMany {
-    fn values(&self) -> Vec<f64> {
-        match self {
-            OneOrMany::One(v) => vec![*v],
-            OneOrMany::Many(v) => v.clone(),
-        }
-    }
-}
-
-/// The sweep's `tolerances = { … }`: any stopping tolerance of [`SolverSettings`], the rest
-/// at their defaults.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Tolerances {
-    feas: Option<f64>,
-    gap_abs: Option<f64>,
-    gap_rel: Option<f64>,
-    infeas: Option<f64>,
-}
-
-/// Which stiffness points the sweep visits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum StiffnessGrid {
-    /// Every (k_ss, k_stru) pair of the two lists.
-    #[default]
-    Grid,
-    /// One stiffness varied at a time around the nominal point (k_ss = 100 N·mm/rad,
-    /// k_stru = 1 N/mm), as in the paper's figures: each k_ss at nominal k_stru, each k_stru at
-    /// nominal k_ss (the nominal point once).
-    Cross,
 }
 
 /// Parameters of the `import` stage.
@@ -215,52 +175,6 @@ pub struct ImportParams {
     /// Orthonormality tolerance, max |SᵀS − I|.
     pub tolerance: f64,
 }
-
-/// Parameters of the `sweep` stage.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepParams {
-    /// Joint stiffness values k_ss, N·mm/rad.
-    pub k_ss: Vec<f64>,
-    /// Structural stiffness values k_stru, N/mm.
-    pub k_stru: Vec<f64>,
-    /// f_min, N.
-    pub f_min: f64,
-    pub costs: Vec<Cost>,
-    pub subsets: Vec<SubsetFamily>,
-    /// Backend and stopping rules of every solve (both backends under the same tolerances).
-    pub solver: SolverSettings,
-    pub grid: StiffnessGrid,
-}
-
-impl SweepParams {
-    /// The stiffness points, in run order (each value checked at load).
-    pub fn points(&self) -> Vec<Stiffness> {
-        let pairs: Vec<(f64, f64)> = match self.grid {
-            StiffnessGrid::Grid => self
-                .k_ss
-                .iter()
-                .flat_map(|&a| self.k_stru.iter().map(move |&b| (a, b)))
-                .collect(),
-            StiffnessGrid::Cross => {
-                let mut v: Vec<(f64, f64)> =
-                    self.k_ss.iter().map(|&a| (a, NOMINAL_K_STRU)).collect();
-                for &b in &self.k_stru {
-                    if !v.contains(&(NOMINAL_K_SS, b)) {
-                        v.push((NOMINAL_K_SS, b));
-                    }
-                }
-                v
-            }
-        };
-        pairs
-            .into_iter()
-            .filter_map(|(k_ss, k_stru)| Stiffness::new(k_stru, k_ss).ok())
-            .collect()
-    }
-}
-
-/// Nominal f_min, N (Gabiccini & Bicchi, Table III).
-pub const NOMINAL_F_MIN: f64 = 0.1;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -304,6 +218,13 @@ impl Stage {
     pub fn import(&self) -> Option<&ImportParams> {
         match &self.settings {
             StageParams::Import(p) => Some(p),
+            _ => None,
+        }
+    }
+    /// The synergy analysis' parameters, if this is that stage.
+    pub fn analysis(&self) -> Option<&AnalysisParams> {
+        match &self.settings {
+            StageParams::SynergyAnalysis(p) => Some(p),
             _ => None,
         }
     }
@@ -369,21 +290,21 @@ fn output_name(p: &str) -> std::result::Result<PathBuf, String> {
 }
 
 /// Where in the pipeline file a stage entry is: for error messages and range checks.
-struct At<'a> {
-    path: &'a Path,
-    i: usize,
-    kind: StageKind,
+pub(super) struct At<'a> {
+    pub(super) path: &'a Path,
+    pub(super) i: usize,
+    pub(super) kind: StageKind,
 }
 
 impl At<'_> {
-    fn field(&self, f: &str) -> String {
+    pub(super) fn field(&self, f: &str) -> String {
         format!("stage[{}].{f}", self.i)
     }
-    fn err(&self, f: &str, message: impl Into<crate::Cause>) -> Error {
+    pub(super) fn err(&self, f: &str, message: impl Into<crate::Cause>) -> Error {
         Error::config(self.path, self.field(f), message)
     }
     /// At least one value, each finite and > 0.
-    fn positive(&self, k: &str, vs: &[f64]) -> Result<()> {
+    pub(super) fn positive(&self, k: &str, vs: &[f64]) -> Result<()> {
         if vs.is_empty() {
             return Err(self.err(k, "needs at least one value"));
         }
@@ -493,8 +414,9 @@ fn upstream_of(at: &At, stages: &[Stage]) -> Result<Vec<StageKind>> {
 fn stage_params(at: &At, e: &StageEntry, dir: &Path) -> Result<Params> {
     let mut params = BTreeMap::new();
     let settings = match e {
-        StageEntry::Ingest { .. } => StageParams::Ingest,
-        StageEntry::Pca { .. } => StageParams::Pca,
+        StageEntry::Ingest(e) => StageParams::Ingest(ingest_params(at, e, &mut params)?),
+        StageEntry::Pca(e) => StageParams::Pca(pca_params(at, e, &mut params)?),
+        StageEntry::SynergyAnalysis(e) => StageParams::SynergyAnalysis(analysis_params(at, e, dir, &mut params)?),
         StageEntry::Report { .. } => StageParams::Report,
         StageEntry::Import { dir: d, tolerance, .. } => {
             let tolerance = tolerance.unwrap_or(crate::synergy::ORTHONORMALITY_TOL);
@@ -516,7 +438,7 @@ fn stage_params(at: &At, e: &StageEntry, dir: &Path) -> Result<Params> {
             params.insert("k_ss".to_string(), format!("{k_ss:?}"));
             StageParams::Grasps(stiffness)
         }
-        StageEntry::Sweep { .. } => {
+        StageEntry::Sweep(e) => {
             let sweep = sweep_params(at, e)?;
             let costs: Vec<&str> = sweep.costs.iter().map(|c| c.as_str()).collect();
             params.insert("k_ss".into(), format!("{:?}", sweep.k_ss));
@@ -537,107 +459,6 @@ fn stage_params(at: &At, e: &StageEntry, dir: &Path) -> Result<Params> {
         }
     };
     Ok(Params { params, settings })
-}
-
-/// The sweep's parameters: stiffness grid, f_min, costs (each once), subset families.
-fn sweep_params(at: &At, e: &StageEntry) -> Result<SweepParams> {
-    let StageEntry::Sweep {
-        k_stru,
-        k_ss,
-        f_min,
-        costs: cost_names,
-        subsets,
-        solver,
-        tolerances,
-        max_iter,
-        stiffness,
-        ..
-    } = e
-    else {
-        return Err(at.err("name", "not a sweep stage"));
-    };
-    let k_ss = k_ss
-        .as_ref()
-        .map(OneOrMany::values)
-        .unwrap_or(vec![NOMINAL_K_SS]);
-    let k_stru = k_stru
-        .as_ref()
-        .map(OneOrMany::values)
-        .unwrap_or(vec![NOMINAL_K_STRU]);
-    at.positive("k_ss", &k_ss)?;
-    at.positive("k_stru", &k_stru)?;
-    for (name, values, unit) in [("k_ss", &k_ss, "N·mm/rad"), ("k_stru", &k_stru, "N/mm")] {
-        for &v in values.iter() {
-            Stiffness::check(name, v, unit).map_err(|e| at.err(name, crate::Cause::value(e)))?;
-        }
-    }
-    let f_min = f_min.unwrap_or(NOMINAL_F_MIN);
-    at.positive("f_min", &[f_min])?;
-    let mut costs = Vec::new();
-    for (k, c) in cost_names
-        .clone()
-        .unwrap_or_else(|| Cost::ALL.iter().map(|c| c.as_str().to_string()).collect())
-        .iter()
-        .enumerate()
-    {
-        match Cost::ALL.into_iter().find(|x| x.as_str() == c) {
-            Some(x) if !costs.contains(&x) => costs.push(x),
-            Some(_) => return Err(at.err(&format!("costs[{k}]"), format!("`{c}` is listed twice"))),
-            None => {
-                return Err(at.err(
-                    &format!("costs[{k}]"),
-                    format!("unknown cost `{c}` (costs: psi_f psi_tau psi_eta)"),
-                ))
-            }
-        }
-    }
-    let subsets = subsets.clone().unwrap_or(vec![SubsetFamily::All]);
-    if subsets.is_empty() {
-        return Err(at.err("subsets", "needs at least one family"));
-    }
-    Ok(SweepParams {
-        k_ss,
-        k_stru,
-        f_min,
-        costs,
-        subsets,
-        solver: solver_settings(at, *solver, tolerances.as_ref(), *max_iter)?,
-        grid: stiffness.unwrap_or_default(),
-    })
-}
-
-/// The sweep's backend and stopping rules: the defaults, with what the entry sets, each checked.
-fn solver_settings(
-    at: &At,
-    backend: Option<Solver>,
-    tolerances: Option<&Tolerances>,
-    max_iter: Option<i64>,
-) -> Result<SolverSettings> {
-    let mut st = SolverSettings::with_backend(backend.unwrap_or_default());
-    if let Some(t) = tolerances {
-        for (slot, v) in [
-            (&mut st.tol_feas, t.feas),
-            (&mut st.tol_gap_abs, t.gap_abs),
-            (&mut st.tol_gap_rel, t.gap_rel),
-            (&mut st.tol_infeas, t.infeas),
-        ] {
-            if let Some(v) = v {
-                *slot = v;
-            }
-        }
-    }
-    if let Some(n) = max_iter {
-        let (lo, hi) = crate::force::MAX_ITER_RANGE;
-        st.max_iter = u32::try_from(n)
-            .ok()
-            .filter(|k| (lo..=hi).contains(k))
-            .ok_or_else(|| at.err("max_iter", format!("{n} is not an iteration count in [{lo}, {hi}]")))?;
-    }
-    match st.check() {
-        None => Ok(st),
-        Some(("max_iter", why)) => Err(at.err("max_iter", why)),
-        Some((name, why)) => Err(at.err(&format!("tolerances.{name}"), why)),
-    }
 }
 
 /// The stage's outputs: defaults, renamed where the entry says, each inside the reports

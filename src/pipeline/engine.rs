@@ -23,6 +23,7 @@ use crate::stages::report::ReportStage;
 use crate::stages::stage::{Computed, Stage as StageImpl, StageIo};
 use crate::stages::sweep::{SweepStage, CHECKPOINTS_DIR};
 use crate::stages::sweep_work::SweepWork;
+use crate::stages::synergy_analysis::SynergyAnalysisStage;
 
 /// What happened to a stage.
 #[derive(Debug, Clone, PartialEq)]
@@ -247,6 +248,7 @@ fn compute(
         StageKind::Ingest => &IngestStage,
         StageKind::Import => &ImportStage,
         StageKind::Pca => &PcaStage,
+        StageKind::SynergyAnalysis => &SynergyAnalysisStage,
         StageKind::Grasps => &GraspsStage,
         StageKind::Sweep => &sweep,
         StageKind::Report => &ReportStage,
@@ -280,7 +282,7 @@ pub fn status(pipeline: &Pipeline, options: &RunOptions) -> Result<RunReport> {
 /// `handsyn check`: the pipeline's dataset (or `options.dataset`) validated without running a
 /// stage (see [`dataset::check`]).
 pub fn check(pipeline: &Pipeline, options: &RunOptions) -> Result<dataset::CheckReport> {
-    let ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
+    let ds = super::plan::load_dataset(pipeline, options)?;
     dataset::check(&ds, None)
 }
 
@@ -310,7 +312,7 @@ pub fn dag(pipeline: &Pipeline, options: &RunOptions) -> Result<String> {
             }
         )
         .unwrap();
-        for (label, _) in input_files(stage.kind, &cx) {
+        for (label, _) in input_files(stage, &cx) {
             writeln!(s, "    in:    {label}").unwrap();
         }
         for (k, v) in &stage.params {

@@ -48,11 +48,14 @@ mod options;
 mod plan;
 mod run_lock;
 mod shards;
+mod sweep_params;
+mod synergy_params;
 
 pub use config::{
-    ImportParams, Pipeline, Stage, StageKind, StageParams, StiffnessGrid, SweepParams,
+    AnalysisParams, CrossValidation, ImportParams, PcaParams, Pipeline, Stage, StageKind, StageParams, StiffnessGrid, SweepParams,
     NOMINAL_F_MIN, RESERVED_NAMES, SLURM_DIR,
 };
 pub use engine::{check, dag, inspect, run, status, RunReport, StageAction, StageReport};
 pub use options::{RunOptions, SweepMode};
+pub use plan::COMPARE_FILE;
 pub use shards::{parse_shard, part_stem, run_shard, PartManifest, ShardReport, SHARDS_DIR};

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::config::{Pipeline, Stage, StageKind};
+use super::config::{Pipeline, Stage, StageKind, StageParams};
 use super::lock::{hash_file, hash_strings, LockFile, StageLock};
 use super::options::RunOptions;
 use crate::dataset::Dataset;
@@ -23,8 +23,18 @@ pub(super) struct Context {
     pub synergies: Option<PathBuf>,
 }
 
+/// The pipeline's dataset (or `options.dataset`), with the ingest stage's posture rule in
+/// place of its own where the pipeline gives one.
+pub(super) fn load_dataset(pipeline: &Pipeline, options: &RunOptions) -> Result<Dataset> {
+    let mut ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
+    if let Some(StageParams::Ingest(Some(rule))) = pipeline.stage(StageKind::Ingest).map(|s| &s.settings) {
+        ds.posture = *rule;
+    }
+    Ok(ds)
+}
+
 pub(super) fn context(pipeline: &Pipeline, options: &RunOptions) -> Result<Context> {
-    let ds = Dataset::load(options.dataset.as_deref().unwrap_or(&pipeline.dataset))?;
+    let ds = load_dataset(pipeline, options)?;
     let dir = options
         .reports
         .as_deref()
@@ -55,11 +65,14 @@ pub(super) fn import_files(cx: &Context) -> [(String, PathBuf); 2] {
     ]
 }
 
+/// The file of a `compare` folder the synergy analysis reads: the import stage's format.
+pub const COMPARE_FILE: &str = "synergies.csv";
+
 /// The labelled input files of a stage.
-pub(super) fn input_files(stage: StageKind, cx: &Context) -> Vec<(String, PathBuf)> {
+pub(super) fn input_files(stage: &Stage, cx: &Context) -> Vec<(String, PathBuf)> {
     let ds = &cx.ds;
     let f = &ds.files;
-    match stage {
+    match stage.kind {
         StageKind::Import => import_files(cx).to_vec(),
         StageKind::Ingest => {
             let mut v = vec![f.config.clone(), f.hand.clone(), f.profile.clone()];
@@ -67,6 +80,14 @@ pub(super) fn input_files(stage: StageKind, cx: &Context) -> Vec<(String, PathBu
             v
         }
         StageKind::Pca => vec![],
+        // the hand names the joints; a published matrix to compare with, if any
+        StageKind::SynergyAnalysis => {
+            let mut v = vec![f.hand.clone()];
+            if let Some(d) = stage.analysis().and_then(|a| a.compare.as_ref()) {
+                v.push(("compare:synergies.csv".into(), d.join(COMPARE_FILE)));
+            }
+            v
+        }
         // the hand draws the stick figures; the dataset file names and describes the page
         StageKind::Report => vec![f.config.clone(), f.hand.clone()],
         StageKind::Sweep => {
@@ -110,7 +131,7 @@ pub(super) fn plan(stage: &Stage, cx: &Context, lock: &LockFile) -> Result<Plann
     for (key, name) in &stage.outputs {
         entry.params.insert(format!("output.{key}"), name.display().to_string());
     }
-    for (label, path) in input_files(stage.kind, cx) {
+    for (label, path) in input_files(stage, cx) {
         entry.inputs.insert(label, hash_file(&path)?);
     }
     for up in &stage.upstream {

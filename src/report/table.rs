@@ -277,6 +277,37 @@ impl Column {
         &self.name
     }
 
+    /// The columns' cells one after the other, under `name`. The parts hold values of one
+    /// variant (the same table's column of several tables); the first part's variant decides,
+    /// and a part of another variant is a bug.
+    pub fn concat<'a>(name: &str, parts: impl Iterator<Item = &'a Column> + Clone) -> Column {
+        fn all<'a, T: Clone + 'a>(parts: impl Iterator<Item = &'a Column>, get: impl Fn(&'a Values) -> Option<&'a Vec<T>>) -> Vec<T> {
+            parts.flat_map(|c| get(&c.values).expect("parts of one variant").iter().cloned()).collect()
+        }
+        let first = parts.clone().next().map(|c| &c.values);
+        let values = match first {
+            None => Values::F64(Vec::new()),
+            Some(Values::F64(_)) => Values::F64(all(parts, |v| if let Values::F64(x) = v { Some(x) } else { None })),
+            Some(Values::OptF64(_)) => Values::OptF64(all(parts, |v| if let Values::OptF64(x) = v { Some(x) } else { None })),
+            Some(Values::Bool(_)) => Values::Bool(all(parts, |v| if let Values::Bool(x) = v { Some(x) } else { None })),
+            Some(Values::U32(_)) => Values::U32(all(parts, |v| if let Values::U32(x) = v { Some(x) } else { None })),
+            Some(Values::OptU32(_)) => Values::OptU32(all(parts, |v| if let Values::OptU32(x) = v { Some(x) } else { None })),
+            Some(Values::U64(_)) => Values::U64(all(parts, |v| if let Values::U64(x) = v { Some(x) } else { None })),
+            Some(Values::OptU64(_)) => Values::OptU64(all(parts, |v| if let Values::OptU64(x) = v { Some(x) } else { None })),
+            Some(Values::Str(_) | Values::OptStr(_)) => {
+                let mut s = Strings::default();
+                for c in parts {
+                    match &c.values {
+                        Values::Str(x) | Values::OptStr(x) => (0..x.len()).for_each(|i| s.push(x.get(i))),
+                        _ => panic!("parts of one variant"),
+                    }
+                }
+                s.into()
+            }
+        };
+        Column { name: name.into(), values }
+    }
+
     pub fn values(&self) -> &Values {
         &self.values
     }

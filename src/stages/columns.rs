@@ -96,6 +96,8 @@ pub mod postures {
     pub const T_START: &str = "t_start_s";
     /// s.
     pub const T_END: &str = "t_end_s";
+    /// A sample's time, s (`samples.parquet`).
+    pub const T: &str = "t_s";
 }
 
 /// The columns of `synergies.parquet` (written by PCA and import, read by the sweep and the
@@ -117,6 +119,10 @@ pub mod synergies {
     pub const EXPLAINED: &str = "explained_fraction";
     pub const CUMULATIVE: &str = "cumulative_fraction";
     pub const N_POSTURES: &str = "n_postures";
+    /// The recordings column the postures were grouped by (`*_by_group.parquet`).
+    pub const GROUP_BY: &str = "group_by";
+    /// That column's value for the group.
+    pub const GROUP: &str = "group";
 }
 
 /// The columns of `grasps.parquet`, written by the grasps stage and read back by
@@ -163,4 +169,46 @@ pub mod forces {
     pub fn force(a: usize) -> String {
         format!("force_{}_N", XYZ[a])
     }
+}
+
+/// The columns of the synergy analysis' tables (`reconstruction.parquet`,
+/// `similarity.parquet`, `bootstrap.parquet`), written by `synergy-analysis` and read by the
+/// page; with `synergies::GROUP`, `SYNERGY`, `COMPONENT`, `N_POSTURES`.
+pub mod analysis {
+    /// `pooled` (every posture) or `group` (one value of the grouping column).
+    pub const SCOPE: &str = "scope";
+    pub const POOLED: &str = "pooled";
+    pub const GROUP: &str = "group";
+    /// `in-sample`, `leave-one-trial-out` or `leave-one-subject-out`.
+    pub const VALIDATION: &str = "validation";
+    pub const IN_SAMPLE: &str = "in-sample";
+    pub const LOTO: &str = "leave-one-trial-out";
+    pub const LOSO: &str = "leave-one-subject-out";
+    /// Number of synergies (reconstruction), or of the first synergies spanning a subspace
+    /// (similarity).
+    pub const K: &str = "k";
+    /// rad.
+    pub const RMS: &str = "rms_error_rad";
+    /// rad.
+    pub const WORST: &str = "worst_error_rad";
+    pub const N_FOLDS: &str = "n_folds";
+    /// The two synergy sets compared: `pooled`, `<column>=<value>`, `compare:<folder>`.
+    pub const A: &str = "a";
+    pub const B: &str = "b";
+    pub const COMPARE_PREFIX: &str = "compare:";
+    /// The synergy of `b` matched to `a`'s.
+    pub const MATCH: &str = "b_match";
+    pub const ABS_COSINE: &str = "abs_cosine";
+    /// rad: the largest principal angle between the first-k subspaces.
+    pub const PRINCIPAL_ANGLE: &str = "principal_angle_rad";
+    /// Mean cos² of the principal angles of the first-k subspaces, in [0, 1].
+    pub const OVERLAP: &str = "subspace_overlap";
+    /// `explained_fraction` or a joint's name (its loading).
+    pub const QUANTITY: &str = "quantity";
+    pub const ESTIMATE: &str = "estimate";
+    pub const CI_LOW: &str = "ci_low";
+    pub const CI_HIGH: &str = "ci_high";
+    pub const CONFIDENCE: &str = "confidence";
+    pub const N_RESAMPLES: &str = "n_resamples";
+    pub const N_FAILED: &str = "n_failed";
 }

@@ -100,24 +100,31 @@ pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> Table {
     Table::new(rows.len(), cols)
 }
 
-/// `samples.parquet` (every-sample rule only): one row per sample, `<joint>_rad` columns.
-pub fn samples_table(samples: &[f64], joint_names: &[String]) -> Table {
-    let n = joint_names.len();
-    let rows = samples.len() / n;
-    let cols: Vec<Column> = joint_names
-        .iter()
-        .enumerate()
-        .map(|(j, name)| {
-            Column::new(joint_column(name),
-                samples
-                    .iter()
-                    .skip(j)
-                    .step_by(n)
-                    .copied()
-                    .collect::<Vec<f64>>(),
-            )
-        })
-        .collect();
+/// `samples.parquet` (every-sample and resample rules): one row per posture PCA takes, with
+/// its trial's `subject`, `object` and `trial`, its time `t_s` (null without a time column;
+/// under the resample rule without time, the sample index) and `<joint>_rad` columns.
+pub fn samples_table(ing: &Ingested, samples: &dataset::Samples) -> Table {
+    let n = ing.joint_names.len();
+    let rows = samples.trial.len();
+    let mut labels: [crate::report::Strings; 3] = Default::default();
+    for &i in &samples.trial {
+        let t = &ing.trials[i as usize];
+        labels[0].push(t.subject.as_deref());
+        labels[1].push(Some(&t.object));
+        labels[2].push(Some(&t.trial));
+    }
+    let [subject, object, trial] = labels;
+    let mut cols = vec![
+        Column::new(P::SUBJECT, subject),
+        Column::new(P::OBJECT, object),
+        Column::new(P::TRIAL, trial),
+        Column::new(P::T, samples.t.iter().map(|t| Some(*t).filter(|t| !t.is_nan())).collect::<Vec<Option<f64>>>()),
+    ];
+    for (j, name) in ing.joint_names.iter().enumerate() {
+        cols.push(Column::new(joint_column(name),
+            samples.rows.iter().skip(j).step_by(n).copied().collect::<Vec<f64>>(),
+        ));
+    }
     Table::new(rows, cols)
 }
 
@@ -148,13 +155,53 @@ pub fn angle_rows(
     Ok(out)
 }
 
+/// A trial as the reports name it.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct TrialLabel {
+    pub subject: Option<String>,
+    pub object: String,
+    pub trial: String,
+}
+
+impl TrialLabel {
+    /// The value of a recordings column PCA may group by: `subject`, `object` or `trial`
+    /// (the trial's name within its subject and object).
+    pub fn key(&self, column: &str) -> Option<&str> {
+        match column {
+            P::SUBJECT => self.subject.as_deref(),
+            P::OBJECT => Some(&self.object),
+            P::TRIAL => Some(&self.trial),
+            _ => None,
+        }
+    }
+}
+
 /// The postures that enter PCA and the per-object means, read back from `postures.parquet`
-/// (and `samples.parquet` under the every-sample rule).
+/// (and `samples.parquet` under the every-sample and resample rules).
 pub struct PostureSet {
     /// Row-major, m × n.
     pub pca_postures: Vec<f64>,
+    /// Each PCA posture's trial, an index into `trials`.
+    pub pca_trial: Vec<u32>,
+    /// The trials, in report order.
+    pub trials: Vec<TrialLabel>,
     /// (object, n_trials, mean posture), in report order.
     pub object_means: Vec<ObjectMean>,
+}
+
+/// The (subject, object, trial) labels of a table's rows where `keep(row)` holds.
+fn trial_labels(df: &Table, path: &std::path::Path, keep: &dyn Fn(usize) -> bool) -> crate::Result<Vec<TrialLabel>> {
+    let bad = |e: crate::report::ColumnError| crate::Error::parquet(path, e);
+    let subject = df.column(P::SUBJECT).and_then(|c| c.str()).map_err(bad)?;
+    let object = df.column(P::OBJECT).and_then(|c| c.str()).map_err(bad)?;
+    let trial = df.column(P::TRIAL).and_then(|c| c.str()).map_err(bad)?;
+    (0..df.height())
+        .filter(|&i| keep(i))
+        .map(|i| match (object.get(i), trial.get(i)) {
+            (Some(o), Some(t)) => Ok(TrialLabel { subject: subject.get(i).map(str::to_string), object: o.into(), trial: t.into() }),
+            _ => Err(crate::Error::parquet(path, format!("row {i}: null object or trial"))),
+        })
+        .collect()
 }
 
 pub fn read_postures(
@@ -179,14 +226,25 @@ pub fn read_postures(
         .and_then(|c| c.u32())
         .map_err(bad)?
         .clone();
-    let pca_postures = match samples {
+    let is_trial = |i: usize| level.get(i) == Some("trial");
+    let trials = trial_labels(&df, postures, &is_trial)?;
+    let (pca_postures, pca_trial) = match samples {
         Some(s) => {
             let sdf = crate::report::read_parquet(s)?;
-            angle_rows(&sdf, s, joint_names, &|_| true)?
+            let index: std::collections::HashMap<&TrialLabel, u32> =
+                trials.iter().enumerate().map(|(i, t)| (t, i as u32)).collect();
+            let of_row = trial_labels(&sdf, s, &|_| true)?
+                .iter()
+                .enumerate()
+                .map(|(i, t)| {
+                    index.get(t).copied().ok_or_else(|| {
+                        crate::Error::parquet(s, format!("row {i}: trial {t:?} is not in {}", postures.display()))
+                    })
+                })
+                .collect::<crate::Result<Vec<u32>>>()?;
+            (angle_rows(&sdf, s, joint_names, &|_| true)?, of_row)
         }
-        None => angle_rows(&df, postures, joint_names, &|i| {
-            level.get(i) == Some("trial")
-        })?,
+        None => (angle_rows(&df, postures, joint_names, &is_trial)?, (0..trials.len() as u32).collect()),
     };
     let n = joint_names.len();
     let means = angle_rows(&df, postures, joint_names, &|i| {
@@ -208,6 +266,8 @@ pub fn read_postures(
         .collect();
     Ok(PostureSet {
         pca_postures,
+        pca_trial,
+        trials,
         object_means,
     })
 }
@@ -239,10 +299,9 @@ impl Stage for IngestStage {
                 ),
             ));
         }
-        let joints = ds.hand.joint_names_owned();
         let mut outputs = vec![io.table("postures", postures_table(&ing))];
         if let Some(s) = &ing.samples {
-            outputs.push(io.table("samples", samples_table(s, &joints)));
+            outputs.push(io.table("samples", samples_table(&ing, s)));
         }
         outputs.push(io.table("quality", quality_table(&quality)));
         let count = |s: dataset::Severity| quality.findings.iter().filter(|f| f.severity == s).count();

@@ -25,6 +25,7 @@ pub mod stage;
 pub mod sweep;
 pub mod sweep_tables;
 pub mod sweep_work;
+pub mod synergy_analysis;
 
 pub use columns::joint_column;
 pub use stage::{Computed, Stage, StageIo};

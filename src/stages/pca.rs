@@ -3,10 +3,10 @@
 
 use crate::report::{Column, Table};
 
-use super::ingest::read_postures;
+use super::ingest::{read_postures, PostureSet};
+use crate::pipeline::{PcaParams, StageParams};
 use super::columns::synergies as Y;
 use super::stage::{Computed, Stage, StageIo};
-use crate::dataset::PostureRule;
 use crate::error::{Error, Result};
 use crate::synergy::{self, Pca};
 
@@ -85,6 +85,75 @@ pub fn variance_table(pca: &Pca) -> Table {
     Table::new(n, cols)
 }
 
+/// The trials of each value of the recordings column `column` (`subject` or `object`), in
+/// order of first appearance: (value, trial indices into `set.trials`). A trial without that
+/// column's value is an error.
+pub fn groups_of(set: &PostureSet, column: &str, postures: &std::path::Path) -> Result<Vec<(String, Vec<usize>)>> {
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (t, label) in set.trials.iter().enumerate() {
+        let Some(g) = label.key(column) else {
+            return Err(Error::parquet(postures, format!("cannot group by `{column}`: trial {} of object {} has none", label.trial, label.object)));
+        };
+        match groups.iter_mut().find(|(v, _)| v == g) {
+            Some((_, ts)) => ts.push(t),
+            None => groups.push((g.to_string(), vec![t])),
+        }
+    }
+    Ok(groups)
+}
+
+/// The PCA postures of the trials `trials` (sorted indices into `set.trials`), row-major, in
+/// the order PCA takes them.
+pub fn postures_of(set: &PostureSet, trials: &[usize], n: usize) -> Vec<f64> {
+    let mut keep = vec![false; set.trials.len()];
+    trials.iter().for_each(|&t| keep[t] = true);
+    set.pca_postures
+        .chunks_exact(n)
+        .zip(&set.pca_trial)
+        .filter(|(_, &t)| keep[t as usize])
+        .flat_map(|(row, _)| row.iter().copied())
+        .collect()
+}
+
+/// PCA of each group's postures, with what a failure means for the reader.
+pub fn group_pcas(set: &PostureSet, groups: &[(String, Vec<usize>)], column: &str, n: usize) -> Result<Vec<Pca>> {
+    groups
+        .iter()
+        .map(|(g, trials)| {
+            synergy::pca(&postures_of(set, trials, n), n)
+                .map_err(|e| Error::data(format!("stage pca, {column} {g}"), crate::Cause::value(e)))
+        })
+        .collect()
+}
+
+/// `synergies_by_group.parquet`: `synergies_table`'s rows per group, with `group_by` (the
+/// column) and `group` (its value) first.
+pub fn synergies_by_group_table(column: &str, groups: &[(String, Vec<usize>)], pcas: &[Pca], joint_names: &[String]) -> Table {
+    stack(column, groups, pcas, |p| synergies_table(&p.mean, &p.synergies, joint_names))
+}
+
+/// `variance_by_group.parquet`: `variance_table`'s rows per group, with `group_by` and `group`.
+pub fn variance_by_group_table(column: &str, groups: &[(String, Vec<usize>)], pcas: &[Pca]) -> Table {
+    stack(column, groups, pcas, variance_table)
+}
+
+/// One table of each group's table, one under the other, labelled.
+fn stack(column: &str, groups: &[(String, Vec<usize>)], pcas: &[Pca], table: impl Fn(&Pca) -> Table) -> Table {
+    let parts: Vec<Table> = pcas.iter().map(table).collect();
+    let height: usize = parts.iter().map(Table::height).sum();
+    let mut names = crate::report::Strings::default();
+    for ((g, _), t) in groups.iter().zip(&parts) {
+        (0..t.height()).for_each(|_| names.push(Some(g)));
+    }
+    let mut cols = vec![Column::new(Y::GROUP_BY, vec![column; height]), Column::new(Y::GROUP, names)];
+    if let Some(first) = parts.first() {
+        for (c, col) in first.columns().iter().enumerate() {
+            cols.push(Column::concat(col.name(), parts.iter().map(|t| &t.columns()[c])));
+        }
+    }
+    Table::new(height, cols)
+}
+
 /// Stage `pca`: the postures (every sample under the every-sample rule) → S̃ and variances.
 pub struct PcaStage;
 
@@ -92,11 +161,9 @@ impl Stage for PcaStage {
     fn compute(&self, io: &mut StageIo) -> Result<Computed> {
         let ds = io.ds;
         let joints = ds.hand.joint_names_owned();
-        let samples = match ds.posture {
-            PostureRule::EverySample {} => Some(io.input("samples")?),
-            _ => None,
-        };
-        let set = read_postures(&io.input("postures")?, samples.as_deref(), &joints)?;
+        let samples = if ds.posture.samples_per_trial() { Some(io.input("samples")?) } else { None };
+        let postures = io.input("postures")?;
+        let set = read_postures(&postures, samples.as_deref(), &joints)?;
         let p = synergy::pca(&set.pca_postures, joints.len()).map_err(|e| {
             Error::data(
                 format!("{}: stage pca", ds.config_path.display()),
@@ -124,10 +191,22 @@ impl Stage for PcaStage {
                 joints.len()
             ));
         }
-        let outputs = vec![
+        let mut outputs = vec![
             io.table("synergies", synergies_table(&p.mean, &p.synergies, &joints)),
             io.table("variance", variance_table(&p)),
         ];
+        if let Some(StageParams::Pca(PcaParams { group_by: Some(column) })) = Some(&io.config.settings) {
+            let groups = groups_of(&set, column, &postures)?;
+            let pcas = group_pcas(&set, &groups, column, joints.len())?;
+            let first: Vec<String> = groups
+                .iter()
+                .zip(&pcas)
+                .map(|((g, _), p)| format!("{g}: {:.1} %", 100.0 * p.explained()[0]))
+                .collect();
+            notes.push(format!("PCA per {column} ({} groups); S1 explains {}", groups.len(), first.join(", ")));
+            outputs.push(io.table("synergies_by_group", synergies_by_group_table(column, &groups, &pcas, &joints)));
+            outputs.push(io.table("variance_by_group", variance_by_group_table(column, &groups, &pcas)));
+        }
         Ok(Computed::new(outputs, notes))
     }
 }
