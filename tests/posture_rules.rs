@@ -50,3 +50,20 @@ fn zero_window_or_single_sample_gives_the_last_sample() {
     assert_eq!(wm(&s, 0.0), 4.0);
     assert_eq!(wm(&[(2.0, -1.5)], 0.5), -1.5);
 }
+
+#[test]
+fn resampling_a_linear_signal_gives_it_back_at_even_times() {
+    use handsyn::dataset::resample;
+    // q = (3t − 1, −t) sampled unevenly, with a repeated time: resampled at 0, 0.5, …, 4
+    let ts = [0.0, 0.1, 0.5, 0.5, 2.0, 3.7, 3.71, 4.0];
+    let rows: Vec<f64> = ts.iter().flat_map(|&t| [3.0 * t - 1.0, -t]).collect();
+    let (t, q) = resample(&ts, &rows, 2, 9);
+    for (j, &tj) in t.iter().enumerate() {
+        assert!((tj - 0.5 * j as f64).abs() < 1e-15);
+        assert!((q[2 * j] - (3.0 * tj - 1.0)).abs() < 1e-14, "t = {tj}: {}", q[2 * j]);
+        assert!((q[2 * j + 1] + tj).abs() < 1e-14);
+    }
+    // a single sample (a trial of no duration) is every resampled posture
+    let (t, q) = resample(&[1.5], &[0.25], 1, 3);
+    assert_eq!((t, q), (vec![1.5; 3], vec![0.25; 3]));
+}

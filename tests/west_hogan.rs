@@ -236,3 +236,57 @@ fn a_dataset_without_objects_toml_runs_on_the_automatic_layout() {
     }
     assert!(!ds.profile.limits_note.is_empty());
 }
+
+/// The resample rule against interpolation written here: at t_j = t₀ + j (t₁ − t₀)/(N − 1),
+/// the straight line between the last sample at or before t_j and the next one.
+fn resampled_by_hand(s: &[(f64, [f64; 15])], samples: usize) -> Vec<[f64; 15]> {
+    let (t0, t1) = (s[0].0, s.last().unwrap().0);
+    (0..samples)
+        .map(|j| {
+            let t = if j + 1 == samples { t1 } else { t0 + (t1 - t0) * j as f64 / (samples - 1) as f64 };
+            let idx = s.partition_point(|x| x.0 <= t);
+            if idx == s.len() {
+                return s[idx - 1].1;
+            }
+            let (a, b) = (&s[idx - 1], &s[idx]);
+            let w = (t - a.0) / (b.0 - a.0);
+            std::array::from_fn(|k| a.1[k] + w * (b.1[k] - a.1[k]))
+        })
+        .collect()
+}
+
+#[test]
+fn resample_and_trial_mean_rules_against_the_csv_read_by_hand() {
+    let reference = read_by_hand();
+    let n = 100;
+    let ing = ingest(&load(PostureRule::Resample { samples: n as u32 }), &mut |_| {}).unwrap();
+    let s = ing.samples.as_ref().expect("the resample rule gives PCA many postures per trial");
+    assert_eq!(s.rows.len(), 140 * n * 15);
+    for (ti, t) in ing.trials.iter().enumerate() {
+        let by_hand = resampled_by_hand(&reference[&key(t)], n);
+        let rows: Vec<usize> = (0..s.trial.len()).filter(|&r| s.trial[r] as usize == ti).collect();
+        assert_eq!(rows.len(), n, "{:?}", key(t));
+        for (r, q) in rows.iter().zip(&by_hand) {
+            for j in 0..15 {
+                let got = s.rows[r * 15 + j];
+                assert!((got - q[j]).abs() < 1e-12, "{:?} row {r} joint {j}: {got} vs {}", key(t), q[j]);
+            }
+        }
+        // the trial's own posture (for the grasps) is its last sample
+        assert_eq!(t.posture, reference[&key(t)].last().unwrap().1.to_vec());
+    }
+    // each trial weighs the same: PCA takes n postures of each
+    assert_eq!(ing.pca_postures().len(), 140 * n * 15);
+
+    let mean = ingest(&load(PostureRule::TrialMean {}), &mut |_| {}).unwrap();
+    assert!(mean.samples.is_none());
+    for t in &mean.trials {
+        let s = &reference[&key(t)];
+        let span = s.last().unwrap().0 - s[0].0;
+        for j in 0..15 {
+            let integral: f64 = s.windows(2).map(|w| 0.5 * (w[0].1[j] + w[1].1[j]) * (w[1].0 - w[0].0)).sum();
+            let r = integral / span;
+            assert!((t.posture[j] - r).abs() < 1e-12, "{:?} joint {j}: {} vs {r}", key(t), t.posture[j]);
+        }
+    }
+}

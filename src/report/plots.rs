@@ -236,6 +236,8 @@ pub struct BarChart {
     /// A second quantity over the same categories, drawn as a line.
     pub line: Option<(String, Vec<f64>)>,
     pub bar_name: String,
+    /// An interval [low, high] per bar, drawn as an error bar (empty: none).
+    pub errors: Vec<[f64; 2]>,
 }
 
 impl Plot for BarChart {
@@ -248,7 +250,8 @@ impl Plot for BarChart {
         let all = self
             .values
             .iter()
-            .chain(self.line.iter().flat_map(|l| l.1.iter()));
+            .chain(self.line.iter().flat_map(|l| l.1.iter()))
+            .chain(self.errors.iter().flatten().filter(|v| v.is_finite()));
         let lo = all.clone().fold(0.0f64, |a, &v| a.min(v));
         let hi = all.fold(0.0f64, |a, &v| a.max(v));
         let pad = ((hi - lo) * 0.08).max(1e-9);
@@ -291,6 +294,12 @@ impl Plot for BarChart {
             }))?
             .label(self.bar_name.clone())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+        for (k, &[lo, hi]) in self.errors.iter().enumerate().filter(|(_, e)| e.iter().all(|v| v.is_finite())) {
+            let x = k as f64;
+            for seg in [[(x, lo), (x, hi)], [(x - 0.12, lo), (x + 0.12, lo)], [(x - 0.12, hi), (x + 0.12, hi)]] {
+                chart.draw_series(std::iter::once(PathElement::new(seg.to_vec(), BLACK.stroke_width(1))))?;
+            }
+        }
         if let Some((name, line)) = &self.line {
             let c2 = colour(1);
             let pts: Vec<(f64, f64)> = line
@@ -395,6 +404,87 @@ impl Plot for Grid {
             legend_area.draw(&Rectangle::new([(6, y - 6), (18, y + 6)], c.filled()))?;
             legend_area.draw(&Text::new(text.clone(), (24, y - 7), font(12.0)))?;
         }
+        Ok(())
+    }
+}
+
+/// A matrix of numbers as coloured cells, white at `range.0` to dark blue at `range.1` (a
+/// colour bar on the right says so), each cell's value written in it; e.g. how alike two sets
+/// of synergies are. Columns are numbered; row i is labelled "i  name".
+#[derive(Debug, Clone)]
+pub struct HeatMap {
+    pub title: String,
+    pub names: Vec<String>,
+    /// names × names; None: no value.
+    pub cells: Vec<Vec<Option<f64>>>,
+    pub range: (f64, f64),
+}
+
+/// Width of the strip right of a heat map that holds its colour bar.
+const HEAT_LEGEND_WIDTH: u32 = 90;
+
+impl HeatMap {
+    fn fill(&self, v: f64) -> RGBColor {
+        let (lo, hi) = self.range;
+        let t = if hi > lo { ((v - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 1.0 };
+        let mix = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
+        RGBColor(mix(255.0, 8.0), mix(255.0, 48.0), mix(255.0, 107.0))
+    }
+}
+
+impl Plot for HeatMap {
+    fn size(&self) -> (u32, u32) {
+        let n = self.names.len() as u32;
+        ((300 + 56 * n).max(520) + HEAT_LEGEND_WIDTH, (130 + 34 * n).max(300))
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        area.fill(&WHITE)?;
+        let n = self.names.len().max(1);
+        let (map_area, legend_area) = area.split_horizontally(self.size().0 - HEAT_LEGEND_WIDTH);
+        let mut chart = ChartBuilder::on(&map_area)
+            .caption(&self.title, font(18.0))
+            .margin(12)
+            .x_label_area_size(30)
+            .y_label_area_size(210)
+            .build_cartesian_2d(-0.5f64..n as f64 - 0.5, -0.5f64..n as f64 - 0.5)?;
+        let rows: Vec<String> = self.names.iter().enumerate().map(|(i, s)| format!("{}  {s}", i + 1)).rev().collect();
+        let at = move |names: &Vec<String>, v: &f64| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() { names[k as usize].clone() } else { String::new() }
+        };
+        let cols: Vec<String> = (1..=self.names.len()).map(|i| i.to_string()).collect();
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(n)
+            .y_labels(n)
+            .x_label_formatter(&|v| at(&cols, v))
+            .y_label_formatter(&|v| at(&rows, v))
+            .label_style(font(11.0))
+            .draw()?;
+        for (i, row) in self.cells.iter().enumerate() {
+            let y = (n - 1 - i) as f64;
+            for (j, v) in row.iter().enumerate() {
+                let x = j as f64;
+                let fill = v.map(|v| self.fill(v)).unwrap_or(RGBColor(235, 235, 235));
+                chart.draw_series(std::iter::once(Rectangle::new([(x - 0.48, y - 0.46), (x + 0.48, y + 0.46)], fill.filled())))?;
+                if let Some(v) = v {
+                    let (lo, hi) = self.range;
+                    let ink = if hi > lo && (v - lo) / (hi - lo) > 0.55 { WHITE } else { BLACK };
+                    let style = font(11.0).color(&ink).pos(plotters::style::text_anchor::Pos::new(plotters::style::text_anchor::HPos::Center, plotters::style::text_anchor::VPos::Center));
+                    chart.draw_series(std::iter::once(Text::new(format!("{v:.2}"), (x, y), style)))?;
+                }
+            }
+        }
+        // the colour bar: range.1 at the top, range.0 at the bottom
+        let (top, height) = (50, 200);
+        for step in 0..height {
+            let v = self.range.1 - (self.range.1 - self.range.0) * f64::from(step) / f64::from(height - 1);
+            legend_area.draw(&Rectangle::new([(10, top + step), (28, top + step + 1)], self.fill(v).filled()))?;
+        }
+        legend_area.draw(&Rectangle::new([(10, top), (28, top + height)], BLACK.stroke_width(1)))?;
+        legend_area.draw(&Text::new(format!("{:.2}", self.range.1), (32, top - 6), font(11.0)))?;
+        legend_area.draw(&Text::new(format!("{:.2}", self.range.0), (32, top + height - 6), font(11.0)))?;
         Ok(())
     }
 }

@@ -192,6 +192,8 @@ pub mod analysis {
     /// rad.
     pub const WORST: &str = "worst_error_rad";
     pub const N_FOLDS: &str = "n_folds";
+    /// rad: the RMS error a reader accepts (the stage's `threshold_deg`).
+    pub const THRESHOLD: &str = "threshold_rad";
     /// The two synergy sets compared: `pooled`, `<column>=<value>`, `compare:<folder>`.
     pub const A: &str = "a";
     pub const B: &str = "b";

@@ -17,6 +17,7 @@ pub mod import;
 mod names;
 pub mod ingest;
 pub mod page;
+mod page_analysis;
 mod page_tables;
 pub mod pca;
 pub mod quality;

@@ -37,6 +37,8 @@ pub struct ReportInputs<'a> {
     /// The profile's reason why recordings may leave the hand's limits ("" if it gives none).
     pub limits_note: &'a str,
     pub posture_rule: &'a crate::dataset::PostureRule,
+    /// The synergy analysis' tables, those there are.
+    pub analysis: super::page_analysis::AnalysisInputs<'a>,
 }
 
 /// Marks `<body data-check="ok">` once every image has loaded and nothing was reported as an
@@ -54,6 +56,8 @@ struct SynergyData {
     explained: Vec<f64>,
     cumulative: Vec<f64>,
     std_rad: Option<Vec<f64>>,
+    /// The bootstrap interval of each component's fraction explained (empty without one).
+    explained_ci: Vec<[f64; 2]>,
 }
 
 fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
@@ -102,6 +106,7 @@ fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
         explained,
         cumulative,
         std_rad,
+        explained_ci: super::page_analysis::explained_intervals(r.analysis.bootstrap, None)?,
     })
 }
 
@@ -234,6 +239,7 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let forces = super::forces::read_forces(r.forces).map_err(|e| super::figures::bad("forces.parquet", e))?;
     super::page_tables::page_grasp_drawings(&mut page, r.hand, &grasps, &grasp_stems, &forces, &mut figs)?;
     page_synergies(&mut page, &syn, &synergy_figs);
+    super::page_analysis::page_analysis(&mut page, &r.analysis, &mut figs)?;
     page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
     page_costs(&mut page, &cost_figs);
     page_solves(&mut page, &rows);
@@ -255,7 +261,11 @@ fn synergy_figures(
     let mut synergy_figs = Vec::new();
     if !explained.is_empty() {
         let scree = BarChart {
-            title: format!("{}: variance explained per synergy", r.dataset),
+            title: if syn.explained_ci.is_empty() {
+                format!("{}: variance explained per synergy", r.dataset)
+            } else {
+                format!("{}: variance explained per synergy (bars: bootstrap interval)", r.dataset)
+            },
             x_label: "synergy".into(),
             y_label: "variance explained (%)".into(),
             categories: syn_cols.clone(),
@@ -265,6 +275,7 @@ fn synergy_figures(
                 cumulative.iter().map(|v| 100.0 * v).collect(),
             )),
             bar_name: "explained (%)".into(),
+            errors: syn.explained_ci.iter().map(|[a, b]| [100.0 * a, 100.0 * b]).collect(),
         };
         synergy_figs.push(("scree plot", figs.add("scree", &scree)?));
     }
@@ -281,6 +292,7 @@ fn synergy_figures(
             values: col.clone(),
             line: None,
             bar_name: syn_cols[k].clone(),
+            errors: Vec::new(),
         };
         synergy_figs.push((
             "synergy as joint angles",
@@ -469,6 +481,7 @@ fn fc_figures(
             values: counts,
             line: None,
             bar_name: "objects".into(),
+            errors: Vec::new(),
         };
         min_fc_hist = Some(figs.add("min-fc-size", &hist)?);
     }

@@ -25,6 +25,16 @@ impl Stage for ReportStage {
             Some(p) => Some(read_parquet(&p)?),
             None => None,
         };
+        // the synergy analysis' tables, those its stages wrote (pca writes the by-group ones
+        // only when it groups)
+        let optional = |key: &str| -> Result<Option<crate::report::Table>> {
+            match (io.input)(key).filter(|p| p.exists()) {
+                Some(p) => Ok(Some(read_parquet(&p)?)),
+                None => Ok(None),
+            }
+        };
+        let (variance_by_group, reconstruction, similarity, bootstrap) =
+            (optional("variance_by_group")?, optional("reconstruction")?, optional("similarity")?, optional("bootstrap")?);
         let (postures, synergies, grasps, subsets, summary, forces) = (
             read("postures")?,
             read("synergies")?,
@@ -56,6 +66,12 @@ impl Stage for ReportStage {
             ),
             limits_note: &ds.profile.limits_note,
             posture_rule: &ds.posture,
+            analysis: super::page_analysis::AnalysisInputs {
+                variance_by_group: variance_by_group.as_ref(),
+                reconstruction: reconstruction.as_ref(),
+                similarity: similarity.as_ref(),
+                bootstrap: bootstrap.as_ref(),
+            },
         })?;
         let index_rel = io.config.outputs["index"].clone();
         let base = index_rel.parent().map(Path::to_path_buf).unwrap_or_default();

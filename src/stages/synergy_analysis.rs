@@ -100,7 +100,7 @@ impl ReconstructionRows {
         }
     }
 
-    fn table(self) -> Table {
+    fn table(self, threshold_rad: f64) -> Table {
         let h = self.k.len();
         Table::new(h, vec![
             Column::new(A::SCOPE, self.scope),
@@ -111,6 +111,7 @@ impl ReconstructionRows {
             Column::new(A::WORST, self.worst),
             Column::new(Y::N_POSTURES, self.n_postures),
             Column::new(A::N_FOLDS, self.n_folds),
+            Column::new(A::THRESHOLD, vec![threshold_rad; h]),
         ])
     }
 }
@@ -137,7 +138,7 @@ fn reconstruction(set: &PostureSet, rows: &[Vec<f64>], scatters: &[Scatter], sco
             Err(e) => notes.push(format!("warning: {}: no {rule} errors, a fold's other trials give no PCA ({e})", s.name("group"))),
         }
     }
-    out.table()
+    out.table(p.threshold_deg.to_radians())
 }
 
 /// `similarity.parquet`: for every ordered pair of synergy sets (pooled, each group, the

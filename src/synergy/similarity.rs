@@ -94,17 +94,25 @@ pub fn matched_cosines(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Option<(usize, f64
 }
 
 /// The principal angles between the subspaces spanned by `a[..k]` and `b[..k]` (orthonormal
-/// synergies), smallest first: θᵢ = arccos σᵢ(AₖᵀBₖ), the singular values clamped to [0, 1].
+/// synergies), smallest first. Their cosines are the singular values of AₖᵀBₖ and their sines
+/// those of Bₖ − Aₖ(AₖᵀBₖ), the part of Bₖ outside span Aₖ; each angle comes from the better
+/// conditioned of the two (the sine below 45°, the cosine above), so that small angles keep
+/// their digits (Knyazev & Argentati, SIAM J. Sci. Comput. 23 (2002) 2008–2040).
 pub fn principal_angles(a: &[Vec<f64>], b: &[Vec<f64>], k: usize) -> Vec<f64> {
+    let n = a.first().map_or(0, Vec::len);
     let m = Mat::<f64>::from_fn(k, k, |i, j| dot(&a[i], &b[j]));
-    let mut sigma: Vec<f64> = match m.singular_values() {
-        Ok(s) => s,
-        // faer's SVD of a k × k matrix of cosines does not fail to converge in practice;
-        // should it, say nothing rather than something wrong
-        Err(_) => return vec![f64::NAN; k],
+    let r = Mat::<f64>::from_fn(n, k, |row, j| b[j][row] - (0..k).map(|i| a[i][row] * m[(i, j)]).sum::<f64>());
+    let (Ok(mut cos), Ok(mut sin)) = (m.singular_values(), r.singular_values()) else {
+        // faer's SVD of these small matrices does not fail to converge in practice; should
+        // it, say nothing rather than something wrong
+        return vec![f64::NAN; k];
     };
-    sigma.sort_by(|x, y| y.total_cmp(x));
-    sigma.into_iter().map(|s| s.clamp(0.0, 1.0).acos()).collect()
+    cos.sort_by(|x, y| y.total_cmp(x));
+    sin.sort_by(f64::total_cmp);
+    cos.iter()
+        .zip(sin.iter().chain(std::iter::repeat(&0.0)))
+        .map(|(&c, &s)| if c * c < 0.5 { c.clamp(0.0, 1.0).acos() } else { s.clamp(0.0, 1.0).asin() })
+        .collect()
 }
 
 #[cfg(test)]
@@ -157,7 +165,7 @@ mod tests {
         let (c, s) = (0.3f64.cos(), 0.3f64.sin());
         let r = vec![e(0), vec![0.0, c, s, 0.0]];
         let th = principal_angles(&a, &r, 2);
-        assert!(th[0].abs() < 1e-7 && (th[1] - 0.3).abs() < 1e-12, "{th:?}");
+        assert!(th[0].abs() < 1e-15 && (th[1] - 0.3).abs() < 1e-15, "{th:?}");
         // more synergies on a's side than b's: the extra one is unmatched
         let m = matched_cosines(&a, &b[..2]);
         assert_eq!(m.iter().filter(|x| x.is_none()).count(), 2);
