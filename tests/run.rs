@@ -12,42 +12,6 @@ use handsyn::report::read_parquet;
 use handsyn::synergy::pca;
 use handsyn::report::Kind;
 
-/// Column tables of reports/README.md: file → [(column, type)], with `<joint>` and `S<k>` rows
-/// expanded for the given hand joints.
-fn documented(joints: &[&str]) -> BTreeMap<String, Vec<(String, String)>> {
-    let text = std::fs::read_to_string(common::root().join("reports/README.md")).unwrap();
-    let mut out: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
-    let mut current = None;
-    for line in text.lines() {
-        if let Some(h) = line.strip_prefix("## `") {
-            current = Some(h.trim_end_matches('`').to_string());
-            out.insert(current.clone().unwrap(), Vec::new());
-        } else if let (Some(file), Some(row)) = (&current, line.strip_prefix('|')) {
-            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
-            if cells.len() < 3 || cells[0] == "column" || cells[0].starts_with("---") {
-                continue;
-            }
-            let (name, ty) = (cells[0], cells[1].to_string());
-            let names: Vec<String> = if name.contains("`<joint>`") {
-                joints
-                    .iter()
-                    .map(|j| name.replace("`<joint>`", j))
-                    .collect()
-            } else if name.contains("`<k>`") {
-                (1..=joints.len())
-                    .map(|k| name.replace("`<k>`", &k.to_string()))
-                    .collect()
-            } else {
-                vec![name.to_string()]
-            };
-            out.get_mut(file)
-                .unwrap()
-                .extend(names.into_iter().map(|n| (n, ty.clone())));
-        }
-    }
-    out
-}
-
 fn type_name(kind: &Kind) -> String {
     kind.as_str().to_string()
 }
@@ -92,20 +56,25 @@ fn default_run_writes_documented_reports_that_read_back() {
     let dir = tmp.path().join("santello-synthetic");
     let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
     let joints = ds.hand.joint_names();
-    let docs = documented(&joints);
+    let docs = common::documented(&joints);
     assert_eq!(
         docs.keys().collect::<Vec<_>>(),
         [
+            "bootstrap.parquet",
             "forces.parquet",
             "grasps.parquet",
             "handsyn.lock",
             "postures.parquet",
             "quality.parquet",
+            "reconstruction.parquet",
             "samples.parquet",
+            "similarity.parquet",
             "subsets.parquet",
             "summary.parquet",
             "synergies.parquet",
-            "variance.parquet"
+            "synergies_by_group.parquet",
+            "variance.parquet",
+            "variance_by_group.parquet"
         ]
     );
     // every Parquet file written is documented
@@ -118,10 +87,11 @@ fn default_run_writes_documented_reports_that_read_back() {
             );
         }
     }
-    // (samples.parquet appears under the every-sample rule only; see the check below)
+    // (samples.parquet appears under the every-sample and resample rules only, the synergy
+    // analysis' tables with its stage: tests/synergy_analysis.rs checks them)
     for (file, cols) in docs
         .iter()
-        .filter(|(f, _)| f.ends_with(".parquet") && f.as_str() != "samples.parquet")
+        .filter(|(f, _)| f.ends_with(".parquet") && !common::NOT_IN_THE_DEFAULT_RUN.contains(&f.as_str()))
     {
         let df = read_parquet(&dir.join(file)).unwrap();
         let actual: Vec<(String, String)> = df
@@ -279,7 +249,7 @@ fn every_sample_rule_writes_documented_samples() {
     );
     let df = read_parquet(&tmp.path().join("series/samples.parquet")).unwrap();
     let hand = handsyn::hand::Hand::load(&root.join("datasets/hands/paradigmatic.toml")).unwrap();
-    let docs = documented(&hand.joint_names());
+    let docs = common::documented(&hand.joint_names());
     let actual: Vec<(String, String)> = df
         .schema()
         .iter()

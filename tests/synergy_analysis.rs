@@ -254,3 +254,18 @@ fn bad_analysis_parameters_are_refused_at_their_field() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("posture.samples") && err.contains("2 to"), "{err}");
 }
+
+#[test]
+fn the_tables_of_the_analysis_are_as_documented() {
+    let docs = common::documented(&JOINTS);
+    for file in common::NOT_IN_THE_DEFAULT_RUN {
+        let t = table(file);
+        let actual: Vec<(String, String)> = t.schema().iter().map(|(n, k)| (n.to_string(), k.as_str().to_string())).collect();
+        let mut expected = docs[file].clone();
+        if file == "bootstrap.parquet" {
+            // the joints' loadings are rows (`quantity`), not columns
+            expected.retain(|(n, _)| !n.ends_with("_rad") || n.starts_with("rms") || n.starts_with("worst"));
+        }
+        assert_eq!(actual, expected, "{file}: schema differs from reports/README.md");
+    }
+}

@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::paths::read_toml;
 use crate::grasp::{Stiffness, NOMINAL_K_SS, NOMINAL_K_STRU};
 use crate::paths::join_normalized;
+use super::at::At;
 pub use super::sweep_params::{StiffnessGrid, SweepParams, NOMINAL_F_MIN};
 use super::sweep_params::{sweep_params, SweepEntry};
 pub use super::synergy_params::{AnalysisParams, CrossValidation, PcaParams};
@@ -289,32 +290,6 @@ fn output_name(p: &str) -> std::result::Result<PathBuf, String> {
     Ok(normal)
 }
 
-/// Where in the pipeline file a stage entry is: for error messages and range checks.
-pub(super) struct At<'a> {
-    pub(super) path: &'a Path,
-    pub(super) i: usize,
-    pub(super) kind: StageKind,
-}
-
-impl At<'_> {
-    pub(super) fn field(&self, f: &str) -> String {
-        format!("stage[{}].{f}", self.i)
-    }
-    pub(super) fn err(&self, f: &str, message: impl Into<crate::Cause>) -> Error {
-        Error::config(self.path, self.field(f), message)
-    }
-    /// At least one value, each finite and > 0.
-    pub(super) fn positive(&self, k: &str, vs: &[f64]) -> Result<()> {
-        if vs.is_empty() {
-            return Err(self.err(k, "needs at least one value"));
-        }
-        match vs.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
-            Some(v) => Err(self.err(k, format!("must be > 0, got {v}"))),
-            None => Ok(()),
-        }
-    }
-}
-
 /// A stage's parameters, checked: the fingerprint's strings and the typed values.
 struct Params {
     params: BTreeMap<String, String>,
@@ -331,11 +306,11 @@ impl Pipeline {
         let mut taken: BTreeMap<PathBuf, String> = BTreeMap::new();
         for (i, e) in file.stage.iter().enumerate() {
             let kind = e.kind();
-            let at = At { path, i, kind };
+            let at = At { path, i };
             if stages.iter().any(|s| s.kind == kind) {
                 return Err(at.err("name", format!("stage `{}` is listed twice", kind.name())));
             }
-            let upstream = upstream_of(&at, &stages)?;
+            let upstream = upstream_of(&at, kind, &stages)?;
             let p = stage_params(&at, e, dir)?;
             let outputs = stage_outputs(&at, e, &mut taken)?;
             stages.push(Stage {
@@ -370,8 +345,7 @@ impl Pipeline {
 
 /// The earlier stages whose outputs the stage at `at` reads; an error when one it needs is
 /// missing or when an earlier stage already writes one of its outputs.
-fn upstream_of(at: &At, stages: &[Stage]) -> Result<Vec<StageKind>> {
-    let kind = at.kind;
+fn upstream_of(at: &At, kind: StageKind, stages: &[Stage]) -> Result<Vec<StageKind>> {
     let mut upstream = Vec::new();
     for key in kind.needs() {
         let Some(up) = stages.iter().find(|s| s.outputs.contains_key(*key)) else {

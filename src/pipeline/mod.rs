@@ -11,6 +11,16 @@
 //!
 //! [[stage]]
 //! name = "pca"
+//! # group_by = "subject"                      # also a PCA per subject (or object)
+//!
+//! # [[stage]]                                 # optional: how many synergies, how alike, how stable
+//! # name = "synergy-analysis"
+//! # threshold_deg = 5.0                       # RMS error a reader accepts (the page's pick of k)
+//! # cross_validation = "auto"                 # or "leave-one-trial-out", "leave-one-subject-out", "none"
+//! # bootstrap = 1000                          # resamples of trials (0: none)
+//! # confidence = 0.95
+//! # seed = 1
+//! # compare = "DIR"                           # a published synergies.csv to compare with
 //!
 //! [[stage]]
 //! name = "grasps"
@@ -40,6 +50,7 @@
 //! # tolerance = 1e-9       # max |SᵀS − I|
 //! ```
 
+mod at;
 mod commit;
 mod config;
 mod engine;

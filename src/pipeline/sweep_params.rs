@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::config::At;
+use super::at::At;
 use crate::error::Result;
 use crate::force::{Solver, SolverSettings};
 use crate::grasp::{Cost, Stiffness, NOMINAL_K_SS, NOMINAL_K_STRU};

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::config::At;
+use super::at::At;
 use crate::dataset::PostureRule;
 use crate::error::Result;
 use crate::paths::join_normalized;

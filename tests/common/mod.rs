@@ -3,6 +3,7 @@
 
 pub mod fixture;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -125,3 +126,49 @@ impl Lcg {
         self.uniform() - 0.5
     }
 }
+
+/// Column tables of reports/README.md: file → [(column, type)], with `<joint>` and `S<k>` rows
+/// expanded for the given hand joints.
+pub fn documented(joints: &[&str]) -> BTreeMap<String, Vec<(String, String)>> {
+    let text = std::fs::read_to_string(root().join("reports/README.md")).unwrap();
+    let mut out: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
+    let mut current = None;
+    for line in text.lines() {
+        if let Some(h) = line.strip_prefix("## `") {
+            current = Some(h.trim_end_matches('`').to_string());
+            out.insert(current.clone().unwrap(), Vec::new());
+        } else if let (Some(file), Some(row)) = (&current, line.strip_prefix('|')) {
+            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+            if cells.len() < 3 || cells[0] == "column" || cells[0].starts_with("---") {
+                continue;
+            }
+            let (name, ty) = (cells[0], cells[1].to_string());
+            let names: Vec<String> = if name.contains("`<joint>`") {
+                joints
+                    .iter()
+                    .map(|j| name.replace("`<joint>`", j))
+                    .collect()
+            } else if name.contains("`<k>`") {
+                (1..=joints.len())
+                    .map(|k| name.replace("`<k>`", &k.to_string()))
+                    .collect()
+            } else {
+                vec![name.to_string()]
+            };
+            out.get_mut(file)
+                .unwrap()
+                .extend(names.into_iter().map(|n| (n, ty.clone())));
+        }
+    }
+    out
+}
+
+/// The documented tables a default (quick) run does not write.
+pub const NOT_IN_THE_DEFAULT_RUN: [&str; 6] = [
+    "samples.parquet",
+    "synergies_by_group.parquet",
+    "variance_by_group.parquet",
+    "reconstruction.parquet",
+    "similarity.parquet",
+    "bootstrap.parquet",
+];
