@@ -593,7 +593,10 @@ fn degenerate(ing: &Ingested) -> Vec<Finding> {
     }
     let mean: Vec<f64> = (0..n).map(|j| (0..m).map(|i| x[i * n + j]).sum::<f64>() / m as f64).collect();
     let centred = Mat::from_fn(m, n, |i, j| x[i * n + j] - mean[j]);
-    let rank = crate::linalg::rank(&centred, 1e-9);
+    // rank of the n × n R of a QR, which has the centred matrix's singular values: an SVD of
+    // the tall m × n matrix itself would form its m × m U (1.5 GB for 14,000 postures)
+    let r = if m > n { centred.qr().thin_R().to_owned() } else { centred };
+    let rank = crate::linalg::rank(&r, 1e-9);
     if rank >= n {
         return Vec::new();
     }

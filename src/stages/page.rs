@@ -230,7 +230,7 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let rows = read_subset_rows(r)?;
     let cost_figs = cost_figures(&objects, &rows, &mut figs)?;
     let fcf = fc_figures(r, &objects, &syn.syn_cols, &rows, &mut figs)?;
-    page_head(&mut page, r, trials, objects.len(), &syn);
+    page_head(&mut page, r, trials, objects.len(), &syn)?;
     super::page_tables::page_quality(&mut page, r.quality)?;
     let grasps = super::grasps::read_grasps(r.grasps, &r.hand.joint_names_owned())
         .map_err(|e| super::figures::bad("grasps.parquet", e))?;
@@ -494,7 +494,7 @@ fn fc_figures(
 }
 
 /// The page's head, its data table.
-fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usize, syn: &SynergyData) {
+fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usize, syn: &SynergyData) -> crate::Result<()> {
     let (joints, syn_cols) = (&syn.joints, &syn.syn_cols);
     let esc = html_escape;
     write!(
@@ -512,8 +512,9 @@ fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usiz
         Some(v) => {
             let n = v.column(Y::N_POSTURES).and_then(|c| c.u64()).ok().and_then(|c| c.get(0));
             let how = match r.posture_rule {
-                crate::dataset::PostureRule::EverySample {} => "every sample",
-                _ => "one per trial",
+                crate::dataset::PostureRule::EverySample {} => "every sample".to_string(),
+                crate::dataset::PostureRule::Resample { samples } => format!("{samples} per trial, resampled"),
+                _ => "one per trial".to_string(),
             };
             n.map(|n| format!("{n} ({how})")).unwrap_or_default()
         }
@@ -523,7 +524,7 @@ fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usiz
         page,
         "<h2>Data</h2>\n<table>\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n</table>",
         row("profile", r.profile.clone()),
-        row("posture rule", r.posture_rule.describe()),
+        row("posture rule", super::page_tables::rule_in_words(r.posture_rule, r.postures)?),
         row("trials", trials.to_string()),
         row("postures in PCA", pca_rows),
         row("objects", n_objects.to_string()),
@@ -531,6 +532,7 @@ fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usiz
         row("synergies", syn_cols.len().to_string())
     )
     .unwrap();
+    Ok(())
 }
 
 /// The synergies section: variances and the synergy figures.

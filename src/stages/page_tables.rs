@@ -38,6 +38,19 @@ fn u64s(df: &Table, c: &str) -> crate::Result<Vec<Option<u64>>> {
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())
 }
 
+/// The posture rule in words, saying where a rule of time went by sample index (the
+/// recordings have no time: `postures.parquet`'s `t_start_s` is null in every trial row).
+pub(super) fn rule_in_words(rule: &crate::dataset::PostureRule, postures: &Table) -> crate::Result<String> {
+    use crate::dataset::PostureRule;
+    let timed = f64s(postures, super::columns::postures::T_START)?.iter().any(Option::is_some);
+    Ok(match rule {
+        PostureRule::Resample { .. } | PostureRule::TrialMean {} if !timed => {
+            format!("{}; the recordings have no time column, so by sample index instead of time", rule.describe())
+        }
+        _ => rule.describe(),
+    })
+}
+
 /// The "Data quality" section: counts by severity, errors and warnings in a table, notes
 /// folded. Without a quality table (an `import` pipeline reads no recordings): nothing.
 pub fn page_quality(page: &mut String, quality: Option<&Table>) -> crate::Result<()> {
