@@ -230,7 +230,7 @@ fn the_page_shows_the_analysis() {
 #[test]
 fn bad_analysis_parameters_are_refused_at_their_field() {
     let cases = [
-        ("[[stage]]\nname = \"pca\"\ngroup_by = \"hand\"\n", "group_by", "cannot group by `hand`"),
+        ("[[stage]]\nname = \"pca\"\ngroup_by = \"trial\"\n", "group_by", "cannot group by `trial`"),
         ("[[stage]]\nname = \"pca\"\n[[stage]]\nname = \"synergy-analysis\"\nbootstrap = -1\n", "bootstrap", "-1"),
         ("[[stage]]\nname = \"pca\"\n[[stage]]\nname = \"synergy-analysis\"\nthreshold_deg = 0.0\n", "threshold_deg", "out of range"),
         ("[[stage]]\nname = \"pca\"\n[[stage]]\nname = \"synergy-analysis\"\nconfidence = 1.0\n", "confidence", "(0, 1)"),
@@ -268,4 +268,80 @@ fn the_tables_of_the_analysis_are_as_documented() {
         }
         assert_eq!(actual, expected, "{file}: schema differs from reports/README.md");
     }
+}
+
+/// The santello-synthetic recordings with a `session` column (the trial's parity) declared in
+/// `columns.groups`, in a folder of their own; `change_at`: a data row whose session is flipped.
+fn with_sessions(dir: &Path, change_at: Option<usize>) -> PathBuf {
+    let src = common::root().join("datasets/santello-synthetic");
+    let text = std::fs::read_to_string(src.join("recordings.csv")).unwrap();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let (object, rest) = line.split_once(',').unwrap();
+        let (trial, rest) = rest.split_once(',').unwrap();
+        let session = if i == 0 { "session".to_string() } else { (trial.parse::<u32>().unwrap() % 2 + u32::from(change_at == Some(i))).to_string() };
+        out += &format!("{object},{trial},{session},{rest}\n");
+        if change_at == Some(i) {
+            // the same trial again, its session unchanged: the row above then changed it
+            let session = trial.parse::<u32>().unwrap() % 2;
+            out += &format!("{object},{trial},{session},{rest}\n");
+        }
+    }
+    let ds = dir.join("ds");
+    std::fs::create_dir_all(&ds).unwrap();
+    std::fs::write(ds.join("recordings.csv"), out).unwrap();
+    let toml = std::fs::read_to_string(src.join("dataset.toml")).unwrap();
+    let toml = toml.replace("../hands/", &format!("{}/", common::root().join("datasets/hands").display()))
+        .replace("../profiles/", &format!("{}/", common::root().join("datasets/profiles").display()));
+    std::fs::write(ds.join("dataset.toml"), format!("{toml}\n")).unwrap();
+    std::fs::copy(src.join("objects.toml"), ds.join("objects.toml")).unwrap();
+    let p = dir.join("p.toml");
+    std::fs::write(&p, "name = \"t\"\ndataset = \"ds\"\nreports = \"r\"\n[[stage]]\nname = \"ingest\"\n[[stage]]\nname = \"pca\"\ngroup_by = \"session\"\n").unwrap();
+    p
+}
+
+#[test]
+fn pca_groups_by_any_column_the_dataset_declares_and_refuses_one_that_changes_within_a_trial() {
+    let d = tempfile::tempdir().unwrap();
+    let p = with_sessions(d.path(), None);
+    let toml = d.path().join("ds/dataset.toml");
+    let text = std::fs::read_to_string(&toml).unwrap();
+    std::fs::write(&toml, text.replace("[posture]", "[columns]\ngroups = [\"session\"]\n\n[posture]")).unwrap();
+    common::ok(common::handsyn(d.path(), &["run", p.to_str().unwrap(), "-q"]));
+    let dir = d.path().join("r/santello-synthetic");
+    let postures = read_parquet(&dir.join("postures.parquet")).unwrap();
+    let (level, session) = (strs(&postures, "level"), strs(&postures, "group_session"));
+    let s = read_parquet(&dir.join("synergies_by_group.parquet")).unwrap();
+    let v = read_parquet(&dir.join("variance_by_group.parquet")).unwrap();
+    let (vg, var) = (strs(&v, "group"), f64s(&v, "variance_rad2"));
+    assert!(strs(&s, "group_by").iter().all(|g| g == "session"));
+    for g in ["0", "1"] {
+        // the group's postures read here, and a PCA of them by nalgebra's SVD
+        let cols: Vec<Vec<f64>> = JOINTS.iter().map(|j| f64s(&postures, &format!("{j}_rad"))).collect();
+        let x: Vec<f64> = (0..postures.height()).filter(|&i| level[i] == "trial" && session[i] == g).flat_map(|i| cols.iter().map(move |c| c[i])).collect();
+        let m = x.len() / 15;
+        assert!(m >= 15, "session {g}: {m} trials");
+        let (mean, _) = common::two_pass(&x, 15);
+        let c = nalgebra::DMatrix::from_fn(m, 15, |i, j| x[i * 15 + j] - mean[j]);
+        let mut sv: Vec<f64> = c.svd(false, false).singular_values.iter().map(|s| s * s / (m - 1) as f64).collect();
+        sv.sort_by(|a, b| b.total_cmp(a));
+        let got: Vec<f64> = (0..v.height()).filter(|&i| vg[i] == g).map(|i| var[i]).collect();
+        for (k, (a, b)) in got.iter().zip(&sv).enumerate() {
+            assert!((a - b).abs() < 1e-10 * (1.0 + b), "session {g} S{}: {a} vs {b}", k + 1);
+        }
+    }
+    // object rows carry no session
+    assert!((0..postures.height()).filter(|&i| level[i] == "object").all(|i| session[i].is_empty()));
+
+    // a session that changes within a trial: an error at its file, line and column
+    let d = tempfile::tempdir().unwrap();
+    let p = with_sessions(d.path(), Some(5));
+    let toml = d.path().join("ds/dataset.toml");
+    let text = std::fs::read_to_string(&toml).unwrap();
+    std::fs::write(&toml, text.replace("[posture]", "[columns]\ngroups = [\"session\"]\n\n[posture]")).unwrap();
+    let out = common::handsyn(d.path(), &["run", p.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("recordings.csv:7:") && err.contains("session") && err.contains("changes within trial"), "{err}");
+    assert!(!d.path().join("r/santello-synthetic/postures.parquet").exists());
 }

@@ -278,6 +278,7 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint], dropped: &HashSet<(
         let keys: BTreeSet<usize> = [Some(layout.object_col), Some(layout.trial_col), layout.subject_col, layout.time_col]
             .into_iter()
             .flatten()
+            .chain(layout.group_cols.iter().copied())
             .collect();
         let slots = channel_slots(&mut channels, &layout, &keys, joints);
         let twins = twins.get_or_insert_with(|| {

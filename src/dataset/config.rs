@@ -47,7 +47,7 @@ impl PostureRule {
             PostureRule::EverySample {} => "every sample (time-series PCA)".into(),
             PostureRule::TrialMean {} => "the time-weighted mean of each whole trial".into(),
             PostureRule::Resample { samples } => format!(
-                "each trial resampled to {samples} postures evenly spaced in time (time-series PCA, every trial weighing the same)"
+                "each trial resampled to {samples} postures evenly spaced in time (time-series PCA, every trial weighing the same; a trial's own posture, for the grasps, is its last sample)"
             ),
         }
     }
@@ -86,6 +86,10 @@ pub struct KeyColumns {
     pub object: Option<String>,
     pub trial: Option<String>,
     pub time: Option<String>,
+    /// More columns that label trials (e.g. a session or a hand): each constant within a
+    /// trial, carried into the reports so that PCA may group by them.
+    #[serde(default)]
+    pub groups: Vec<String>,
 }
 
 impl KeyColumns {
@@ -179,6 +183,16 @@ impl Dataset {
             ));
         }
         file.posture.check(&config_path, "posture")?;
+        if let Some(c) = &file.columns {
+            let keys = [&c.subject, &c.object, &c.trial, &c.time];
+            for (i, g) in c.groups.iter().enumerate() {
+                let is_key = keys.iter().any(|k| k.as_deref() == Some(g.as_str()))
+                    || [KeyColumns::DEFAULT_SUBJECT, KeyColumns::DEFAULT_OBJECT, KeyColumns::DEFAULT_TRIAL, KeyColumns::DEFAULT_TIME].contains(&g.as_str());
+                if g.is_empty() || is_key || c.groups[..i].contains(g) {
+                    return Err(Error::config(&config_path, format!("columns.groups[{i}]"), format!("`{g}` is empty, a key column or listed twice: a group column is another column that labels trials")));
+                }
+            }
+        }
         if let Some(objects) = &file.objects {
             let mut seen = std::collections::HashSet::new();
             for (i, o) in objects.iter().enumerate() {
@@ -246,6 +260,7 @@ impl Dataset {
                 object: None,
                 trial: None,
                 time: None,
+                groups: Vec::new(),
             }),
             posture: file.posture,
             drop_spikes: file.drop_spikes,

@@ -33,6 +33,7 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
         keys: HashMap::new(),
         trial_keys: Vec::new(),
         trial_file: Vec::new(),
+        trial_groups: Vec::new(),
         accs: Vec::new(),
         object_order: Vec::new(),
         samples: matches!(rule, PostureRule::EverySample {})
@@ -213,6 +214,19 @@ impl Reading<'_> {
         }
     }
 
+    /// A trial's group columns (`columns.groups`) keep the values of its first row.
+    fn same_groups(&self, record: &csv::ByteRecord, line: u64, i: usize, st: &Trials) -> Result<()> {
+        for (&c, first) in self.layout.group_cols.iter().zip(&st.trial_groups[i]) {
+            if &record[c] != first.as_bytes() {
+                return Err(Error::csv(self.path, line, Some(&self.layout.names[c]), format!(
+                    "`{}` changes within trial {}: `{}` after `{first}`; a group column labels whole trials",
+                    self.layout.names[c], describe_key(&st.trial_keys[i]), String::from_utf8_lossy(&record[c])
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Time never goes backwards within a trial: `t` after the trial's last time read.
     fn check_time(&self, idx: usize, t: f64, last: Option<f64>, line: u64, st: &Trials) -> Result<()> {
         if let (Some(prev), false) = (last, t.is_nan()) {
@@ -316,7 +330,9 @@ impl Reading<'_> {
         let tri = &record[layout.trial_col];
         if let Some((s, o, tr, i)) = &self.last_key {
             if subj.unwrap_or(b"") == s.as_slice() && obj == o.as_slice() && tri == tr.as_slice() {
-                return Ok(*i);
+                let i = *i;
+                self.same_groups(record, line, i, st)?;
+                return Ok(i);
             }
         }
         let text = |c: usize, b: &[u8]| -> Result<String> {
@@ -370,10 +386,12 @@ impl Reading<'_> {
                 st.keys.insert(key.clone(), i);
                 st.trial_keys.push(key);
                 st.trial_file.push(self.file_idx);
+                st.trial_groups.push(layout.group_cols.iter().map(|&c| text(c, &record[c])).collect::<Result<_>>()?);
                 st.accs.push(TrialAccumulator::new(dataset.posture, self.joint_names.len()));
                 i
             }
         };
+        self.same_groups(record, line, i, st)?;
         self.last_key = Some((subj.unwrap_or(b"").to_vec(), obj.to_vec(), tri.to_vec(), i));
         Ok(i)
     }

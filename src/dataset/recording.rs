@@ -62,6 +62,8 @@ pub(super) struct FileLayout {
     pub(super) object_col: usize,
     pub(super) trial_col: usize,
     pub(super) time_col: Option<usize>,
+    /// The dataset's `columns.groups`, in its order.
+    pub(super) group_cols: Vec<usize>,
     /// Sensor columns the profile uses, each parsed once per row.
     pub(super) sensor_cols: Vec<usize>,
     pub(super) resolved: Vec<ResolvedJoint>,
@@ -128,6 +130,11 @@ impl FileLayout {
         let object_col = required(key_col(&c.object, KeyColumns::DEFAULT_OBJECT, true, "object")?, "object")?;
         let trial_col = required(key_col(&c.trial, KeyColumns::DEFAULT_TRIAL, true, "trial")?, "trial")?;
         let time_col = key_col(&c.time, KeyColumns::DEFAULT_TIME, false, "time")?;
+        let group_cols = c
+            .groups
+            .iter()
+            .map(|g| index.get(g.as_str()).copied().ok_or_else(|| Error::csv(path, 1, Some(g), format!("the column is missing (it is in `columns.groups` of {})", dataset.config_path.display()))))
+            .collect::<Result<Vec<usize>>>()?;
         if time_col.is_none() && matches!(dataset.posture, PostureRule::FinalWindow { .. }) {
             return Err(Error::csv(
                 path,
@@ -143,6 +150,7 @@ impl FileLayout {
             object_col,
             trial_col,
             time_col,
+            group_cols,
             sensor_cols,
             resolved,
         })

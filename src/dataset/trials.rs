@@ -14,6 +14,8 @@ pub struct Trial {
     pub subject: Option<String>,
     pub object: String,
     pub trial: String,
+    /// The trial's value of each of the dataset's `columns.groups`, in that order.
+    pub groups: Vec<String>,
     /// Recording file the trial came from.
     pub file: PathBuf,
     pub n_samples: u64,
@@ -81,6 +83,8 @@ pub struct ObjectMean {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ingested {
     pub joint_names: Vec<String>,
+    /// The dataset's group columns (`columns.groups`), in order.
+    pub group_names: Vec<String>,
     /// Objects in report order (declared order, else first appearance).
     pub objects: Vec<String>,
     /// Trials grouped by object in `objects` order, first appearance within an object.
@@ -154,6 +158,8 @@ pub(super) struct Trials {
     pub(super) trial_keys: Vec<(Option<String>, String, String)>,
     /// The recording file of each trial.
     pub(super) trial_file: Vec<usize>,
+    /// Each trial's values of the dataset's `columns.groups`.
+    pub(super) trial_groups: Vec<Vec<String>>,
     pub(super) accs: Vec<TrialAccumulator>,
     pub(super) object_order: Vec<String>,
     /// Under the every-sample rule, every sample as read, its trial an index into
@@ -212,6 +218,7 @@ impl Trials {
                     subject: key.0.clone(),
                     object: key.1.clone(),
                     trial: key.2.clone(),
+                    groups: self.trial_groups[i].clone(),
                     file: dataset.recordings[self.trial_file[i]].clone(),
                     n_samples: acc.n_samples,
                     t_start: acc.t_start,
@@ -225,6 +232,7 @@ impl Trials {
         }
         Ok(Ingested {
             joint_names,
+            group_names: dataset.columns.groups.clone(),
             objects,
             trials,
             samples,

@@ -46,14 +46,12 @@ pub(super) struct AnalysisEntry {
     compare: Option<PathBuf>,
 }
 
-/// The recordings columns PCA may group postures by.
-pub const GROUP_COLUMNS: [&str; 2] = ["subject", "object"];
 
 /// Parameters of the `pca` stage.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PcaParams {
-    /// Synergies per value of this recordings column too (`subject` or `object`), next to the
-    /// pooled ones.
+    /// Synergies per value of this recordings column too (`subject`, `object` or one of the
+    /// dataset's `columns.groups`), next to the pooled ones.
     pub group_by: Option<String>,
 }
 
@@ -115,8 +113,8 @@ pub(super) fn ingest_params(at: &At, e: &IngestEntry, params: &mut BTreeMap<Stri
 /// PCA's grouping, checked, with its fingerprint entry.
 pub(super) fn pca_params(at: &At, e: &PcaEntry, params: &mut BTreeMap<String, String>) -> Result<PcaParams> {
     if let Some(g) = &e.group_by {
-        if !GROUP_COLUMNS.contains(&g.as_str()) {
-            return Err(at.err("group_by", format!("cannot group by `{g}`: PCA groups by {}", GROUP_COLUMNS.join(" or "))));
+        if g.is_empty() || g == "trial" {
+            return Err(at.err("group_by", format!("cannot group by `{g}`: PCA groups by `subject`, `object` or a column of the dataset's `columns.groups`")));
         }
         params.insert("group_by".into(), g.clone());
     }

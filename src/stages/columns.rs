@@ -98,6 +98,8 @@ pub mod postures {
     pub const T_END: &str = "t_end_s";
     /// A sample's time, s (`samples.parquet`).
     pub const T: &str = "t_s";
+    /// `group_<column>`: a trial's value of one of the dataset's `columns.groups`.
+    pub const GROUP_PREFIX: &str = "group_";
 }
 
 /// The columns of `synergies.parquet` (written by PCA and import, read by the sweep and the

@@ -43,6 +43,7 @@ impl Stage for ImportStage {
                 t_start: None,
                 t_end: None,
                 posture: q.clone(),
+                groups: Vec::new(),
             })
             .collect();
         let notes = vec![format!(
@@ -53,7 +54,7 @@ impl Stage for ImportStage {
         )];
         let outputs = vec![
             io.table("synergies", synergies_table(&q, &columns, &joints)),
-            io.table("postures", posture_frame(&rows, &joints)),
+            io.table("postures", posture_frame(&rows, &joints, &[])),
         ];
         Ok(Computed::new(outputs, notes))
     }

@@ -21,6 +21,8 @@ pub struct PostureRow {
     pub t_end: Option<f64>,
     /// rad, hand joint order.
     pub posture: Vec<f64>,
+    /// The trial's values of the dataset's group columns (empty for object rows).
+    pub groups: Vec<String>,
 }
 
 /// `postures.parquet`: rows with `level = "trial"` (one per trial, the posture its rule gives),
@@ -40,6 +42,7 @@ pub fn postures_table(ing: &Ingested) -> Table {
             t_start: t.t_start,
             t_end: t.t_end,
             posture: t.posture.clone(),
+            groups: t.groups.clone(),
         })
         .collect();
     for ObjectMean { object: o, n_trials: k, posture: mean } in ing.object_means() {
@@ -59,13 +62,14 @@ pub fn postures_table(ing: &Ingested) -> Table {
             t_start: None,
             t_end: None,
             posture: mean,
+            groups: Vec::new(),
         });
     }
-    posture_frame(&rows, &ing.joint_names)
+    posture_frame(&rows, &ing.joint_names, &ing.group_names)
 }
 
 /// The `postures.parquet` table of these rows.
-pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> Table {
+pub fn posture_frame(rows: &[PostureRow], joint_names: &[String], group_names: &[String]) -> Table {
     let mut cols = vec![
         Column::new(P::LEVEL,
             rows.iter().map(|r| r.level).collect::<Vec<_>>(),
@@ -92,6 +96,9 @@ pub fn posture_frame(rows: &[PostureRow], joint_names: &[String]) -> Table {
             rows.iter().map(|r| r.t_end).collect::<Vec<_>>(),
         ),
     ];
+    for (g, name) in group_names.iter().enumerate() {
+        cols.push(Column::new(format!("{}{name}", P::GROUP_PREFIX), rows.iter().map(|r| r.groups.get(g).cloned()).collect::<Vec<Option<String>>>()));
+    }
     for (j, name) in joint_names.iter().enumerate() {
         cols.push(Column::new(joint_column(name),
             rows.iter().map(|r| r.posture[j]).collect::<Vec<f64>>(),
@@ -161,6 +168,8 @@ pub struct TrialLabel {
     pub subject: Option<String>,
     pub object: String,
     pub trial: String,
+    /// (column, value) of each group column of the dataset.
+    pub groups: Vec<(String, String)>,
 }
 
 impl TrialLabel {
@@ -171,7 +180,7 @@ impl TrialLabel {
             P::SUBJECT => self.subject.as_deref(),
             P::OBJECT => Some(&self.object),
             P::TRIAL => Some(&self.trial),
-            _ => None,
+            other => self.groups.iter().find(|(c, _)| c == other).map(|(_, v)| v.as_str()),
         }
     }
 }
@@ -195,10 +204,21 @@ fn trial_labels(df: &Table, path: &std::path::Path, keep: &dyn Fn(usize) -> bool
     let subject = df.column(P::SUBJECT).and_then(|c| c.str()).map_err(bad)?;
     let object = df.column(P::OBJECT).and_then(|c| c.str()).map_err(bad)?;
     let trial = df.column(P::TRIAL).and_then(|c| c.str()).map_err(bad)?;
+    let groups: Vec<(&str, crate::report::StrCells)> = df
+        .columns()
+        .iter()
+        .filter_map(|c| Some((c.name().strip_prefix(P::GROUP_PREFIX)?, c)))
+        .map(|(g, c)| Ok((g, c.str().map_err(bad)?)))
+        .collect::<crate::Result<_>>()?;
     (0..df.height())
         .filter(|&i| keep(i))
         .map(|i| match (object.get(i), trial.get(i)) {
-            (Some(o), Some(t)) => Ok(TrialLabel { subject: subject.get(i).map(str::to_string), object: o.into(), trial: t.into() }),
+            (Some(o), Some(t)) => Ok(TrialLabel {
+                subject: subject.get(i).map(str::to_string),
+                object: o.into(),
+                trial: t.into(),
+                groups: groups.iter().filter_map(|(g, c)| Some((g.to_string(), c.get(i)?.to_string()))).collect(),
+            }),
             _ => Err(crate::Error::parquet(path, format!("row {i}: null object or trial"))),
         })
         .collect()
@@ -348,6 +368,7 @@ mod tests {
             t_start: Some(0.5),
             t_end: None,
             posture,
+            groups: Vec::new(),
         };
         let rows = [
             row("trial", "cup", Some("1"), vec![0.1, 0.2]),
@@ -356,7 +377,7 @@ mod tests {
         ];
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("postures.parquet");
-        let mut out = Output::table(path.clone(), posture_frame(&rows, &joints));
+        let mut out = Output::table(path.clone(), posture_frame(&rows, &joints, &[]));
         let tmp = write_temp(&mut out).unwrap();
         commit(&[(tmp, path.clone())]).unwrap();
         let set = read_postures(&path, None, &joints).unwrap();

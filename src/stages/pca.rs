@@ -92,7 +92,7 @@ pub fn groups_of(set: &PostureSet, column: &str, postures: &std::path::Path) -> 
     let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
     for (t, label) in set.trials.iter().enumerate() {
         let Some(g) = label.key(column) else {
-            return Err(Error::parquet(postures, format!("cannot group by `{column}`: trial {} of object {} has none", label.trial, label.object)));
+            return Err(Error::data(format!("stage pca: group_by = \"{column}\" ({})", postures.display()), format!("trial {} of object {} has no `{column}`: PCA groups by `subject` where the recordings have one, `object`, or a column listed in `columns.groups` of dataset.toml", label.trial, label.object)));
         };
         match groups.iter_mut().find(|(v, _)| v == g) {
             Some((_, ts)) => ts.push(t),
