@@ -345,3 +345,25 @@ fn pca_groups_by_any_column_the_dataset_declares_and_refuses_one_that_changes_wi
     assert!(err.contains("recordings.csv:7:") && err.contains("session") && err.contains("changes within trial"), "{err}");
     assert!(!d.path().join("r/santello-synthetic/postures.parquet").exists());
 }
+
+#[test]
+fn an_analysis_without_groups_rebuilds_the_pooled_postures_and_compares_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let quick = std::fs::read_to_string(common::root().join(common::QUICK)).unwrap();
+    let text = quick.replace("[[stage]]\nname = \"grasps\"", "[[stage]]\nname = \"synergy-analysis\"\nbootstrap = 200\n\n[[stage]]\nname = \"grasps\"");
+    assert_ne!(text, quick);
+    let p = d.path().join("p.toml");
+    let text = text.replace("dataset = \"../datasets/santello-synthetic\"", &format!("dataset = \"{}\"", common::root().join("datasets/santello-synthetic").display()));
+    std::fs::write(&p, text).unwrap();
+    common::ok(common::handsyn(d.path(), &["run", p.to_str().unwrap(), "--reports", "r", "-q"]));
+    let dir = d.path().join("r/santello-synthetic");
+    let r = read_parquet(&dir.join("reconstruction.parquet")).unwrap();
+    // one subject-less scope: in sample and leave-one-trial-out, k = 1…15
+    assert_eq!(r.height(), 2 * 15);
+    assert!(strs(&r, "validation").iter().any(|v| v == "leave-one-trial-out"));
+    assert_eq!(read_parquet(&dir.join("similarity.parquet")).unwrap().height(), 0);
+    let page = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(page.contains("plots/reconstruction.svg") && !page.contains("plots/similarity.svg"));
+    let scree = std::fs::read_to_string(dir.join("plots/scree.svg")).unwrap();
+    assert!(scree.contains("bars: bootstrap interval"), "the pooled scree plot has its intervals");
+}

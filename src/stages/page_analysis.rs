@@ -189,6 +189,10 @@ fn similarity_section(page: &mut String, s: &Table, k_pick: Option<u32>, figs: &
             sets.push(x);
         }
     }
+    if sets.len() < 2 {
+        // one set alone (pooled, without groups or a published matrix): nothing to compare
+        return Ok(());
+    }
     let kk = k_pick.unwrap_or(3);
     let cell = |x: &str, y: &str| -> Option<f64> {
         if x == y {
