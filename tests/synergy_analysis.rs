@@ -225,6 +225,11 @@ fn the_page_shows_the_analysis() {
         assert!(report(img).is_file(), "{img}");
     }
     assert!(page.contains("leave-one-subject-out"));
+    // the pooled loadings and shares drawn with their bootstrap intervals
+    for plot in ["plots/synergy-S1.svg", "plots/scree.svg"] {
+        let svg = std::fs::read_to_string(report(plot)).unwrap();
+        assert!(svg.contains("bars: bootstrap interval"), "{plot}");
+    }
 }
 
 #[test]

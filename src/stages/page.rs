@@ -284,15 +284,16 @@ fn synergy_figures(
             .get(k)
             .map(|v| format!(" ({:.1} % of variance)", 100.0 * v))
             .unwrap_or_default();
+        let errors = super::page_analysis::loading_intervals(r.analysis.bootstrap, &syn_cols[k], joints)?;
         let bars = BarChart {
-            title: format!("synergy {}{share}", syn_cols[k]),
+            title: format!("synergy {}{share}{}", syn_cols[k], if errors.is_empty() { "" } else { ", bars: bootstrap interval" }),
             x_label: "joint".into(),
             y_label: "component (rad per unit amplitude)".into(),
             categories: joints.clone(),
             values: col.clone(),
             line: None,
             bar_name: syn_cols[k].clone(),
-            errors: Vec::new(),
+            errors,
         };
         synergy_figs.push((
             "synergy as joint angles",

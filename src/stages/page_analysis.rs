@@ -36,6 +36,23 @@ pub(super) fn explained_intervals(b: Option<&Table>, group: Option<&str>) -> cra
         .collect())
 }
 
+/// The pooled bootstrap interval of each joint's loading on synergy `synergy` (e.g. `S1`), in
+/// `joints` order; empty without a bootstrap.
+pub(super) fn loading_intervals(b: Option<&Table>, synergy: &str, joints: &[String]) -> crate::Result<Vec<[f64; 2]>> {
+    let Some(b) = b else { return Ok(Vec::new()) };
+    let (scope, syn, q) = (strs(b, A::SCOPE)?, strs(b, Y::SYNERGY)?, strs(b, A::QUANTITY)?);
+    let (lo, hi) = (f64s(b, A::CI_LOW)?, f64s(b, A::CI_HIGH)?);
+    Ok(joints
+        .iter()
+        .map(|j| {
+            (0..b.height())
+                .find(|&i| scope[i] == A::POOLED && syn[i] == synergy && q[i] == j)
+                .map(|i| [lo[i].unwrap_or(f64::NAN), hi[i].unwrap_or(f64::NAN)])
+                .unwrap_or([f64::NAN; 2])
+        })
+        .collect())
+}
+
 /// One scope's reconstruction curve: (validation, [(k, rms rad)]) per validation, in table order.
 type Curves = Vec<(String, Vec<(u32, f64)>)>;
 
