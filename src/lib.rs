@@ -30,6 +30,7 @@ pub mod linalg;
 pub mod paths;
 pub mod pipeline;
 pub mod quantity;
+pub mod random;
 pub mod report;
 pub mod stages;
 pub mod sweep;

@@ -14,7 +14,7 @@
 //! - r_object ~ N(0, 0.08² I) is an object's own deviation, ε_trial ~ N(0, 0.04² I) the
 //!   trial-to-trial scatter (rad).
 //!
-//! Random numbers come from SplitMix64 with Box–Muller normals, written here, so the files are
+//! Random numbers come from SplitMix64 with Box–Muller normals (`crate::random`), so the files are
 //! the same on every machine and every version of the dependencies.
 
 use std::fmt::Write as _;
@@ -141,28 +141,7 @@ pub const SIGMA_OBJECT: f64 = 0.08;
 /// SD of a trial's scatter around its object, per joint, rad.
 pub const SIGMA_TRIAL: f64 = 0.04;
 
-/// SplitMix64 (Steele, Lea & Flood 2014): tiny, fast, and fixed forever (also the tests'
-/// source of reproducible random problems).
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform on (0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    /// Standard normal (Box–Muller, one of the pair).
-    pub fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
+pub use crate::random::SplitMix64;
 
 /// Aperture coordinate z of an object size (mm).
 pub fn aperture(size_mm: f64) -> f64 {

@@ -192,7 +192,7 @@ fn bootstrap(scatters: &[Scatter], scopes: &[Scope], p: &AnalysisParams, joints:
         }
         let trials: Vec<Scatter> = s.trials.iter().map(|&t| scatters[t].clone()).collect();
         // each scope its own stream, from the one seed
-        let seed = synergy::SplitMix64::new(p.seed.wrapping_add(si as u64)).next_u64();
+        let seed = crate::random::SplitMix64::new(p.seed.wrapping_add(si as u64)).next_u64();
         let b = synergy::bootstrap(&trials, &s.pca, p.bootstrap, seed, p.confidence);
         if b.failed > 0 {
             notes.push(format!("warning: {}: {} of {} bootstrap resamples gave no PCA (too few distinct postures drawn); intervals from the rest", s.name("group"), b.failed, b.resamples));

@@ -7,36 +7,7 @@ use rayon::prelude::*;
 
 use super::pca::{Pca, Scatter};
 use super::similarity::matched_cosines;
-
-/// SplitMix64 (Steele, Lea & Flood 2014): a small, fast generator whose every seed gives an
-/// independent-looking stream; enough for resampling, and the same on every machine.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub fn new(seed: u64) -> SplitMix64 {
-        SplitMix64(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in 0..n (n > 0), without modulo bias (Lemire's multiply-and-reject).
-    pub fn below(&mut self, n: u64) -> u64 {
-        let threshold = n.wrapping_neg() % n;
-        loop {
-            let m = u128::from(self.next_u64()) * u128::from(n);
-            if (m as u64) >= threshold {
-                return (m >> 64) as u64;
-            }
-        }
-    }
-}
+use crate::random::SplitMix64;
 
 /// The `q` quantile (0 ≤ q ≤ 1) of sorted values, linear between order statistics
 /// (Hyndman & Fan's type 7, the default of R and NumPy).
@@ -117,19 +88,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn quantiles_are_type_7_and_draws_are_uniform() {
+    fn quantiles_are_type_7() {
         let v = [1.0, 2.0, 4.0, 8.0];
         assert_eq!(quantile(&v, 0.0), 1.0);
         assert_eq!(quantile(&v, 1.0), 8.0);
         // h = 3 × 0.5 = 1.5: halfway between 2 and 4
         assert_eq!(quantile(&v, 0.5), 3.0);
-        let mut rng = SplitMix64::new(7);
-        let mut counts = [0u32; 5];
-        for _ in 0..50_000 {
-            counts[rng.below(5) as usize] += 1;
-        }
-        assert!(counts.iter().all(|&c| (9_500..10_500).contains(&c)), "{counts:?}");
-        // SplitMix64's published first output for seed 0
-        assert_eq!(SplitMix64::new(0).next_u64(), 0xE220_A839_7B1D_CDAF);
     }
 }

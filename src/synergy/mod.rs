@@ -9,7 +9,7 @@ mod pca;
 mod reconstruction;
 mod similarity;
 
-pub use bootstrap::{bootstrap, quantile, BootstrapIntervals, Interval, SplitMix64};
+pub use bootstrap::{bootstrap, quantile, BootstrapIntervals, Interval};
 pub use import::{read_posture_csv, read_synergies_csv, ORTHONORMALITY_TOL};
 pub use pca::{pca, Pca, Scatter, DEGENERATE_VARIANCE};
 pub use reconstruction::{cross_validated, enough_synergies, in_sample, ErrorSums, ReconstructionError};
