@@ -339,6 +339,9 @@ impl Stage for IngestStage {
                 io.config.outputs.get("quality").map(|p| p.display().to_string()).unwrap_or_default()
             ),
         ];
+        if matches!(ds.posture, dataset::PostureRule::Resample { .. } | dataset::PostureRule::TrialMean {}) && ing.trials.iter().all(|t| t.t_start.is_none()) {
+            notes.push("the recordings have no time column: the posture rule went by sample index instead of time".into());
+        }
         if ds.drop_spikes {
             notes.push(format!("drop_spikes: {} row(s) with a spike dropped before the posture rule", ing.dropped.len()));
         }
