@@ -19,19 +19,11 @@ use crate::synergy::{self, Pca, ReconstructionError, Scatter};
 pub struct Scope {
     /// `None`: pooled; else the group's value of the grouping column.
     pub group: Option<String>,
+    /// Its name in `similarity.parquet` and the notes: `pooled` or `<column>=<value>`.
+    pub name: String,
     /// Trial indices into the posture set.
     pub trials: Vec<usize>,
     pub pca: Pca,
-}
-
-impl Scope {
-    /// The scope's name in `similarity.parquet`: `pooled` or `<column>=<value>`.
-    fn name(&self, column: &str) -> String {
-        match &self.group {
-            None => A::POOLED.to_string(),
-            Some(g) => format!("{column}={g}"),
-        }
-    }
 }
 
 /// The grouping column `pca` used, from `synergies_by_group.parquet`, if it grouped.
@@ -123,10 +115,18 @@ fn reconstruction(set: &PostureSet, rows: &[Vec<f64>], scatters: &[Scatter], sco
     for s in scopes {
         let postures: Vec<f64> = s.trials.iter().flat_map(|&t| rows[t].iter().copied()).collect();
         let m = postures.len() / n;
-        out.push(s, A::IN_SAMPLE, &synergy::in_sample(&s.pca, &postures), m, None);
+        let errors = synergy::in_sample(&s.pca, &postures);
+        if s.group.is_none() {
+            let deg = p.threshold_deg;
+            notes.insert(0, match synergy::enough_synergies(&errors, deg.to_radians()) {
+                Some(k) => format!("pooled: {k} synergies rebuild the postures within {deg} ° RMS (in sample)"),
+                None => format!("pooled: no number of synergies rebuilds the postures within {deg} ° RMS"),
+            });
+        }
+        out.push(s, A::IN_SAMPLE, &errors, m, None);
         let Some((rule, fold_sets)) = folds(set, &s.trials, p.cross_validation) else { continue };
         if p.cross_validation == CrossValidation::LeaveOneSubjectOut && rule != A::LOSO {
-            notes.push(format!("{}: one subject only, cross-validated leaving one trial out", s.name("group")));
+            notes.push(format!("{}: one subject only, cross-validated leaving one trial out", s.name));
         }
         // the scope's trials, renumbered 0…
         let local: Vec<&[f64]> = s.trials.iter().map(|&t| rows[t].as_slice()).collect();
@@ -135,7 +135,7 @@ fn reconstruction(set: &PostureSet, rows: &[Vec<f64>], scatters: &[Scatter], sco
         let local_folds: Vec<Vec<usize>> = fold_sets.iter().map(|f| f.iter().map(|&t| at(t)).collect()).collect();
         match synergy::cross_validated(n, &local, &local_scatters, &local_folds) {
             Ok(e) => out.push(s, rule, &e, m, Some(local_folds.len())),
-            Err(e) => notes.push(format!("warning: {}: no {rule} errors, a fold's other trials give no PCA ({e})", s.name("group"))),
+            Err(e) => notes.push(format!("warning: {}: no {rule} errors, a fold's other trials give no PCA ({e})", s.name)),
         }
     }
     out.table(p.threshold_deg.to_radians())
@@ -195,7 +195,7 @@ fn bootstrap(scatters: &[Scatter], scopes: &[Scope], p: &AnalysisParams, joints:
         let seed = crate::random::SplitMix64::new(p.seed.wrapping_add(si as u64)).next_u64();
         let b = synergy::bootstrap(&trials, &s.pca, p.bootstrap, seed, p.confidence);
         if b.failed > 0 {
-            notes.push(format!("warning: {}: {} of {} bootstrap resamples gave no PCA (too few distinct postures drawn); intervals from the rest", s.name("group"), b.failed, b.resamples));
+            notes.push(format!("warning: {}: {} of {} bootstrap resamples gave no PCA (too few distinct postures drawn); intervals from the rest", s.name, b.failed, b.resamples));
         }
         let explained = s.pca.explained();
         for k in 0..explained.len() {
@@ -253,15 +253,14 @@ impl Stage for SynergyAnalysisStage {
         let rows = trial_rows(&set, n);
         let scatters: Vec<Scatter> = rows.iter().map(|r| Scatter::of(r, n)).collect();
         let pooled = synergy::pca(&set.pca_postures, n).map_err(|e| Error::data("stage synergy-analysis", crate::Cause::value(e)))?;
-        let mut scopes = vec![Scope { group: None, trials: (0..set.trials.len()).collect(), pca: pooled }];
+        let mut scopes = vec![Scope { group: None, name: A::POOLED.into(), trials: (0..set.trials.len()).collect(), pca: pooled }];
         let column = grouping(io)?;
         if let Some(c) = &column {
             let groups = groups_of(&set, c, &postures)?;
             let pcas = group_pcas(&set, &groups, c, n)?;
-            scopes.extend(groups.into_iter().zip(pcas).map(|((g, trials), pca)| Scope { group: Some(g), trials, pca }));
+            scopes.extend(groups.into_iter().zip(pcas).map(|((g, trials), pca)| Scope { name: format!("{c}={g}"), group: Some(g), trials, pca }));
         }
-        let column_name = column.as_deref().unwrap_or("group");
-        let mut sets: Vec<(String, Vec<Vec<f64>>)> = scopes.iter().map(|s| (s.name(column_name), s.pca.synergies.clone())).collect();
+        let mut sets: Vec<(String, Vec<Vec<f64>>)> = scopes.iter().map(|s| (s.name.clone(), s.pca.synergies.clone())).collect();
         if let Some(dir) = &p.compare {
             let s = synergy::read_synergies_csv(&dir.join(COMPARE_FILE), &joints, synergy::ORTHONORMALITY_TOL)?;
             let name = dir.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_else(|| "published".into());
@@ -269,12 +268,6 @@ impl Stage for SynergyAnalysisStage {
         }
         let mut notes = Vec::new();
         let recon = reconstruction(&set, &rows, &scatters, &scopes, p, n, &mut notes);
-        let pooled_postures: Vec<f64> = set.pca_postures.clone();
-        let pick = synergy::enough_synergies(&synergy::in_sample(&scopes[0].pca, &pooled_postures), p.threshold_deg.to_radians());
-        notes.insert(0, match pick {
-            Some(k) => format!("pooled: {k} synergies rebuild the postures within {} ° RMS (in sample)", p.threshold_deg),
-            None => format!("pooled: no number of synergies rebuilds the postures within {} ° RMS", p.threshold_deg),
-        });
         let outputs = vec![
             io.table("reconstruction", recon),
             io.table("similarity", similarity(&sets)),
