@@ -112,6 +112,17 @@ fn tick(v: &f64) -> String {
     }
 }
 
+/// The name of the category at axis position `v` (categories sit at 0, 1, …), or "" between
+/// them and beyond them.
+fn category(names: &[String], v: f64) -> String {
+    let k = v.round();
+    if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
+        names[k as usize].clone()
+    } else {
+        String::new()
+    }
+}
+
 fn font(size: f64) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
@@ -271,14 +282,7 @@ impl Plot for BarChart {
             .light_line_style(WHITE)
             .y_label_formatter(&tick)
             .x_labels(n)
-            .x_label_formatter(&move |x| {
-                let k = x.round();
-                if (x - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < cats.len() {
-                    cats[k as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&move |x| category(&cats, *x))
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
             .label_style(font(12.0))
@@ -359,16 +363,7 @@ impl Plot for Grid {
             .y_label_area_size(130)
             .build_cartesian_2d(-0.5f64..nc as f64 - 0.5, -0.5f64..nr as f64 - 0.5)?;
         let (cols, rows) = (self.cols.clone(), self.rows.clone());
-        let label = |names: Vec<String>| {
-            move |v: &f64| {
-                let k = v.round();
-                if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
-                    names[k as usize].clone()
-                } else {
-                    String::new()
-                }
-            }
-        };
+        let label = |names: Vec<String>| move |v: &f64| category(&names, *v);
         // rows top to bottom: row i at y = nr − 1 − i
         let rows_rev: Vec<String> = rows.iter().rev().cloned().collect();
         chart
@@ -448,18 +443,14 @@ impl Plot for HeatMap {
             .y_label_area_size(210)
             .build_cartesian_2d(-0.5f64..n as f64 - 0.5, -0.5f64..n as f64 - 0.5)?;
         let rows: Vec<String> = self.names.iter().enumerate().map(|(i, s)| format!("{}  {s}", i + 1)).rev().collect();
-        let at = move |names: &Vec<String>, v: &f64| {
-            let k = v.round();
-            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() { names[k as usize].clone() } else { String::new() }
-        };
         let cols: Vec<String> = (1..=self.names.len()).map(|i| i.to_string()).collect();
         chart
             .configure_mesh()
             .disable_mesh()
             .x_labels(n)
             .y_labels(n)
-            .x_label_formatter(&|v| at(&cols, v))
-            .y_label_formatter(&|v| at(&rows, v))
+            .x_label_formatter(&|v| category(&cols, *v))
+            .y_label_formatter(&|v| category(&rows, *v))
             .label_style(font(11.0))
             .draw()?;
         for (i, row) in self.cells.iter().enumerate() {
