@@ -45,6 +45,17 @@ pub enum Error {
         cause: Cause,
     },
 
+    /// A Parquet or MAT-file recording is wrong at a place (`row 12`, `sample 12`, `variable
+    /// glove`) and, where known, a column.
+    #[error("{}: {place}{}: {cause}", path.display(), column.as_ref().map(|c| format!(": column `{c}`")).unwrap_or_default())]
+    Recording {
+        path: PathBuf,
+        place: String,
+        column: Option<String>,
+        #[source]
+        cause: Cause,
+    },
+
     /// The data as a whole cannot support the computation (too few postures, an object with no trials...).
     #[error("{context}: {cause}")]
     Data {
@@ -243,6 +254,20 @@ impl Error {
         Error::Csv {
             path: path.to_path_buf(),
             line,
+            column: column.map(str::to_owned),
+            cause: cause.into(),
+        }
+    }
+
+    pub(crate) fn recording(
+        path: &Path,
+        place: impl Into<String>,
+        column: Option<&str>,
+        cause: impl Into<Cause>,
+    ) -> Self {
+        Error::Recording {
+            path: path.to_path_buf(),
+            place: place.into(),
             column: column.map(str::to_owned),
             cause: cause.into(),
         }

@@ -18,7 +18,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Postural-synergy models of the human hand from data-glove recordings.
 ///
-/// A run reads a dataset folder (dataset.toml, a glove profile, CSV recordings), takes one
+/// A run reads a dataset folder (dataset.toml, a glove profile, recordings: CSV, Parquet or MAT-files), takes one
 /// posture per trial, and writes Parquet reports under reports/<dataset>/. Units: mm, N, rad.
 #[derive(Parser)]
 #[command(name = "handsyn", version, about, long_about)]

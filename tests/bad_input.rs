@@ -505,8 +505,12 @@ fn a_dataset_path_that_leads_nowhere_is_the_dataset_files_error_at_its_field() {
 #[test]
 fn what_is_not_a_regular_file_or_has_an_endless_line_is_refused_at_once() {
     let f = Fixture::new();
-    f.edit("ds/dataset.toml", "recordings = [\"rec.csv\"]", "recordings = [\"/dev/zero\"]");
+    // (a path without an extension says its format)
+    f.edit("ds/dataset.toml", "recordings = [\"rec.csv\"]", "recordings = [{ path = \"/dev/zero\", format = \"csv\" }]");
     let t = std::time::Instant::now();
+    fails_with(&f, &["/dev/zero", "is not a regular file"]);
+    let f = Fixture::new();
+    f.edit("ds/dataset.toml", "recordings = [\"rec.csv\"]", "recordings = [{ path = \"/dev/zero\", format = \"parquet\" }]");
     fails_with(&f, &["/dev/zero", "is not a regular file"]);
     assert!(t.elapsed().as_secs() < 60, "took {:?}", t.elapsed());
     let f = Fixture::new();
@@ -635,4 +639,37 @@ fn errors_keep_the_underlying_error_as_their_source() {
         other => panic!("{other:?}"),
     }
     assert!(e.to_string().contains("defaults.mu"), "{e}");
+}
+
+/// A recording with Windows line ends (CR LF) is located by its own lines: the csv crate ends
+/// a record at the CR and counts the LF's line only with the next record, which put every row
+/// after the header one line early (the West & Hogan file's warnings said "recordings.csv:1").
+#[test]
+fn a_crlf_recording_is_located_by_its_own_lines() {
+    let crlf = |f: &Fixture| {
+        let p = f.path("ds/rec.csv");
+        let s = std::fs::read_to_string(&p).unwrap();
+        std::fs::write(&p, s.replace('\n', "\r\n")).unwrap();
+    };
+    let f = Fixture::new();
+    f.set_field(5, 4, "0.1.2");
+    crlf(&f);
+    fails_with(&f, &["rec.csv:5", "column `TA`", "`0.1.2` is not a number"]);
+    // the first data row is line 2, and a row with a field too many is at its line
+    let f = Fixture::new();
+    f.set_field(2, 8, "2.5");
+    crlf(&f);
+    fails_with(&f, &["rec.csv:2", "joint IM = 2.5 rad is outside the limits"]);
+    let f = Fixture::new();
+    f.edit("ds/rec.csv", "\n", "\n").set_field(6, 3, "0.1,0.2");
+    crlf(&f);
+    fails_with(&f, &["rec.csv:6", "row has 19 fields, the header has 18"]);
+    // under warn, the worst and first samples of the warning
+    let f = Fixture::new();
+    f.set_field(4, 8, "1.8").set_field(9, 8, "50.0");
+    f.edit("model-15.toml", "on_limit = \"error\"", "on_limit = \"warn\"");
+    crlf(&f);
+    let (ok, err) = f.run();
+    assert!(ok, "{err}");
+    assert!(err.contains("rec.csv:9 (50), first at") && err.contains("rec.csv:4 (1.8)"), "{err}");
 }

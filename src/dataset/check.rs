@@ -25,7 +25,9 @@ use faer::Mat;
 
 use super::config::{Dataset, PostureRule};
 use super::ingest::ingest;
-use super::recording::{csv_error, csv_reader, parse_number, spike, FileLayout, SPIKE_JUMP_RAD};
+use super::calibration::{apply, Calibrator};
+use super::recording::{spike, FileLayout, SPIKE_JUMP_RAD};
+use super::rows::open;
 use super::trials::Ingested;
 use super::profile::OnLimit;
 use crate::error::Result;
@@ -266,15 +268,13 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint], dropped: &HashSet<(
     let mut channels: Vec<ChannelScan> = Vec::new();
     let mut beyond: Vec<Beyond> = (0..joints.len()).map(|_| Beyond::default()).collect();
     let mut trials: HashMap<(String, String, String), (u64, f64, f64, Location)> = HashMap::new();
-    let mut rows = 0u64;
+    let mut n_rows = 0u64;
     // pairs of channels (indices into `channels`) equal on every row so far
     let mut twins: Option<Vec<(usize, usize)>> = None;
     let mut row_values: Vec<f64> = Vec::new();
     let mut first_dropped = None;
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
-        let (mut rdr, _) = csv_reader(path)?;
-        let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
-        let layout = FileLayout::new(dataset, path, &header, &dataset.hand.joint_names_owned())?;
+        let (mut rows, layout, _) = open(dataset, file_idx, &dataset.hand.joint_names_owned())?;
         let keys: BTreeSet<usize> = [Some(layout.object_col), Some(layout.trial_col), layout.subject_col, layout.time_col]
             .into_iter()
             .flatten()
@@ -286,18 +286,16 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint], dropped: &HashSet<(
             (0..slots.len()).flat_map(|a| (a + 1..slots.len()).map(move |b| (slots[a], slots[b]))).collect()
         });
         row_values.resize(channels.len(), f64::NAN);
-        let mut record = csv::ByteRecord::new();
         let mut values = vec![0.0; layout.sensor_cols.len()];
         let mut last_key: Option<(String, String, String)> = None;
-        loop {
-            match rdr.read_byte_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(csv_error(path, e)),
-            }
-            rows += 1;
-            let line = record.position().map(|p| p.line()).unwrap_or(0);
-            let text = |c: Option<usize>| c.map(|c| String::from_utf8_lossy(&record[c]).into_owned()).unwrap_or_default();
+        // the calibration of every channel it names (the profile's and unused ones alike)
+        let slot_names: Vec<&str> = slots.iter().map(|&i| layout.names[channels[i].col].as_str()).collect();
+        let mut sensor_cal = dataset.calibration.as_ref().map(|c| Calibrator::new(c, layout.sensor_cols.iter().map(|&c| layout.names[c].as_str()).collect()));
+        let mut channel_cal = dataset.calibration.as_ref().map(|c| Calibrator::new(c, slot_names));
+        while rows.advance(path)? {
+            n_rows += 1;
+            let line = rows.line();
+            let text = |c: Option<usize>| c.map(|c| String::from_utf8_lossy(&rows.text(c)).into_owned()).unwrap_or_default();
             let key = (text(layout.subject_col), text(Some(layout.object_col)), text(Some(layout.trial_col)));
             let at = |value: f64| Location {
                 path: path.clone(),
@@ -312,25 +310,37 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint], dropped: &HashSet<(
                 last_key = Some(key.clone());
             }
             let t = match layout.time_col {
-                Some(c) => parse_number(path, line, &layout.names[c], &record[c])?,
+                Some(c) => rows.number(path, &layout, c)?,
                 None => f64::NAN,
             };
             let e = trials.entry(key.clone()).or_insert_with(|| (0, t, t, at(t)));
             e.0 += 1;
             e.2 = t;
             for (v, &col) in values.iter_mut().zip(&layout.sensor_cols) {
-                *v = parse_number(path, line, &layout.names[col], &record[col])?;
+                *v = rows.number(path, &layout, col)?;
             }
-            for &i in &slots {
+            let subject = layout.subject_col.map(|_| key.0.as_str());
+            let calibration_error = |m: String| layout.error(path, line, layout.subject_col.map(|c| layout.names[c].as_str()), m);
+            if let Some(cal) = sensor_cal.as_mut() {
+                apply(&mut values, &cal.of(subject).map_err(calibration_error)?);
+            }
+            let channel_gains = match channel_cal.as_mut() {
+                Some(cal) => Some(cal.of(subject).map_err(calibration_error)?),
+                None => None,
+            };
+            for (k, &i) in slots.iter().enumerate() {
                 let ch = &mut channels[i];
                 if new_run {
                     ch.prev = [None, None];
                 }
                 row_values[i] = f64::NAN;
-                let Some(v) = std::str::from_utf8(&record[ch.col]).ok().and_then(|s| s.parse::<f64>().ok()).filter(|v| v.is_finite()) else {
+                let Some(mut v) = rows.try_number(ch.col) else {
                     ch.channel.not_numeric += 1;
                     continue;
                 };
+                if let Some(g) = &channel_gains {
+                    v = g[k].0 * v + g[k].1;
+                }
                 row_values[i] = v;
                 scan_value(ch, v, to_rad, line, &at);
             }
@@ -354,7 +364,7 @@ fn scan(dataset: &Dataset, joints: &[&crate::hand::DhJoint], dropped: &HashSet<(
         channels,
         beyond,
         trials,
-        rows,
+        rows: n_rows,
         twins: twins.unwrap_or_default(),
         first_dropped,
     })

@@ -99,6 +99,119 @@ impl KeyColumns {
     pub const DEFAULT_TIME: &'static str = "time_s";
 }
 
+/// The file format of a recording.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RecordingFormat {
+    /// Long-form CSV with a header: key columns and one column per sensor.
+    Csv,
+    /// The same long form as a Parquet file (flat columns: strings, integers or floats).
+    Parquet,
+    /// A MATLAB v5/v7 MAT-file (compressed or not) in the layout `[mat]` describes.
+    Mat,
+}
+
+impl RecordingFormat {
+    /// The format a file's extension says (case ignored): `.csv`, `.parquet` or `.pq`, `.mat`.
+    pub fn from_extension(path: &Path) -> Option<RecordingFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "csv" => Some(RecordingFormat::Csv),
+            "parquet" | "pq" => Some(RecordingFormat::Parquet),
+            "mat" => Some(RecordingFormat::Mat),
+            _ => None,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RecordingFormat::Csv => "csv",
+            RecordingFormat::Parquet => "parquet",
+            RecordingFormat::Mat => "mat",
+        }
+    }
+}
+
+/// A `recordings` entry: a path (format by extension) or `{ path, format }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum RecordingEntry {
+    Path(PathBuf),
+    Table(RecordingTable),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RecordingTable {
+    path: PathBuf,
+    format: RecordingFormat,
+}
+
+impl RecordingEntry {
+    fn path(&self) -> &Path {
+        match self {
+            RecordingEntry::Path(p) | RecordingEntry::Table(RecordingTable { path: p, .. }) => p,
+        }
+    }
+}
+
+/// Where a MAT-file's trial labels come from: a variable of the file, or one value for the
+/// whole file (`{ value = "mug" }`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum MatLabel {
+    Variable(String),
+    Value(MatValue),
+}
+
+/// One label for a whole file: `{ value = "mug" }`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MatValue {
+    pub value: String,
+}
+
+impl MatLabel {
+    /// The variable's name, None for a value.
+    pub fn variable(&self) -> Option<&str> {
+        match self {
+            MatLabel::Variable(v) => Some(v),
+            MatLabel::Value(_) => None,
+        }
+    }
+}
+
+/// How MAT-file recordings hold their samples (`[mat]` in `dataset.toml`), as the Ninapro
+/// databases do: an N × k matrix of samples whose k columns are the profile's `sensors` in
+/// order, an N-vector labelling each sample with its object (0 = rest) and one with its
+/// repetition. Consecutive samples of one label and repetition are one trial.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MatLayout {
+    /// The variable holding the samples (N × k, k = the profile's sensors), e.g. `glove`.
+    pub samples: String,
+    /// The object label of each sample (an integer N-vector, e.g. `restimulus`) or a value.
+    pub object: MatLabel,
+    /// The repetition of each sample (an integer N-vector, e.g. `rerepetition`); without it,
+    /// each run of consecutive samples of one label is the next trial of that label (1, 2, …).
+    pub trial: Option<String>,
+    /// The subject: a scalar variable (e.g. `subject`) or a value; none when absent.
+    pub subject: Option<MatLabel>,
+    /// Sampling rate, Hz: sample i of a file (0-based) is at time i / rate_hz s.
+    pub rate_hz: f64,
+    /// Object labels that are not grasps (their samples are skipped), e.g. `[0]` for rest.
+    #[serde(default)]
+    pub skip: Vec<i64>,
+    /// Object label → object name (`[mat.objects]`, e.g. `1 = "large_diameter"`); without
+    /// it an object is named by its label's number. A label missing from a given table is an
+    /// error.
+    #[serde(default)]
+    pub objects: std::collections::BTreeMap<String, String>,
+}
+
+/// Highest sampling rate accepted, Hz.
+pub const MAX_RATE_HZ: f64 = 1e6;
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DatasetFile {
@@ -109,8 +222,12 @@ struct DatasetFile {
     profile: PathBuf,
     units: Option<AngleUnit>,
     #[serde(default)]
-    recordings: Vec<PathBuf>,
+    recordings: Vec<RecordingEntry>,
     objects: Option<Vec<String>>,
+    /// How `.mat` recordings are read (needed when one is listed).
+    mat: Option<MatLayout>,
+    /// Per-subject gains and offsets of raw sensor values (a CSV file in the dataset folder).
+    calibration: Option<PathBuf>,
     #[serde(default)]
     columns: Option<KeyColumns>,
     posture: PostureRule,
@@ -133,6 +250,12 @@ pub struct Dataset {
     /// Unit of the recorded angle columns (the profile's unless `units` overrides it).
     pub units: AngleUnit,
     pub recordings: Vec<PathBuf>,
+    /// Each recording's format, in `recordings` order.
+    pub formats: Vec<RecordingFormat>,
+    /// How `.mat` recordings are read (checked present when one is listed).
+    pub mat: Option<MatLayout>,
+    /// Per-subject sensor calibration (`calibration` in `dataset.toml`).
+    pub calibration: Option<super::calibration::Calibration>,
     /// Declared objects, in report order; `None`: objects in order of first appearance.
     pub objects: Option<Vec<String>>,
     pub columns: KeyColumns,
@@ -146,6 +269,39 @@ pub struct Dataset {
     pub files: DatasetFiles,
 }
 
+/// Each recording's format (its extension's, or the one written beside it), checked against
+/// the dataset: MAT-files need a `[mat]` table and take no group columns.
+fn recording_formats(file: &DatasetFile, config_path: &Path, profile: &Profile) -> Result<Vec<RecordingFormat>> {
+    let mut formats = Vec::with_capacity(file.recordings.len());
+    for (i, r) in file.recordings.iter().enumerate() {
+        formats.push(match r {
+            RecordingEntry::Table(t) => t.format,
+            RecordingEntry::Path(p) => RecordingFormat::from_extension(p).ok_or_else(|| {
+                Error::config(config_path, format!("recordings[{i}]"), format!(
+                    "cannot tell the format of `{}` from its extension (.csv, .parquet or .mat): write {{ path = \"{}\", format = \"csv\" }} (or \"parquet\", \"mat\")",
+                    p.display(), p.display()
+                ))
+            })?,
+        });
+    }
+    if let Some(mat) = &file.mat {
+        mat.check(config_path, profile)?;
+    }
+    if let Some(i) = formats.iter().position(|f| *f == RecordingFormat::Mat) {
+        if file.mat.is_none() {
+            return Err(Error::config(config_path, "mat", format!(
+                "recordings[{i}] is a MAT-file: add a `[mat]` table saying which variables hold the samples and the labels (datasets/README.md)"
+            )));
+        }
+        if let Some(g) = file.columns.as_ref().and_then(|c| c.groups.first()) {
+            return Err(Error::config(config_path, "columns.groups", format!(
+                "group column `{g}`: MAT-file recordings have no group columns (label them per subject, or use CSV or Parquet)"
+            )));
+        }
+    }
+    Ok(formats)
+}
+
 /// Labelled input files of a dataset: `(label, path)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DatasetFiles {
@@ -153,6 +309,8 @@ pub struct DatasetFiles {
     pub hand: (String, PathBuf),
     pub profile: (String, PathBuf),
     pub recordings: Vec<(String, PathBuf)>,
+    /// The calibration file, when the dataset has one.
+    pub calibration: Option<(String, PathBuf)>,
     /// `objects.toml`, when the dataset has one.
     pub layouts: Option<(String, PathBuf)>,
 }
@@ -223,8 +381,18 @@ impl Dataset {
         let profile_path = existing("profile".into(), &file.profile)?;
         let profile = Profile::load(&profile_path, &hand)?;
         for (i, r) in file.recordings.iter().enumerate() {
-            existing(format!("recordings[{i}]"), r)?;
+            existing(format!("recordings[{i}]"), r.path())?;
         }
+        let formats = recording_formats(&file, &config_path, &profile)?;
+        let recordings: Vec<PathBuf> = file.recordings.iter().map(|r| r.path().to_path_buf()).collect();
+        let calibration_path = match &file.calibration {
+            Some(c) => Some(existing("calibration".into(), c)?),
+            None => None,
+        };
+        let calibration = match &calibration_path {
+            Some(p) => Some(super::calibration::Calibration::load(p, &profile)?),
+            None => None,
+        };
         let units = file.units.unwrap_or(profile.units);
         let layouts = Layouts::load(&dir.join("objects.toml"))?;
         let label = |role: &str, rel: &Path| format!("{role} {}", rel.display());
@@ -232,11 +400,11 @@ impl Dataset {
             config: ("dataset.toml".into(), config_path.clone()),
             hand: (label("hand", &file.hand), hand_path),
             profile: (label("profile", &file.profile), profile_path),
-            recordings: file
-                .recordings
+            recordings: recordings
                 .iter()
                 .map(|r| (label("recording", r), join_normalized(&dir, r)))
                 .collect(),
+            calibration: file.calibration.as_ref().zip(calibration_path).map(|(rel, p)| (label("calibration", rel), p)),
             layouts: layouts
                 .path
                 .clone()
@@ -249,11 +417,10 @@ impl Dataset {
             hand,
             profile,
             units,
-            recordings: file
-                .recordings
-                .iter()
-                .map(|r| join_normalized(&dir, r))
-                .collect(),
+            recordings: recordings.iter().map(|r| join_normalized(&dir, r)).collect(),
+            formats,
+            mat: file.mat,
+            calibration,
             objects: file.objects,
             columns: file.columns.unwrap_or(KeyColumns {
                 subject: None,
@@ -268,5 +435,61 @@ impl Dataset {
             files,
             dir,
         })
+    }
+}
+
+impl MatLayout {
+    /// Checks the layout's numbers and names, and that the profile names the samples' columns.
+    fn check(&self, path: &Path, profile: &Profile) -> Result<()> {
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= MAX_RATE_HZ) {
+            return Err(Error::config(path, "mat.rate_hz", format!(
+                "{} is not a sampling rate: it must be above 0 and at most {MAX_RATE_HZ} Hz", self.rate_hz
+            )));
+        }
+        let named = [
+            ("mat.samples", Some(self.samples.as_str())),
+            ("mat.trial", self.trial.as_deref()),
+            ("mat.object", self.object.variable()),
+            ("mat.subject", self.subject.as_ref().and_then(MatLabel::variable)),
+        ];
+        for (i, (field, v)) in named.iter().enumerate() {
+            let Some(v) = v else { continue };
+            if v.is_empty() {
+                return Err(Error::config(path, *field, "the variable name is empty"));
+            }
+            if let Some((other, _)) = named[..i].iter().find(|(_, o)| o == &Some(*v)) {
+                return Err(Error::config(path, *field, format!("`{v}` is also `{other}`: one variable cannot hold two things")));
+            }
+        }
+        for (field, label) in [("mat.object", Some(&self.object)), ("mat.subject", self.subject.as_ref())] {
+            if let Some(MatLabel::Value(MatValue { value })) = label {
+                if value.is_empty() {
+                    return Err(Error::config(path, format!("{field}.value"), "is empty"));
+                }
+            }
+        }
+        for (key, name) in &self.objects {
+            if key.trim().parse::<i64>().is_err() {
+                return Err(Error::config(path, format!("mat.objects.{key}"), format!("`{key}` is not an integer label")));
+            }
+            if name.is_empty() {
+                return Err(Error::config(path, format!("mat.objects.{key}"), "the object name is empty"));
+            }
+        }
+        if profile.sensors.is_none() {
+            return Err(Error::config(&profile.path, "sensors", format!(
+                "MAT-file recordings need the profile to name the columns of `{}` in order (a `sensors = [...]` list)", self.samples
+            )));
+        }
+        Ok(())
+    }
+
+    /// The object name of label `label`: the `[mat.objects]` entry, or the number itself
+    /// without a table; None when a table is given and does not name it.
+    pub fn object_name(&self, label: i64) -> Option<String> {
+        if self.objects.is_empty() {
+            return Some(label.to_string());
+        }
+        self.objects.iter().find(|(k, _)| k.trim().parse::<i64>() == Ok(label)).map(|(_, v)| v.clone())
     }
 }

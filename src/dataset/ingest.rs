@@ -1,4 +1,5 @@
-//! Streaming ingest: CSV recordings → per-trial postures in rad, in the hand's joint order.
+//! Streaming ingest: recordings (CSV, Parquet or MAT-file, through [`super::rows`]) →
+//! per-trial postures in rad, in the hand's joint order.
 //!
 //! Rows are read one at a time; memory is bounded by the number of trials (and, for the
 //! final-window rule, by the samples inside each trial's window), except under the
@@ -10,7 +11,9 @@ use std::path::PathBuf;
 use super::config::{Dataset, PostureRule};
 use super::posture::TrialAccumulator;
 use super::profile::OnLimit;
-use super::recording::{csv_error, csv_reader, parse_number, spike, FileLayout};
+use super::calibration::{apply, Calibrator};
+use super::recording::{spike, FileLayout};
+use super::rows::{open, Rows};
 use super::trials::{describe_key, Ingested, LimitWarning, Samples, Trials};
 use crate::error::{Error, Result};
 use crate::quantity::{ANGLE, TIME};
@@ -44,9 +47,7 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
     };
     let mut bytes_before = 0u64;
     for (file_idx, path) in dataset.recordings.iter().enumerate() {
-        let (mut rdr, file_len) = csv_reader(path)?;
-        let header = rdr.byte_headers().map_err(|e| csv_error(path, e))?.clone();
-        let layout = FileLayout::new(dataset, path, &header, &joint_names)?;
+        let (mut rows, layout, file_len) = open(dataset, file_idx, &joint_names)?;
         let mut reading = Reading {
             dataset,
             path,
@@ -60,21 +61,19 @@ pub fn ingest(dataset: &Dataset, progress: &mut dyn FnMut(u64)) -> Result<Ingest
                 held: None,
                 spare: Vec::new(),
             }),
+            calibrator: dataset.calibration.as_ref().map(|c| {
+                Calibrator::new(c, layout.sensor_cols.iter().map(|&c| layout.names[c].as_str()).collect())
+            }),
+            gains: None,
         };
-        let mut record = csv::ByteRecord::new();
         let mut values = vec![0.0; layout.sensor_cols.len()];
         let mut q = vec![0.0; n];
-        loop {
-            match rdr.read_byte_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(csv_error(path, e)),
-            }
+        while rows.advance(path)? {
             st.n_rows += 1;
             if st.n_rows % 65_536 == 0 {
-                progress(bytes_before + record.position().map(|p| p.byte()).unwrap_or(0));
+                progress(bytes_before + rows.bytes_read());
             }
-            reading.row(&record, &mut values, &mut q, &mut st)?;
+            reading.row(&rows, &mut values, &mut q, &mut st)?;
         }
         reading.flush(&mut q, &mut st)?;
         bytes_before += file_len;
@@ -95,6 +94,10 @@ struct Reading<'a> {
     last_key: Option<(Vec<u8>, Vec<u8>, Vec<u8>, usize)>,
     /// Under `drop_spikes`, the rows not yet taken.
     spikes: Option<SpikeFilter>,
+    /// The dataset's calibration for this file's sensor columns, and the current trial's
+    /// gains (trial index, gain and offset per sensor slot).
+    calibrator: Option<Calibrator<'a>>,
+    gains: Option<(usize, std::rc::Rc<[(f64, f64)]>)>,
 }
 
 /// Under `drop_spikes = true`: each row waits for the next row of its trial, which tells
@@ -125,33 +128,33 @@ impl Reading<'_> {
     #[inline]
     fn row(
         &mut self,
-        record: &csv::ByteRecord,
+        rows: &Rows,
         values: &mut [f64],
         q: &mut [f64],
         st: &mut Trials,
     ) -> Result<()> {
         let (path, layout) = (self.path, self.layout);
         let names = &layout.names;
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        let line = rows.line();
         for (v, &col) in values.iter_mut().zip(&layout.sensor_cols) {
-            *v = parse_number(path, line, &names[col], &record[col])?;
+            *v = rows.number(path, layout, col)?;
         }
         let t = match layout.time_col {
             Some(col) => {
-                let t = parse_number(path, line, &names[col], &record[col])?;
+                let t = rows.number(path, layout, col)?;
                 TIME.check(t)
-                    .map_err(|e| Error::csv(path, line, Some(&names[col]), e))?
+                    .map_err(|e| layout.error(path, line, Some(&names[col]), e))?
             }
             None => f64::NAN,
         };
+        let idx = self.trial_of(rows, line, st)?;
+        self.calibrate(idx, values, line, st)?;
         if self.spikes.is_none() {
             self.joint_angles(values, q, line, &mut st.warnings)?;
-            let idx = self.trial_of(record, line, st)?;
             self.check_time(idx, t, st.accs[idx].t_last(), line, st)?;
             self.take(idx, t, q, st);
             return Ok(());
         }
-        let idx = self.trial_of(record, line, st)?;
         let last_t = match self.spikes.as_ref().and_then(|f| f.held.as_ref()) {
             Some(h) if h.trial == idx => Some(h.t),
             _ => st.accs[idx].t_last(),
@@ -186,6 +189,24 @@ impl Reading<'_> {
         Ok(())
     }
 
+    /// Raw sensor values through the calibration of trial `idx`'s subject, if the dataset has one.
+    #[inline]
+    fn calibrate(&mut self, idx: usize, values: &mut [f64], line: u64, st: &Trials) -> Result<()> {
+        let Some(cal) = self.calibrator.as_mut() else { return Ok(()) };
+        if self.gains.as_ref().map(|g| g.0) != Some(idx) {
+            let subject = st.trial_keys[idx].0.as_deref();
+            let g = cal.of(subject).map_err(|m| {
+                let col = self.layout.subject_col.map(|c| self.layout.names[c].as_str());
+                self.layout.error(self.path, line, col, m)
+            })?;
+            self.gains = Some((idx, g));
+        }
+        if let Some((_, g)) = &self.gains {
+            apply(values, g);
+        }
+        Ok(())
+    }
+
     /// The end of the file: the held row, the last of its trial, is taken.
     fn flush(&mut self, q: &mut [f64], st: &mut Trials) -> Result<()> {
         if let Some(h) = self.spikes.as_mut().and_then(|f| {
@@ -215,12 +236,13 @@ impl Reading<'_> {
     }
 
     /// A trial's group columns (`columns.groups`) keep the values of its first row.
-    fn same_groups(&self, record: &csv::ByteRecord, line: u64, i: usize, st: &Trials) -> Result<()> {
+    fn same_groups(&self, rows: &Rows, line: u64, i: usize, st: &Trials) -> Result<()> {
         for (&c, first) in self.layout.group_cols.iter().zip(&st.trial_groups[i]) {
-            if &record[c] != first.as_bytes() {
-                return Err(Error::csv(self.path, line, Some(&self.layout.names[c]), format!(
+            let value = rows.text(c);
+            if value.as_ref() != first.as_bytes() {
+                return Err(self.layout.error(self.path, line, Some(&self.layout.names[c]), format!(
                     "`{}` changes within trial {}: `{}` after `{first}`; a group column labels whole trials",
-                    self.layout.names[c], describe_key(&st.trial_keys[i]), String::from_utf8_lossy(&record[c])
+                    self.layout.names[c], describe_key(&st.trial_keys[i]), String::from_utf8_lossy(&value)
                 )));
             }
         }
@@ -232,7 +254,7 @@ impl Reading<'_> {
         if let (Some(prev), false) = (last, t.is_nan()) {
             if t < prev {
                 let time_name = self.layout.time_col.map(|c| self.layout.names[c].as_str());
-                return Err(Error::csv(
+                return Err(self.layout.error(
                     self.path,
                     line,
                     time_name,
@@ -263,7 +285,7 @@ impl Reading<'_> {
             q[j] = v * to_rad;
             if let Err(e) = ANGLE.check(q[j]) {
                 // whatever on_limit says: no finite arithmetic survives such a value
-                return Err(Error::csv(
+                return Err(self.layout.error(
                     self.path,
                     line,
                     None,
@@ -278,7 +300,7 @@ impl Reading<'_> {
             if !(lo..=hi).contains(&v) {
                 match profile.on_limit {
                     OnLimit::Error => {
-                        return Err(Error::csv(
+                        return Err(self.layout.error(
                             self.path,
                             line,
                             None,
@@ -322,36 +344,37 @@ impl Reading<'_> {
     /// The index of the row's trial, a new trial on its first row; a trial split across files
     /// or an undeclared object is an error.
     #[inline]
-    fn trial_of(&mut self, record: &csv::ByteRecord, line: u64, st: &mut Trials) -> Result<usize> {
+    fn trial_of(&mut self, rows: &Rows, line: u64, st: &mut Trials) -> Result<usize> {
         let (path, layout, dataset) = (self.path, self.layout, self.dataset);
         let names = &layout.names;
-        let subj = layout.subject_col.map(|c| &record[c]);
-        let obj = &record[layout.object_col];
-        let tri = &record[layout.trial_col];
+        let subj = layout.subject_col.map(|c| rows.text(c));
+        let obj = rows.text(layout.object_col);
+        let tri = rows.text(layout.trial_col);
+        let subj_bytes: &[u8] = subj.as_deref().unwrap_or(b"");
         if let Some((s, o, tr, i)) = &self.last_key {
-            if subj.unwrap_or(b"") == s.as_slice() && obj == o.as_slice() && tri == tr.as_slice() {
+            if subj_bytes == s.as_slice() && *obj == **o && *tri == **tr {
                 let i = *i;
-                self.same_groups(record, line, i, st)?;
+                self.same_groups(rows, line, i, st)?;
                 return Ok(i);
             }
         }
         let text = |c: usize, b: &[u8]| -> Result<String> {
             let s = std::str::from_utf8(b)
-                .map_err(|_| Error::csv(path, line, Some(&names[c]), "not valid UTF-8"))?;
+                .map_err(|_| layout.error(path, line, Some(&names[c]), "not valid UTF-8"))?;
             if s.is_empty() {
-                return Err(Error::csv(path, line, Some(&names[c]), "empty value"));
+                return Err(layout.error(path, line, Some(&names[c]), "empty value"));
             }
             Ok(s.to_owned())
         };
         let key = (
-            layout.subject_col.map(|c| text(c, &record[c])).transpose()?,
-            text(layout.object_col, obj)?,
-            text(layout.trial_col, tri)?,
+            layout.subject_col.map(|c| text(c, subj_bytes)).transpose()?,
+            text(layout.object_col, &obj)?,
+            text(layout.trial_col, &tri)?,
         );
         let i = match st.keys.get(&key) {
             Some(&i) => {
                 if st.trial_file[i] != self.file_idx {
-                    return Err(Error::csv(
+                    return Err(layout.error(
                         path,
                         line,
                         None,
@@ -367,7 +390,7 @@ impl Reading<'_> {
             None => {
                 if let Some(declared) = &dataset.objects {
                     if !declared.contains(&key.1) {
-                        return Err(Error::csv(
+                        return Err(layout.error(
                             path,
                             line,
                             Some(&names[layout.object_col]),
@@ -386,13 +409,13 @@ impl Reading<'_> {
                 st.keys.insert(key.clone(), i);
                 st.trial_keys.push(key);
                 st.trial_file.push(self.file_idx);
-                st.trial_groups.push(layout.group_cols.iter().map(|&c| text(c, &record[c])).collect::<Result<_>>()?);
+                st.trial_groups.push(layout.group_cols.iter().map(|&c| text(c, &rows.text(c))).collect::<Result<_>>()?);
                 st.accs.push(TrialAccumulator::new(dataset.posture, self.joint_names.len()));
                 i
             }
         };
-        self.same_groups(record, line, i, st)?;
-        self.last_key = Some((subj.unwrap_or(b"").to_vec(), obj.to_vec(), tri.to_vec(), i));
+        self.same_groups(rows, line, i, st)?;
+        self.last_key = Some((subj_bytes.to_vec(), obj.to_vec(), tri.to_vec(), i));
         Ok(i)
     }
 }

@@ -120,6 +120,8 @@ struct ProfileFile {
     /// issue), said on the page beside every grasp outside them.
     #[serde(default)]
     limits_note: String,
+    /// The glove's channels in its standard order: the names of a MAT-file's sample columns.
+    sensors: Option<Vec<String>>,
     joint: BTreeMap<String, JointMapFile>,
 }
 
@@ -136,6 +138,9 @@ pub struct Profile {
     pub zero: GloveZero,
     /// Why recordings may leave the hand's limits, in words ("" when the profile says nothing).
     pub limits_note: String,
+    /// The glove's channels in order (`sensors`), naming the columns of a MAT-file's sample
+    /// matrix; every term's column is one of them.
+    pub sensors: Option<Vec<String>>,
     /// One map per hand joint, in the hand's joint order.
     pub joints: Vec<JointMap>,
 }
@@ -144,6 +149,22 @@ impl Profile {
     /// Loads a profile and checks it maps every joint of `hand` and no other.
     pub fn load(path: &Path, hand: &Hand) -> Result<Profile> {
         let file: ProfileFile = read_toml(path)?;
+        if let Some(sensors) = &file.sensors {
+            for (i, s) in sensors.iter().enumerate() {
+                if s.is_empty() || sensors[..i].contains(s) {
+                    return Err(Error::config(path, format!("sensors[{i}]"), format!("`{s}` is empty or listed twice")));
+                }
+            }
+            for (name, map) in &file.joint {
+                for (k, t) in map.terms.iter().enumerate() {
+                    if !sensors.contains(&t.column) {
+                        return Err(Error::config(path, format!("joint.{name}.terms[{k}].column"), format!(
+                            "`{}` is not among the profile's sensors ({})", t.column, sensors.join(" ")
+                        )));
+                    }
+                }
+            }
+        }
         for (name, map) in &file.joint {
             if hand.joint_index(name).is_none() {
                 return Err(Error::config(
@@ -219,6 +240,7 @@ impl Profile {
             on_limit: file.on_limit,
             zero: file.zero,
             limits_note: file.limits_note,
+            sensors: file.sensors,
             joints,
         })
     }

@@ -1,16 +1,12 @@
-//! One recording file as ingest and the data check read it: its CSV reader, its layout (key
-//! columns, the profile's joints resolved to its sensor columns), its numbers checked where
-//! they are parsed, and what makes a sample a spike.
+//! One recording file's layout as ingest and the data check read it (key columns, the
+//! profile's joints resolved to its sensor columns, how its errors are located), and what
+//! makes a sample a spike.
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use super::config::{Dataset, KeyColumns, PostureRule};
+use super::config::{Dataset, KeyColumns, PostureRule, RecordingFormat};
 use crate::error::{Error, Result};
-use crate::paths::{open_regular, LineBounded};
-
-/// Longest line a recording may have (a glove row is well under a kilobyte).
-const MAX_LINE_BYTES: usize = 1 << 20;
 
 /// A jump, rad, that no joint makes between two samples and back: a spike is a sample this
 /// far from both neighbours while they are within half of it of each other.
@@ -39,24 +35,10 @@ impl ResolvedJoint {
     }
 }
 
-/// A recording's CSV reader (fields trimmed, lines bounded) and the file's length in bytes.
-pub(super) fn csv_reader(
-    path: &Path,
-) -> Result<(csv::Reader<LineBounded<std::io::BufReader<std::fs::File>>>, u64)> {
-    let file = open_regular(path)?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(LineBounded::new(
-            std::io::BufReader::with_capacity(1 << 16, file),
-            MAX_LINE_BYTES,
-        ));
-    Ok((rdr, len))
-}
-
 /// Where one recording file keeps what: its header, key columns, and the profile's joints
 /// resolved to its sensor columns.
 pub(super) struct FileLayout {
+    pub(super) format: RecordingFormat,
     pub(super) names: Vec<String>,
     pub(super) subject_col: Option<usize>,
     pub(super) object_col: usize,
@@ -70,32 +52,37 @@ pub(super) struct FileLayout {
 }
 
 impl FileLayout {
+    /// The error of a row of this file: at a CSV line (header = 1), or at a Parquet row or a
+    /// MAT-file sample (1-based).
+    pub(super) fn error(&self, path: &Path, line: u64, column: Option<&str>, cause: impl Into<crate::error::Cause>) -> Error {
+        match self.format {
+            RecordingFormat::Csv => Error::csv(path, line, column, cause),
+            RecordingFormat::Parquet => Error::recording(path, format!("row {line}"), column, cause),
+            RecordingFormat::Mat => Error::recording(path, format!("sample {line}"), column, cause),
+        }
+    }
+
     /// Checks the header (no empty or repeated names; the key columns the dataset and the
     /// posture rule need) and resolves the profile's terms to its columns.
     pub(super) fn new(
         dataset: &Dataset,
         path: &Path,
-        header: &csv::ByteRecord,
+        names: Vec<String>,
+        format: RecordingFormat,
         joint_names: &[String],
     ) -> Result<FileLayout> {
-        let names: Vec<String> = header
-            .iter()
-            .map(|h| String::from_utf8_lossy(h).into_owned())
-            .collect();
+        // a CSV header is line 1; a Parquet file's columns are its schema
+        let header_error = |column: Option<&str>, cause: String| match format {
+            RecordingFormat::Csv => Error::csv(path, 1, column, cause),
+            _ => Error::recording(path, "schema", column, cause),
+        };
         let mut index: HashMap<&str, usize> = HashMap::new();
         for (i, name) in names.iter().enumerate() {
             if name.is_empty() {
-                return Err(Error::csv(
-                    path,
-                    1,
-                    None,
-                    format!("header field {} is empty", i + 1),
-                ));
+                return Err(header_error(None, format!("header field {} is empty", i + 1)));
             }
             if let Some(prev) = index.insert(name.as_str(), i) {
-                return Err(Error::csv(
-                    path,
-                    1,
+                return Err(header_error(
                     Some(name),
                     format!("column appears twice (fields {} and {})", prev + 1, i + 1),
                 ));
@@ -110,9 +97,7 @@ impl FileLayout {
             let name = configured.as_deref().unwrap_or(default);
             match index.get(name) {
                 Some(&i) => Ok(Some(i)),
-                None if required || explicit => Err(Error::csv(
-                    path,
-                    1,
+                None if required || explicit => Err(header_error(
                     Some(name),
                     format!(
                         "the {what} column is missing (set `columns.{what}` in {})",
@@ -123,7 +108,7 @@ impl FileLayout {
             }
         };
         let required = |c: Option<usize>, what: &str| {
-            c.ok_or_else(|| Error::csv(path, 1, Some(what), "column missing"))
+            c.ok_or_else(|| header_error(Some(what), "column missing".into()))
         };
         let c = &dataset.columns;
         let subject_col = key_col(&c.subject, KeyColumns::DEFAULT_SUBJECT, false, "subject")?;
@@ -133,18 +118,17 @@ impl FileLayout {
         let group_cols = c
             .groups
             .iter()
-            .map(|g| index.get(g.as_str()).copied().ok_or_else(|| Error::csv(path, 1, Some(g), format!("the column is missing (it is in `columns.groups` of {})", dataset.config_path.display()))))
+            .map(|g| index.get(g.as_str()).copied().ok_or_else(|| header_error(Some(g), format!("the column is missing (it is in `columns.groups` of {})", dataset.config_path.display()))))
             .collect::<Result<Vec<usize>>>()?;
         if time_col.is_none() && matches!(dataset.posture, PostureRule::FinalWindow { .. }) {
-            return Err(Error::csv(
-                path,
-                1,
+            return Err(header_error(
                 Some(c.time.as_deref().unwrap_or(KeyColumns::DEFAULT_TIME)),
-                "the final-window posture rule needs a time column, and this file has none",
+                "the final-window posture rule needs a time column, and this file has none".into(),
             ));
         }
         let (sensor_cols, resolved) = resolve_profile(dataset, path, &names, &index, joint_names)?;
         Ok(FileLayout {
+            format,
             names,
             subject_col,
             object_col,
@@ -202,46 +186,5 @@ fn resolve_profile(
         });
     }
     Ok((sensor_cols, resolved))
-}
-
-pub(super) fn parse_number(path: &Path, line: u64, column: &str, field: &[u8]) -> Result<f64> {
-    let text = std::str::from_utf8(field)
-        .map_err(|_| Error::csv(path, line, Some(column), "not valid UTF-8"))?;
-    if text.is_empty() {
-        return Err(Error::csv(
-            path,
-            line,
-            Some(column),
-            "empty value where a number is expected",
-        ));
-    }
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(Error::csv(
-            path,
-            line,
-            Some(column),
-            format!("`{text}` is not a finite number"),
-        )),
-        Err(_) => Err(Error::csv(
-            path,
-            line,
-            Some(column),
-            format!("`{text}` is not a number"),
-        )),
-    }
-}
-
-pub(super) fn csv_error(path: &Path, e: csv::Error) -> Error {
-    let line = e.position().map(|p| p.line()).unwrap_or(0);
-    match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => {
-            let message = format!("row has {len} fields, the header has {expected_len}");
-            Error::csv(path, line, None, message)
-        }
-        _ => Error::csv(path, line, None, e),
-    }
 }
 

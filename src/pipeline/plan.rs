@@ -77,6 +77,7 @@ pub(super) fn input_files(stage: &Stage, cx: &Context) -> Vec<(String, PathBuf)>
         StageKind::Ingest => {
             let mut v = vec![f.config.clone(), f.hand.clone(), f.profile.clone()];
             v.extend(f.recordings.iter().cloned());
+            v.extend(f.calibration.clone());
             v
         }
         StageKind::Pca => vec![],

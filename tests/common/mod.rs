@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod fixture;
+pub mod mat;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
