@@ -92,7 +92,7 @@ fn assert_same_reports(a: &Path, b: &Path, what: &str) {
 }
 
 #[test]
-fn scipy_written_mat_files_compressed_or_not_read_as_their_csv_twin() {
+fn scipy_written_mat_files_and_a_pyarrow_parquet_file_read_as_their_csv_twin() {
     let data = common::root().join("datasets/ninapro-example");
     let tmp = tempfile::tempdir().unwrap();
     let mut outputs = Vec::new();
@@ -100,6 +100,8 @@ fn scipy_written_mat_files_compressed_or_not_read_as_their_csv_twin() {
         ("csv", "S1_E3_A1.csv", ""),
         ("mat", "S1_E3_A1.mat", MAT_LAYOUT),
         ("v6", "S1_E3_A1_v6.mat", MAT_LAYOUT),
+        // pyarrow's: integer subject and trial, dictionary-coded objects, 3 row groups
+        ("parquet", "S1_E3_A1.parquet", ""),
     ] {
         let dir = tmp.path().join(name);
         project(&dir, &[data.join(rec).to_str().unwrap()], "rule = \"every-sample\"", extra);
@@ -111,6 +113,7 @@ fn scipy_written_mat_files_compressed_or_not_read_as_their_csv_twin() {
     }
     for (name, samples, postures) in &outputs[1..] {
         assert!(samples == &outputs[0].1, "{name}: samples.parquet differs from the CSV's");
+        // (postures.parquet's bytes equal too: the same trials, postures and names)
         assert!(postures == &outputs[0].2, "{name}: postures.parquet differs from the CSV's");
     }
     // and what they hold: 15 trials of 20 samples, subject "1", the grasp names, time i / 100 s
@@ -266,7 +269,17 @@ fn the_same_recordings_as_csv_parquet_and_mat_files_give_byte_identical_reports(
         let (ok, err) = run(&dir, "p.toml");
         assert!(ok, "{name}: {err}");
         assert_same_reports(&csv_dir, &dir, name);
+        // the page says what was read
+        let page = fs::read_to_string(dir.join("reports/np/index.html")).unwrap();
+        let said = if ext == "mat" {
+            "2 MAT-files (S1_E3_A1.mat, S2_E3_A1.mat); MAT samples `glove` at 100 Hz, objects by `restimulus` (labels 0 skipped), trials by `rerepetition`, subject `subject`"
+        } else {
+            "2 Parquet files (S1_E3_A1.parquet, S2_E3_A1.parquet)"
+        };
+        assert!(page.contains(said), "{name}: the page does not say {said:?}");
     }
+    let page = fs::read_to_string(csv_dir.join("reports/np/index.html")).unwrap();
+    assert!(page.contains("<th class=\"l\">recordings</th><td class=\"l\">1 CSV file (rec.csv)</td>"), "the CSV page");
     // and the postures are the profile's map of each trial's last sample, worked here:
     // TR = TI_ABD, TA = T_ROT, RA = -RM_ABD, LA = -RM_ABD - LR_ABD, flexions as read; deg → rad
     let t = handsyn::report::read_parquet(&csv_dir.join("reports/np/postures.parquet")).unwrap();
@@ -503,6 +516,8 @@ fn raw_mat_files_through_a_per_subject_calibration_file_give_the_calibrated_angl
     let (ok, err) = run(&raw_dir, "p.toml");
     assert!(ok, "raw + calibration: {err}");
     assert_same_reports(&cal_dir, &raw_dir, "raw through the calibration");
+    let page = fs::read_to_string(raw_dir.join("reports/np/index.html")).unwrap();
+    assert!(page.contains("; raw sensors calibrated by calibration.csv, per subject"), "the page names the calibration");
 
     // subject 2 left out of the file: an error at its first sample; a gain of 0 at its line
     let only_one: String = table.lines().filter(|l| !l.starts_with("2,")).map(|l| format!("{l}\n")).collect();
@@ -567,4 +582,31 @@ fn damaged_mat_files_are_errors_never_panics() {
     }
     // most damage is seen; a flipped bit in a sample's value is not damage a reader can see
     assert!(errors > 200, "{errors} errors, {reads} clean reads");
+}
+
+/// A file of one object (object = { value }), its trials by a variable or one value.
+#[test]
+fn a_mat_files_object_or_trial_may_be_one_value_for_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = generate(1, 5);
+    let keep: Vec<usize> = (0..s.n).filter(|&i| s.labels[i] == 1.0).collect();
+    let n = keep.len();
+    let glove: Vec<f64> = (0..22).flat_map(|j| keep.iter().map(|&i| s.value(i, j)).collect::<Vec<_>>()).collect();
+    let reps: Vec<f64> = keep.iter().map(|&i| s.reps[i]).collect();
+    for (name, trial, expect) in [("by-variable", "trial = \"rerepetition\"", vec!["1", "2", "3"]), ("one-value", "trial = { value = \"7\" }", vec!["7"])] {
+        let dir = tmp.path().join(name);
+        let layout = format!("[mat]\nsamples = \"glove\"\nobject = {{ value = \"mug\" }}\n{trial}\nrate_hz = 50\n");
+        single(&dir, "mug.mat", |p| write_mat(p, &[Var::double("glove", [n, 22], &glove), Var::double("rerepetition", [n, 1], &reps)], true, false), &layout);
+        let (ok, err) = run(&dir, "ingest.toml");
+        assert!(ok, "{name}: {err}");
+        let t = handsyn::report::read_parquet(&dir.join("reports/np/postures.parquet")).unwrap();
+        let level = t.column("level").unwrap().str().unwrap();
+        let rows: Vec<usize> = (0..t.height()).filter(|&i| level.get(i) == Some("trial")).collect();
+        let trials: Vec<&str> = rows.iter().map(|&i| t.column("trial").unwrap().str().unwrap().get(i).unwrap()).collect();
+        assert_eq!(trials, expect, "{name}");
+        assert!(rows.iter().all(|&i| t.column("object").unwrap().str().unwrap().get(i) == Some("mug")));
+        // the last sample of the last trial, at (n - 1) / 50 s
+        let t_end = t.column("t_end_s").unwrap().f64().unwrap().get(*rows.last().unwrap()).unwrap();
+        assert_eq!(t_end, (n - 1) as f64 / 50.0, "{name}");
+    }
 }

@@ -1,10 +1,14 @@
 """Writes the SYNTHETIC Ninapro-style example recordings of this folder with SciPy's MAT
 writer: one compressed Level 5 MAT-file per subject (S1_E3_A1.mat, S2_E3_A1.mat) in the
 Ninapro layout (glove N x 22 in degrees, restimulus, rerepetition, subject, exercise, emg),
-and, for tests/recording_formats.rs, subject 1's file uncompressed (S1_E3_A1_v6.mat) and as a
-long-form CSV (S1_E3_A1.csv). SciPy is an independent writer: the test reads these files with
-handsyn's own reader. Run: python3 make.py (SciPy and NumPy needed; the outputs are committed)."""
+and, for tests/recording_formats.rs, subject 1's file uncompressed (S1_E3_A1_v6.mat), as a
+long-form CSV (S1_E3_A1.csv) and as long-form Parquet written by pyarrow (S1_E3_A1.parquet:
+integer subject and trial, dictionary-coded objects, row groups of 100 rows). SciPy and
+pyarrow are independent writers: the test reads these files with handsyn's own readers.
+Run: python3 make.py (SciPy, NumPy and pyarrow needed; the outputs are committed)."""
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import scipy.io
 
 rate = 100.0
@@ -45,6 +49,14 @@ for s in (1, 2):
     scipy.io.savemat(f"S{s}_E3_A1.mat", c, do_compression=True, format="5")
     if s == 1:
         scipy.io.savemat("S1_E3_A1_v6.mat", c, do_compression=False, format="5")
+        keep = [i for i in range(len(c["glove"])) if c["restimulus"][i, 0] != 0]
+        columns = {"subject": pa.array([1] * len(keep), pa.int64()),
+                   "object": pa.array([grasps[int(c["restimulus"][i, 0])] for i in keep]).dictionary_encode(),
+                   "trial": pa.array([int(c["rerepetition"][i, 0]) for i in keep], pa.int32()),
+                   "time_s": pa.array([i / rate for i in keep], pa.float64())}
+        for j, name in enumerate(names):
+            columns[name] = pa.array([float(c["glove"][i, j]) for i in keep], pa.float64())
+        pq.write_table(pa.table(columns), "S1_E3_A1.parquet", row_group_size=100)
         with open("S1_E3_A1.csv", "w") as f:
             f.write("subject,object,trial,time_s," + ",".join(names) + "\n")
             for i, row in enumerate(c["glove"]):

@@ -192,9 +192,10 @@ pub struct MatLayout {
     pub samples: String,
     /// The object label of each sample (an integer N-vector, e.g. `restimulus`) or a value.
     pub object: MatLabel,
-    /// The repetition of each sample (an integer N-vector, e.g. `rerepetition`); without it,
-    /// each run of consecutive samples of one label is the next trial of that label (1, 2, …).
-    pub trial: Option<String>,
+    /// The repetition of each sample (an integer N-vector, e.g. `rerepetition`) or one value
+    /// for the file (`{ value = "3" }`: a file per trial); without it, each run of
+    /// consecutive samples of one label is the next trial of that label (1, 2, …).
+    pub trial: Option<MatLabel>,
     /// The subject: a scalar variable (e.g. `subject`) or a value; none when absent.
     pub subject: Option<MatLabel>,
     /// Sampling rate, Hz: sample i of a file (0-based) is at time i / rate_hz s.
@@ -438,6 +439,64 @@ impl Dataset {
     }
 }
 
+impl Dataset {
+    /// The recordings in words, for the page: how many files of which format (their names),
+    /// where a MAT-file keeps what, and the calibration.
+    pub fn recordings_in_words(&self) -> String {
+        let mut parts = Vec::new();
+        for format in [RecordingFormat::Csv, RecordingFormat::Parquet, RecordingFormat::Mat] {
+            let names: Vec<String> = self
+                .recordings
+                .iter()
+                .zip(&self.formats)
+                .filter(|(_, f)| **f == format)
+                .map(|(p, _)| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
+                .collect();
+            if names.is_empty() {
+                continue;
+            }
+            let kind = match (format, names.len()) {
+                (RecordingFormat::Csv, 1) => "CSV file",
+                (RecordingFormat::Csv, _) => "CSV files",
+                (RecordingFormat::Parquet, 1) => "Parquet file",
+                (RecordingFormat::Parquet, _) => "Parquet files",
+                (RecordingFormat::Mat, 1) => "MAT-file",
+                (RecordingFormat::Mat, _) => "MAT-files",
+            };
+            let shown = if names.len() > 4 { format!("{}, …", names[..3].join(", ")) } else { names.join(", ") };
+            parts.push(format!("{} {kind} ({shown})", names.len()));
+        }
+        if parts.is_empty() {
+            return "none (the pipeline reads no recordings)".into();
+        }
+        let mut text = parts.join(", ");
+        if let (Some(m), true) = (&self.mat, self.formats.contains(&RecordingFormat::Mat)) {
+            let label = |l: &MatLabel| match l {
+                MatLabel::Variable(v) => format!("`{v}`"),
+                MatLabel::Value(v) => format!("\"{}\"", v.value),
+            };
+            let skip: Vec<String> = m.skip.iter().map(i64::to_string).collect();
+            text += &format!(
+                "; MAT samples `{}` at {} Hz, objects by {}{}, trials by {}{}",
+                m.samples,
+                m.rate_hz,
+                label(&m.object),
+                if skip.is_empty() { String::new() } else { format!(" (labels {} skipped)", skip.join(", ")) },
+                m.trial.as_ref().map_or("each run of a label".to_string(), label),
+                m.subject.as_ref().map_or(String::new(), |s| format!(", subject {}", label(s))),
+            );
+        }
+        if let Some(c) = &self.calibration {
+            text += &format!(
+                "; raw sensors calibrated by {}{}",
+                c.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+                if c.per_subject { ", per subject" } else { "" }
+            );
+        }
+        text
+    }
+}
+
 impl MatLayout {
     /// Checks the layout's numbers and names, and that the profile names the samples' columns.
     fn check(&self, path: &Path, profile: &Profile) -> Result<()> {
@@ -448,7 +507,7 @@ impl MatLayout {
         }
         let named = [
             ("mat.samples", Some(self.samples.as_str())),
-            ("mat.trial", self.trial.as_deref()),
+            ("mat.trial", self.trial.as_ref().and_then(MatLabel::variable)),
             ("mat.object", self.object.variable()),
             ("mat.subject", self.subject.as_ref().and_then(MatLabel::variable)),
         ];
@@ -461,7 +520,7 @@ impl MatLayout {
                 return Err(Error::config(path, *field, format!("`{v}` is also `{other}`: one variable cannot hold two things")));
             }
         }
-        for (field, label) in [("mat.object", Some(&self.object)), ("mat.subject", self.subject.as_ref())] {
+        for (field, label) in [("mat.object", Some(&self.object)), ("mat.trial", self.trial.as_ref()), ("mat.subject", self.subject.as_ref())] {
             if let Some(MatLabel::Value(MatValue { value })) = label {
                 if value.is_empty() {
                     return Err(Error::config(path, format!("{field}.value"), "is empty"));

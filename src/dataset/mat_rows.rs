@@ -52,7 +52,7 @@ impl MatRows {
         let sensors = dataset.profile.sensors.clone().ok_or_else(|| {
             Error::config(&dataset.profile.path, "sensors", "MAT-file recordings need the profile's `sensors` list")
         })?;
-        let wanted: Vec<&str> = [Some(layout.samples.as_str()), layout.object.variable(), layout.trial.as_deref(), layout.subject.as_ref().and_then(MatLabel::variable)]
+        let wanted: Vec<&str> = [Some(layout.samples.as_str()), layout.object.variable(), layout.trial.as_ref().and_then(MatLabel::variable), layout.subject.as_ref().and_then(MatLabel::variable)]
             .into_iter()
             .flatten()
             .collect();
@@ -79,7 +79,7 @@ impl MatRows {
             Ok(v)
         };
         let objects = layout.object.variable().map(|v| vector(&mut contents, v)).transpose()?;
-        let trials = layout.trial.as_deref().map(|v| vector(&mut contents, v)).transpose()?;
+        let trials = layout.trial.as_ref().and_then(MatLabel::variable).map(|v| vector(&mut contents, v)).transpose()?;
         let subject = match &layout.subject {
             None => None,
             Some(MatLabel::Value(v)) => Some(v.value.clone()),
@@ -161,7 +161,8 @@ impl MatRows {
                 continue;
             }
             let rep = match (&self.trials, &self.layout.trial) {
-                (Some(t), Some(name)) => Some(self.label(t, i, name)?),
+                (Some(t), Some(MatLabel::Variable(name))) => Some(self.label(t, i, name)?.to_string()),
+                (_, Some(MatLabel::Value(v))) => Some(v.value.clone()),
                 _ => None,
             };
             let changed = |v: &Option<Vec<f64>>| v.as_ref().is_some_and(|v| v[i] != v[i - 1]);
@@ -176,7 +177,7 @@ impl MatRows {
                     })?;
                 }
                 self.trial = match rep {
-                    Some(r) => r.to_string(),
+                    Some(r) => r,
                     None => {
                         let runs = self.runs.entry(label.unwrap_or(0)).or_insert(0);
                         *runs += 1;

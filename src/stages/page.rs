@@ -32,6 +32,8 @@ pub struct ReportInputs<'a> {
     pub forces: &'a Table,
     /// None when no stage checked recordings (an import pipeline reads none).
     pub quality: Option<&'a Table>,
+    /// The recordings in words (files, formats, a MAT-file's layout, the calibration).
+    pub recordings: String,
     /// The profile's name and file, and the posture rule, as the dataset gives them.
     pub profile: String,
     /// The profile's reason why recordings may leave the hand's limits ("" if it gives none).
@@ -523,7 +525,8 @@ fn page_head(page: &mut String, r: &ReportInputs, trials: usize, n_objects: usiz
     let row = |k: &str, v: String| format!("<tr><th class=\"l\">{k}</th><td class=\"l\">{}</td></tr>", esc(&v));
     writeln!(
         page,
-        "<h2>Data</h2>\n<table>\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n</table>",
+        "<h2>Data</h2>\n<table>\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n{}\n</table>",
+        row("recordings", r.recordings.clone()),
         row("profile", r.profile.clone()),
         row("posture rule", super::page_tables::rule_in_words(r.posture_rule, r.postures)?),
         row("trials", trials.to_string()),

@@ -55,6 +55,7 @@ impl Stage for ReportStage {
             summary: &summary,
             forces: &forces,
             quality: quality.as_ref(),
+            recordings: ds.recordings_in_words(),
             profile: format!(
                 "{} ({}{})",
                 ds.profile.name,
