@@ -128,8 +128,8 @@ pub fn read_parquet_columns(path: &Path, only: Option<&[&str]>) -> Result<Table>
         for g in 0..reader.num_row_groups() {
             let rg = reader.get_row_group(g).map_err(|e| bad(e.into()))?;
             let rows = usize::try_from(rg.metadata().num_rows()).unwrap_or(0);
-            let col = rg.get_column_reader(j).map_err(|e| bad(e.into()))?;
-            read_chunk(col, rows, &mut values)
+            let mut col = rg.get_column_reader(j).map_err(|e| bad(e.into()))?;
+            read_chunk(&mut col, rows, &mut values)
                 .map_err(|m| bad(m.in_column(desc.name())))?;
         }
         if values.len() != height {
@@ -148,6 +148,50 @@ pub fn read_parquet_columns(path: &Path, only: Option<&[&str]>) -> Result<Table>
         }
     }
     Ok(Table::new(height, columns))
+}
+
+/// Rows of a batch [`read_parquet_batches`] hands over.
+pub const BATCH_ROWS: usize = 1 << 16;
+
+/// Reads a Parquet report [`BATCH_ROWS`] rows at a time (fewer at the end of a row group), the
+/// columns named in `only` (in the file's order), handing each batch to `each` as a table of
+/// its rows: memory holds one batch, not the file nor a row group. A column missing or of a
+/// kind [`Table`] does not hold is an error naming it.
+pub fn read_parquet_batches(path: &Path, only: &[&str], mut each: impl FnMut(Table) -> Result<()>) -> Result<()> {
+    let bad = |cause: crate::Cause| Error::parquet(path, cause);
+    let file = File::open(path).map_err(|e| Error::io(path, "cannot open", e))?;
+    let reader = SerializedFileReader::new(file).map_err(|e| bad(e.into()))?;
+    let schema = reader.metadata().file_metadata().schema_descr_ptr();
+    let picked: Vec<usize> = (0..schema.num_columns()).filter(|&j| only.contains(&schema.column(j).name())).collect();
+    if let Some(m) = only.iter().find(|n| !picked.iter().any(|&j| schema.column(j).name() == **n)) {
+        return Err(bad(format!("no column `{m}`").into()));
+    }
+    for g in 0..reader.num_row_groups() {
+        let rg = reader.get_row_group(g).map_err(|e| bad(e.into()))?;
+        let rows = usize::try_from(rg.metadata().num_rows()).map_err(|_| bad("a negative row count".into()))?;
+        // one reader per column, all of this row group, each read a batch at a time
+        let mut readers = Vec::with_capacity(picked.len());
+        for &j in &picked {
+            readers.push(rg.get_column_reader(j).map_err(|e| bad(e.into()))?);
+        }
+        let mut start = 0;
+        while start < rows {
+            let n = BATCH_ROWS.min(rows - start);
+            let mut columns = Vec::with_capacity(picked.len());
+            for (&j, col) in picked.iter().zip(&mut readers) {
+                let desc = schema.column(j);
+                let mut values = empty_values(&desc).map_err(|m| bad(m.in_column(desc.name())))?;
+                read_chunk(col, n, &mut values).map_err(|m| bad(m.in_column(desc.name())))?;
+                if values.len() != n {
+                    return Err(bad(format!("column `{}`: {} of {n} rows read in row group {g}", desc.name(), values.len()).into()));
+                }
+                columns.push(Column::new(desc.name(), values));
+            }
+            each(Table::new(n, columns))?;
+            start += n;
+        }
+    }
+    Ok(())
 }
 
 /// The empty [`Values`] a Parquet column reads into: its physical type, its logical type
@@ -184,9 +228,9 @@ fn empty_values(desc: &ColumnDescriptor) -> std::result::Result<Values, crate::C
 
 /// Reads one row group's chunk of a column (`rows` rows) onto the end of `values`; nulls
 /// come from the definition levels.
-fn read_chunk(col: ColumnReader, rows: usize, values: &mut Values) -> std::result::Result<(), crate::Cause> {
+fn read_chunk(col: &mut ColumnReader, rows: usize, values: &mut Values) -> std::result::Result<(), crate::Cause> {
     fn read<T: ::parquet::data_type::DataType>(
-        mut r: ::parquet::column::reader::ColumnReaderImpl<T>,
+        r: &mut ::parquet::column::reader::ColumnReaderImpl<T>,
         rows: usize,
         optional: bool,
     ) -> std::result::Result<(Vec<T::T>, Vec<i16>), crate::Cause> {
@@ -449,8 +493,21 @@ mod tests {
             Table::new(n, vec![Column::new("i", v.clone()), Column::new("o", o.clone())]),
         );
         let back = read_parquet(&path).unwrap();
-        assert_eq!(back.column("i").unwrap().values(), &Values::U32(v));
-        assert_eq!(back.column("o").unwrap().values(), &Values::OptF64(o));
+        assert_eq!(back.column("i").unwrap().values(), &Values::U32(v.clone()));
+        assert_eq!(back.column("o").unwrap().values(), &Values::OptF64(o.clone()));
+        // batch by batch: 16 full batches of the first row group, then its rest, then the
+        // second row group's 3 rows; the batches together are the table
+        let (mut sizes, mut is, mut os) = (Vec::new(), Vec::new(), Vec::new());
+        read_parquet_batches(&path, &["o", "i"], |t| {
+            sizes.push(t.height());
+            is.extend(t.column("i").unwrap().u32().unwrap().iter().map(Option::unwrap));
+            os.extend(t.column("o").unwrap().f64().unwrap().iter());
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(sizes, [vec![BATCH_ROWS; (1 << 20) / BATCH_ROWS], vec![3]].concat());
+        assert_eq!((is, os), (v, o));
+        assert!(read_parquet_batches(&path, &["i", "nope"], |_| Ok(())).unwrap_err().to_string().contains("no column `nope`"));
         let empty = write(
             dir.path(),
             "empty.parquet",

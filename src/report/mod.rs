@@ -8,7 +8,7 @@ pub mod plots;
 pub mod table;
 
 pub use files::{
-    commit, discard, read_parquet, read_parquet_columns, write_temp, write_text_atomic, Content,
-    Output,
+    commit, discard, read_parquet, read_parquet_batches, read_parquet_columns, write_temp,
+    write_text_atomic, Content, Output, BATCH_ROWS,
 };
 pub use table::{Cells, Column, ColumnError, Kind, StrCells, Strings, Table, Values};

@@ -23,6 +23,7 @@ pub mod pca;
 pub mod quality;
 pub mod report;
 pub mod stage;
+pub mod subset_digest;
 pub mod sweep;
 pub mod sweep_tables;
 pub mod sweep_work;

@@ -4,16 +4,16 @@
 
 use std::fmt::Write;
 
-use crate::report::{Cells, StrCells, Table};
+use crate::report::Table;
 
-use super::columns::{postures as P, status, sweep as C, synergies as Y};
-use crate::force::Status;
-use super::page_tables::{bools, f64s, strs, u32s};
+use super::columns::{postures as P, sweep as C, synergies as Y};
+use super::page_tables::{f64s, strs, u32s};
 use super::names::{html_escape, object_stems, point_label};
 
 use crate::hand::Hand;
 use crate::report::plots::{BarChart, Grid, LineChart, Series};
 use super::figures::Figures;
+use super::subset_digest::SubsetDigest;
 pub use super::figures::ReportFile;
 
 /// The tables the page is made from (as read back from the reports folder).
@@ -26,7 +26,8 @@ pub struct ReportInputs<'a> {
     /// None when the synergies were imported rather than computed by PCA.
     pub variance: Option<&'a Table>,
     pub grasps: &'a Table,
-    pub subsets: &'a Table,
+    /// What the page shows of subsets.parquet (read a row group at a time).
+    pub subsets: &'a SubsetDigest,
     pub summary: &'a Table,
     /// The full synergy set's optimal contact forces.
     pub forces: &'a Table,
@@ -112,108 +113,6 @@ fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
     })
 }
 
-/// The columns of `subsets.parquet` the page reads (the report stage reads only these: the
-/// table has millions of rows).
-pub const SUBSET_COLUMNS: [&str; 15] = [
-    C::OBJECT,
-    C::K_SS,
-    C::K_STRU,
-    C::SIZE,
-    C::NESTED_FORWARD,
-    C::SINGLE,
-    C::FORCE_CLOSURE,
-    C::SYNERGIES,
-    C::COSTS[0].0,
-    C::COSTS[2].0,
-    C::ITERATIONS,
-    C::FC_STATUS,
-    C::COSTS[0].1,
-    C::COSTS[1].1,
-    C::COSTS[2].1,
-];
-
-/// The columns of `subsets.parquet` the page reads, and its stiffness points in table order.
-struct SubsetRows<'a> {
-    // string columns as views of the table's own (coded) cells, not a &str per row
-    obj: StrCells<'a>,
-    kss: Cells<'a, f64>,
-    kst: Cells<'a, f64>,
-    size: Cells<'a, u32>,
-    fwd: Vec<bool>,
-    single: Vec<bool>,
-    fc: Vec<bool>,
-    name: StrCells<'a>,
-    psi_f: Cells<'a, f64>,
-    psi_eta: Cells<'a, f64>,
-    iters: Cells<'a, u32>,
-    statuses: Vec<(&'static str, StrCells<'a>)>,
-    points: Vec<(f64, f64)>,
-    rows_by_object: std::collections::BTreeMap<String, Vec<usize>>,
-}
-
-impl SubsetRows<'_> {
-    /// The rows of object `o`, in table order.
-    fn rows_of<'b>(&'b self, o: &str) -> impl Iterator<Item = usize> + 'b {
-        self.rows_by_object
-            .get(o)
-            .map(|v| v.as_slice())
-            .unwrap_or(&[])
-            .iter()
-            .copied()
-    }
-}
-
-fn read_subset_rows<'a>(r: &ReportInputs<'a>) -> crate::Result<SubsetRows<'a>> {
-    let cells = |c: &str| r.subsets.column(c).and_then(|x| x.str()).map_err(|e| super::figures::bad(c, e));
-    let obj = cells(C::OBJECT)?;
-    let numbers = |c: &str| r.subsets.column(c).and_then(|x| x.f64()).map_err(|e| super::figures::bad(c, e));
-    let counts = |c: &str| r.subsets.column(c).and_then(|x| x.u32()).map_err(|e| super::figures::bad(c, e));
-    let kss = numbers(C::K_SS)?;
-    let kst = numbers(C::K_STRU)?;
-    let size = counts(C::SIZE)?;
-    let fwd = bools(r.subsets, C::NESTED_FORWARD)?;
-    let single = bools(r.subsets, C::SINGLE)?;
-    let fc = bools(r.subsets, C::FORCE_CLOSURE)?;
-    let name = cells(C::SYNERGIES)?;
-    let psi_f = numbers(C::COSTS[0].0)?;
-    let psi_eta = numbers(C::COSTS[2].0)?;
-    let iters = counts(C::ITERATIONS)?;
-    let statuses: Vec<(&'static str, StrCells)> = vec![
-        ("force closure", cells(C::FC_STATUS)?),
-        ("Ψ_f", cells(C::COSTS[0].1)?),
-        ("Ψ_τ", cells(C::COSTS[1].1)?),
-        ("Ψ_η", cells(C::COSTS[2].1)?),
-    ];
-    let mut points: Vec<(f64, f64)> = Vec::new();
-    for (a, b) in kss.iter().zip(kst.iter()) {
-        let p = (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN));
-        if !points.contains(&p) {
-            points.push(p);
-        }
-    }
-    let mut rows_by_object: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
-    for (i, o) in obj.iter().enumerate() {
-        rows_by_object.entry(o.unwrap_or_default().to_string()).or_default().push(i);
-    }
-
-    Ok(SubsetRows {
-        obj,
-        kss,
-        kst,
-        size,
-        fwd,
-        single,
-        fc,
-        name,
-        psi_f,
-        psi_eta,
-        iters,
-        statuses,
-        points,
-        rows_by_object,
-    })
-}
-
 /// The report's files: every plot (SVG + PNG) and `index.html`, in a fixed order.
 pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let mut figs = Figures { files: Vec::new() };
@@ -229,9 +128,9 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let syn = read_synergy_data(r)?;
     let mut synergy_figs = synergy_figures(r, &syn, &mut figs)?;
     synergy_figs.extend(hand_figures(r, &syn, &mut figs)?);
-    let rows = read_subset_rows(r)?;
-    let cost_figs = cost_figures(&objects, &rows, &mut figs)?;
-    let fcf = fc_figures(r, &objects, &syn.syn_cols, &rows, &mut figs)?;
+    let rows = r.subsets;
+    let cost_figs = cost_figures(&objects, rows, &mut figs)?;
+    let fcf = fc_figures(r, &objects, &syn.syn_cols, rows, &mut figs)?;
     page_head(&mut page, r, trials, objects.len(), &syn)?;
     super::page_tables::page_quality(&mut page, r.quality)?;
     let grasps = super::grasps::read_grasps(r.grasps, &r.hand.joint_names_owned())
@@ -242,9 +141,9 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     super::page_tables::page_grasp_drawings(&mut page, r.hand, &grasps, &grasp_stems, &forces, &mut figs)?;
     page_synergies(&mut page, &syn, &synergy_figs);
     super::page_analysis::page_analysis(&mut page, &r.analysis, &mut figs)?;
-    page_force_closure(&mut page, &syn.syn_cols, &rows, &fcf);
+    page_force_closure(&mut page, &syn.syn_cols, rows, &fcf);
     page_costs(&mut page, &cost_figs);
-    page_solves(&mut page, &rows);
+    page_solves(&mut page, rows);
     let n_grasps = grasps.len();
     writeln!(page, "<p>Grasps analysed: {n_grasps}. Every number on this page is read from the Parquet reports beside it (columns in reports/README.md).</p>\n</body>\n</html>").unwrap();
 
@@ -349,10 +248,11 @@ fn hand_figures(
 /// point: (object, Ψ_f plot, Ψ_η plot).
 fn cost_figures(
     objects: &[String],
-    rows: &SubsetRows,
+    rows: &SubsetDigest,
     figs: &mut Figures,
 ) -> crate::Result<Vec<(String, String, String)>> {
-    let SubsetRows { kss, kst, size, fwd, psi_f, psi_eta, points, .. } = rows;
+    let super::subset_digest::Drawn { kss, kst, size, fwd, psi_f, psi_eta, .. } = &rows.drawn;
+    let points = &rows.points;
     let rows_of = |o: &str| rows.rows_of(o);
     let mut cost_figs: Vec<(String, String, String)> = Vec::new();
     for (o, stem) in objects.iter().zip(object_stems(objects)) {
@@ -363,8 +263,8 @@ fn cost_figures(
                 .map(|&(a, b)| Series {
                     name: point_label(a, b),
                     points: rows_of(o)
-                        .filter(|&i| fwd[i] && kss.get(i) == Some(a) && kst.get(i) == Some(b))
-                        .map(|i| (size.get(i).unwrap_or(0) as f64, values.get(i)))
+                        .filter(|&i| fwd[i] && kss[i] == a && kst[i] == b)
+                        .map(|i| (size[i].unwrap_or(0) as f64, values[i]))
                         .collect(),
                 })
                 .filter(|s| !s.points.is_empty())
@@ -407,10 +307,11 @@ fn fc_figures(
     r: &ReportInputs,
     objects: &[String],
     syn_cols: &[String],
-    rows: &SubsetRows,
+    rows: &SubsetDigest,
     figs: &mut Figures,
 ) -> crate::Result<FcFigures> {
-    let SubsetRows { kss, kst, single, fc, name, points, .. } = rows;
+    let super::subset_digest::Drawn { kss, kst, single, fc, name, .. } = &rows.drawn;
+    let points = &rows.points;
     let rows_of = |o: &str| rows.rows_of(o);
     let first_point = points.first().copied();
     let mut fc_map = None;
@@ -443,10 +344,7 @@ fn fc_figures(
                     .map(|(k, _)| {
                         rows_of(o)
                             .find(|&i| {
-                                single[i]
-                                    && kss.get(i) == Some(a)
-                                    && kst.get(i) == Some(b)
-                                    && name[i] == syn_cols[k]
+                                single[i] && kss[i] == a && kst[i] == b && name[i] == syn_cols[k]
                             })
                             .map(|i| fc[i])
                     })
@@ -570,7 +468,7 @@ fn page_synergies(page: &mut String, syn: &SynergyData, synergy_figs: &[(&str, S
 }
 
 /// The force-closure section: counts per stiffness point and the figures.
-fn page_force_closure(page: &mut String, syn_cols: &[String], rows: &SubsetRows, fcf: &FcFigures) {
+fn page_force_closure(page: &mut String, syn_cols: &[String], rows: &SubsetDigest, fcf: &FcFigures) {
     let esc = html_escape;
     let points = &rows.points;
     let FcFigures { fc_map, min_fc_hist, min_fc_of } = fcf;
@@ -633,51 +531,27 @@ fn page_costs(page: &mut String, cost_figs: &[(String, String, String)]) {
 }
 
 /// The solves section: rows with a solve that did not end cleanly, and the slowest subsets.
-fn page_solves(page: &mut String, rows: &SubsetRows) {
+fn page_solves(page: &mut String, rows: &SubsetDigest) {
     let esc = html_escape;
-    let SubsetRows { obj, kss, kst, name, iters, statuses, .. } = rows;
     writeln!(page, "<h2>Solves</h2>").unwrap();
-    let mut failed = Vec::new();
-    for i in 0..obj.len() {
-        for (what, st) in statuses {
-            let clean = [status::name(Status::Optimal), status::name(Status::Infeasible), status::NOT_COMPUTED];
-            if !clean.contains(&&st[i]) {
-                failed.push((i, *what, &st[i]));
-            }
-        }
-    }
-    let mut by_status: std::collections::BTreeMap<&str, usize> = Default::default();
-    for (_, st) in statuses {
-        for s in st.iter().flatten().filter(|s| *s != status::NOT_COMPUTED) {
-            *by_status.entry(s).or_default() += 1;
-        }
-    }
-    let listed: Vec<String> = by_status.iter().map(|(s, c)| format!("{} {c}", esc(s))).collect();
+    let listed: Vec<String> = rows.by_status.iter().map(|(s, c)| format!("{} {c}", esc(s))).collect();
     writeln!(page, "<p>Solves by status (force closure and each cost): {}.</p>", listed.join(", ")).unwrap();
     writeln!(
         page,
         "<p>{} of {} subset rows have a solve that ended other than optimal or infeasible.</p>",
-        failed
-            .iter()
-            .map(|f| f.0)
-            .collect::<std::collections::BTreeSet<_>>()
-            .len(),
-        obj.len()
+        rows.failed_rows, rows.total
     )
     .unwrap();
-    if !failed.is_empty() {
+    if !rows.failed.is_empty() {
         writeln!(page, "<table>\n<tr><th class=\"l\">object</th><th class=\"l\">stiffness point</th><th class=\"l\">subset</th><th class=\"l\">problem</th><th class=\"l\">status</th></tr>").unwrap();
-        for (i, what, st) in failed.iter().take(50) {
-            writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{what}</td><td class=\"l\">{}</td></tr>", esc(&obj[*i]), esc(&point_label(kss.get(*i).unwrap_or(f64::NAN), kst.get(*i).unwrap_or(f64::NAN))), &name[*i], esc(st)).unwrap();
+        for (row, what, st) in &rows.failed {
+            writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{what}</td><td class=\"l\">{}</td></tr>", esc(&row.obj), esc(&point_label(row.kss, row.kst)), &row.name, esc(st)).unwrap();
         }
         writeln!(page, "</table>").unwrap();
     }
-    let mut slow: Vec<usize> = (0..obj.len()).collect();
-    // most interior-point iterations first; ties in table order (stable sort)
-    slow.sort_by_key(|&i| std::cmp::Reverse(iters.get(i).unwrap_or(0)));
     writeln!(page, "<p>The slowest subsets (interior-point iterations of their own solves: force closure and the costs):</p>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">stiffness point</th><th class=\"l\">subset</th><th>iterations</th></tr>").unwrap();
-    for &i in slow.iter().take(10) {
-        writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td></tr>", esc(&obj[i]), esc(&point_label(kss.get(i).unwrap_or(f64::NAN), kst.get(i).unwrap_or(f64::NAN))), &name[i], iters.get(i).unwrap_or(0)).unwrap();
+    for (n, _, row) in &rows.slowest {
+        writeln!(page, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td></tr>", esc(&row.obj), esc(&point_label(row.kss, row.kst)), &row.name, n).unwrap();
     }
     writeln!(page, "</table>").unwrap();
 }

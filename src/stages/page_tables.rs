@@ -25,10 +25,6 @@ pub(super) fn strs<'a>(df: &'a Table, c: &str) -> crate::Result<Vec<&'a str>> {
     let ca = df.column(c).and_then(|c| c.str()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or_default()).collect())
 }
-pub(super) fn bools(df: &Table, c: &str) -> crate::Result<Vec<bool>> {
-    let ca = df.column(c).and_then(|c| c.bool()).map_err(|e| bad(c, e))?;
-    Ok((0..ca.len()).map(|i| ca.get(i).unwrap_or(false)).collect())
-}
 pub(super) fn u32s(df: &Table, c: &str) -> crate::Result<Vec<Option<u32>>> {
     let ca = df.column(c).and_then(|c| c.u32()).map_err(|e| bad(c, e))?;
     Ok((0..ca.len()).map(|i| ca.get(i)).collect())

@@ -3,10 +3,11 @@
 
 use std::path::Path;
 
-use super::page::{report_files, ReportInputs, SUBSET_COLUMNS};
+use super::page::{report_files, ReportInputs};
+use super::subset_digest::read_subset_digest;
 use super::stage::{Computed, Stage, StageIo};
 use crate::error::Result;
-use crate::report::{read_parquet, read_parquet_columns, Output};
+use crate::report::{read_parquet, Output};
 
 /// Stage `report`.
 pub struct ReportStage;
@@ -39,7 +40,7 @@ impl Stage for ReportStage {
             read("postures")?,
             read("synergies")?,
             read("grasps")?,
-            read_parquet_columns(&io.input("subsets")?, Some(&SUBSET_COLUMNS))?,
+            read_subset_digest(&io.input("subsets")?)?,
             read("summary")?,
             read("forces")?,
         );
