@@ -19,16 +19,91 @@ use super::table::{Column, Table, Values};
 use crate::error::{Error, Result};
 
 /// What a report file holds.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub enum Content {
     /// A table, written as Parquet (Snappy).
     Table(Table),
     /// Bytes as they are (a plot, a page).
     File(Vec<u8>),
+    /// A table already written, row group by row group, to its temporary file
+    /// ([`TableStream`]).
+    Staged(StagedFile),
+}
+
+/// A temporary file written beside its destination, removed when dropped unless taken by
+/// [`write_temp`] (which hands it on to [`commit`] or [`discard`]).
+#[derive(Debug)]
+pub struct StagedFile {
+    tmp: Option<PathBuf>,
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        if let Some(t) = self.tmp.take() {
+            let _ = std::fs::remove_file(t);
+        }
+    }
+}
+
+/// Rows of a Parquet row group as handsyn writes tables: the last group of a table may be
+/// shorter.
+pub const ROW_GROUP_ROWS: usize = 1 << 20;
+
+/// A Parquet table written a row group at a time to the temporary file of `path`, with the
+/// bytes [`write_temp`] gives the whole table: each [`TableStream::write_group`] is one row
+/// group, so a caller that cuts its rows at [`ROW_GROUP_ROWS`] writes the same file while
+/// holding one group, not the table. The schema is the first group's. Dropped before
+/// [`TableStream::finish`], the temporary file is removed.
+pub struct TableStream {
+    path: PathBuf,
+    // (dropped before `file`, which removes the temporary file)
+    writer: Option<SerializedFileWriter<File>>,
+    file: StagedFile,
+}
+
+impl TableStream {
+    pub fn create(path: PathBuf) -> Result<TableStream> {
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, "cannot create folder", e))?;
+        let tmp = temp_path(&path);
+        // the file is created when the first group brings the schema
+        Ok(TableStream { path, writer: None, file: StagedFile { tmp: Some(tmp) } })
+    }
+
+    /// Writes rows `range` of `table` as one row group.
+    pub fn write_group(&mut self, table: &Table, range: std::ops::Range<usize>) -> Result<()> {
+        let path = self.path.clone();
+        let bad = |e: ::parquet::errors::ParquetError| Error::parquet(&path, e);
+        if self.writer.is_none() {
+            let tmp = self.file.tmp.clone().unwrap_or_default();
+            let file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create", e))?;
+            self.writer = Some(new_writer(file, table).map_err(bad)?);
+        }
+        let Some(writer) = self.writer.as_mut() else { return Ok(()) };
+        write_group(writer, table, range).map_err(bad)
+    }
+
+    /// Closes the file (writing `empty`, a table of the schema without rows, as the one group
+    /// when no group was written) and stages it as the output for `path`.
+    pub fn finish(mut self, empty: impl FnOnce() -> Table) -> Result<Output> {
+        if self.writer.is_none() {
+            let t = empty();
+            self.write_group(&t, 0..t.height())?;
+        }
+        let path = self.path.clone();
+        let tmp = self.file.tmp.clone().unwrap_or_default();
+        if let Some(w) = self.writer.take() {
+            let mut file = w.into_inner().map_err(|e| Error::parquet(&path, e))?;
+            file.flush().map_err(|e| Error::io(&tmp, "cannot write", e))?;
+            file.sync_all().map_err(|e| Error::io(&tmp, "cannot sync", e))?;
+        }
+        let staged = StagedFile { tmp: self.file.tmp.take() };
+        Ok(Output { path, content: Content::Staged(staged) })
+    }
 }
 
 /// A report bound for a file.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Output {
     pub path: PathBuf,
     pub content: Content,
@@ -60,6 +135,9 @@ fn temp_path(path: &Path) -> PathBuf {
 /// Writes `out` to a temporary file beside its destination and returns that file's path;
 /// [`commit`] renames it into place, [`discard`] removes it.
 pub fn write_temp(out: &mut Output) -> Result<PathBuf> {
+    if let Content::Staged(staged) = &mut out.content {
+        return staged.tmp.take().ok_or_else(|| Error::internal("reports", format!("{}: staged twice", out.path.display())));
+    }
     let dir = out.path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create folder", e))?;
     let tmp = temp_path(&out.path);
@@ -72,6 +150,7 @@ pub fn write_temp(out: &mut Output) -> Result<PathBuf> {
             Content::File(bytes) => file
                 .write_all(bytes)
                 .map_err(|e| Error::io(&tmp, "cannot write", e))?,
+            Content::Staged(_) => unreachable!("returned above"),
         }
         file.flush()
             .map_err(|e| Error::io(&tmp, "cannot write", e))?;
@@ -301,6 +380,22 @@ fn read_chunk(col: &mut ColumnReader, rows: usize, values: &mut Values) -> std::
 /// that is smaller): REQUIRED columns where every row has a value, OPTIONAL where nulls are
 /// possible; strings as UTF-8 byte arrays, u32/u64 as unsigned INT32/INT64.
 fn write_parquet(file: &mut File, table: &Table) -> ::parquet::errors::Result<()> {
+    let mut writer = new_writer(file, table)?;
+    let mut start = 0;
+    loop {
+        let end = (start + ROW_GROUP_ROWS).min(table.height());
+        write_group(&mut writer, table, start..end)?;
+        start = end;
+        if start >= table.height() {
+            break;
+        }
+    }
+    writer.close()?;
+    Ok(())
+}
+
+/// A Parquet writer of `table`'s schema (Snappy).
+fn new_writer<W: Write + Send>(file: W, table: &Table) -> ::parquet::errors::Result<SerializedFileWriter<W>> {
     let fields = table
         .columns()
         .iter()
@@ -310,26 +405,20 @@ fn write_parquet(file: &mut File, table: &Table) -> ::parquet::errors::Result<()
     let props = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
         .build();
-    let mut writer = SerializedFileWriter::new(file, Arc::new(schema), Arc::new(props))?;
-    const ROW_GROUP: usize = 1 << 20;
-    let mut start = 0;
-    loop {
-        let end = (start + ROW_GROUP).min(table.height());
-        let mut rg = writer.next_row_group()?;
-        for c in table.columns() {
-            let mut col = rg
-                .next_column()?
-                .ok_or_else(|| ::parquet::errors::ParquetError::General("schema shorter than table".into()))?;
-            write_values(&mut col, c.values(), start..end)?;
-            col.close()?;
-        }
-        rg.close()?;
-        start = end;
-        if start >= table.height() {
-            break;
-        }
+    SerializedFileWriter::new(file, Arc::new(schema), Arc::new(props))
+}
+
+/// Rows `range` of `table` as one row group.
+fn write_group<W: Write + Send>(writer: &mut SerializedFileWriter<W>, table: &Table, range: std::ops::Range<usize>) -> ::parquet::errors::Result<()> {
+    let mut rg = writer.next_row_group()?;
+    for c in table.columns() {
+        let mut col = rg
+            .next_column()?
+            .ok_or_else(|| ::parquet::errors::ParquetError::General("schema shorter than table".into()))?;
+        write_values(&mut col, c.values(), range.clone())?;
+        col.close()?;
     }
-    writer.close()?;
+    rg.close()?;
     Ok(())
 }
 

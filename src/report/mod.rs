@@ -9,6 +9,6 @@ pub mod table;
 
 pub use files::{
     commit, discard, read_parquet, read_parquet_batches, read_parquet_columns, write_temp,
-    write_text_atomic, Content, Output, BATCH_ROWS,
+    write_text_atomic, Content, Output, StagedFile, TableStream, BATCH_ROWS, ROW_GROUP_ROWS,
 };
 pub use table::{Cells, Column, ColumnError, Kind, StrCells, Strings, Table, Values};

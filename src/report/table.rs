@@ -412,6 +412,15 @@ impl Table {
     }
 
     /// Rows.
+    /// The rows of `parts` one after the other (tables of one schema).
+    pub fn concat(parts: &[Table]) -> Table {
+        let Some(first) = parts.first() else { return Table::new(0, Vec::new()) };
+        let columns = (0..first.columns.len())
+            .map(|j| Column::concat(first.columns[j].name(), parts.iter().map(|t| &t.columns[j])))
+            .collect();
+        Table::new(parts.iter().map(Table::height).sum(), columns)
+    }
+
     pub fn height(&self) -> usize {
         self.height
     }

@@ -10,14 +10,13 @@ use rayon::prelude::*;
 use super::stage::{Computed, Stage, StageIo};
 use super::sweep_tables::{
     count_fallbacks, read_results, status_counts, subsets_table, summary_table, GraspSweep,
-    SubsetsTable,
-    Merged,
+    Merged, SubsetsStream,
 };
 use super::sweep_work::SweepWork;
 use crate::error::{Error, Result};
 use crate::force::{Solver, Status};
 use crate::pipeline::SweepMode;
-use crate::report::{commit, write_temp, Output};
+use crate::report::{commit, write_temp, Output, Table};
 use crate::sweep::{Mask, SubsetResult};
 
 /// The merge of a sharded sweep's parts.
@@ -40,53 +39,83 @@ impl Stage for SweepStage<'_> {
             &io.input("synergies")?,
         )?;
         let total = (work.points.len() * work.objects.len()) as u64;
+        let n = work.s_full.ncols();
         let mut notes = Vec::new();
-        let (sweeps, fallbacks) = match (io.mode, self.merge) {
+        // each grasp's rows go to subsets.parquet as it is solved (or merged), and the grasp
+        // is let go: only a row group's rows are ever held, not every result
+        let rows = work.masks.len() * work.grasps.iter().map(Vec::len).sum::<usize>();
+        let mut tally = Tally::new(SubsetsStream::create(io.output("subsets").1, n, rows)?, n);
+        match (io.mode, self.merge) {
             (SweepMode::Merge, Some(merge)) => {
                 let m = merge(&work)?;
                 notes.push(format!("merged {} parts from {}", m.parts, crate::pipeline::SHARDS_DIR));
                 (io.progress)(total, total);
-                (m.sweeps, m.fallbacks)
+                for s in m.sweeps {
+                    tally.take(s)?;
+                }
             }
             _ => {
                 let parts = checkpoint_dir(io.dir, io.fingerprint);
-                let (sweeps, resumed) = solve_with_checkpoints(&work, &parts, io.progress)?;
+                let resumed = solve_with_checkpoints(&work, &parts, io.progress, &mut |s| tally.take(s))?;
                 if resumed > 0 {
                     notes.push(format!(
                         "resumed {resumed} of {total} grasps from checkpoints"
                     ));
                 }
-                let fallbacks = count_fallbacks(&sweeps);
-                (sweeps, fallbacks)
             }
         };
-        notes.push(fallback_note(fallbacks, work.settings.solver.backend));
-        notes.push(status_note(&sweeps)?);
-        let n_fc = sweeps
-            .iter()
-            .filter(|s| s.results.iter().any(|r| r.force_closure))
-            .count();
+        notes.push(fallback_note(tally.fallbacks, work.settings.solver.backend));
+        notes.push(status_note(&tally.counts)?);
         notes.insert(0, format!(
-            "{} subsets × {} objects × {} stiffness points; force closure with some subset in {n_fc} of {} grasps",
+            "{} subsets × {} objects × {} stiffness points; force closure with some subset in {} of {} grasps",
             work.masks.len(),
             work.objects.len(),
             work.points.len(),
-            sweeps.len()
+            tally.with_force_closure,
+            tally.grasps
         ));
-        let n = work.s_full.ncols();
         let optima = super::forces::full_set_optima(&work);
-        let summary = summary_table(&sweeps, n);
-        // each grasp's results let go once in the table: the two are never held whole at once
-        let mut subsets = SubsetsTable::with_rows(sweeps.iter().map(|s| s.results.len()).sum());
-        for s in sweeps {
-            subsets.push(&s, n);
-        }
+        let summary = match tally.summary.is_empty() {
+            true => summary_table(&[], n),
+            false => Table::concat(&tally.summary),
+        };
+        let (rel, _) = io.output("subsets");
         let outputs = vec![
-            io.table("subsets", subsets.finish()),
+            (rel, tally.subsets.finish()?),
             io.table("summary", summary),
             io.table("forces", super::forces::forces_table(&optima)),
         ];
         Ok(Computed::new(outputs, notes))
+    }
+}
+
+/// What the stage keeps of the grasps as they come, in (point, object) order: their rows in
+/// the stream, their summary rows, how their solves ended.
+struct Tally {
+    subsets: SubsetsStream,
+    n: usize,
+    summary: Vec<Table>,
+    counts: [u64; Status::ALL.len()],
+    fallbacks: u64,
+    with_force_closure: usize,
+    grasps: usize,
+}
+
+impl Tally {
+    fn new(subsets: SubsetsStream, n: usize) -> Tally {
+        Tally { subsets, n, summary: Vec::new(), counts: [0; Status::ALL.len()], fallbacks: 0, with_force_closure: 0, grasps: 0 }
+    }
+
+    fn take(&mut self, s: GraspSweep) -> Result<()> {
+        let one = std::slice::from_ref(&s);
+        self.summary.push(summary_table(one, self.n));
+        for (c, k) in self.counts.iter_mut().zip(status_counts(one)) {
+            *c += k;
+        }
+        self.fallbacks += count_fallbacks(one);
+        self.with_force_closure += usize::from(s.results.iter().any(|r| r.force_closure));
+        self.grasps += 1;
+        self.subsets.push(&s)
     }
 }
 
@@ -102,18 +131,17 @@ fn fallback_note(fallbacks: u64, solver: Solver) -> String {
 
 /// The run summary's line on how the solves ended (every status met, with its count); an
 /// error when every solve failed, since such a sweep has nothing to report.
-fn status_note(sweeps: &[GraspSweep]) -> Result<String> {
-    let counts = status_counts(sweeps);
+fn status_note(counts: &[u64; Status::ALL.len()]) -> Result<String> {
     let total: u64 = counts.iter().sum();
     let failed: u64 = Status::ALL
         .iter()
-        .zip(&counts)
+        .zip(counts)
         .filter(|(s, _)| s.failed())
         .map(|(_, c)| c)
         .sum();
     let by_status: Vec<String> = Status::ALL
         .iter()
-        .zip(&counts)
+        .zip(counts)
         .filter(|(_, &c)| c > 0)
         .map(|(s, c)| format!("{c} {}", super::columns::status::name(*s)))
         .collect();
@@ -141,13 +169,14 @@ pub fn checkpoint_dir(dir: &Path, fingerprint: &str) -> std::path::PathBuf {
 /// one grasp's small levels helps another), each written as a checkpoint in `parts` when done
 /// and read back from there instead when a checkpoint of the same grasp and subsets exists.
 /// A checkpoint is a `subsets.parquet` of its one grasp, written and read by the same code as
-/// the final table and a shard's part. Returns the grasps' results in (point, object) order
-/// and how many came from checkpoints.
+/// the final table and a shard's part. Hands each grasp's results to `take` in (point, object)
+/// order and returns how many came from checkpoints.
 fn solve_with_checkpoints(
     work: &SweepWork,
     parts: &Path,
     progress: &mut dyn FnMut(u64, u64),
-) -> Result<(Vec<GraspSweep>, usize)> {
+    take: &mut dyn FnMut(GraspSweep) -> Result<()>,
+) -> Result<usize> {
     let masks = &work.masks;
     let n = work.s_full.ncols();
     let total = (work.points.len() * work.objects.len()) as u64;
@@ -156,7 +185,6 @@ fn solve_with_checkpoints(
         .collect();
     let batch = 2 * rayon::current_num_threads();
     let mut resumed = 0usize;
-    let mut sweeps = Vec::with_capacity(units.len());
     for (b, chunk) in units.chunks(batch).enumerate() {
         let results: Vec<(GraspSweep, bool)> = chunk
             .par_iter()
@@ -183,11 +211,11 @@ fn solve_with_checkpoints(
             .collect::<Result<_, Error>>()?;
         for (sweep, from_checkpoint) in results {
             resumed += from_checkpoint as usize;
-            sweeps.push(sweep);
+            take(sweep)?;
         }
         progress(((b * batch + chunk.len()) as u64).min(total), total);
     }
-    Ok((sweeps, resumed))
+    Ok(resumed)
 }
 
 /// A grasp's checkpoint, if it exists, reads and holds exactly this grasp's `masks` (anything
@@ -243,13 +271,13 @@ mod tests {
             (Status::MaxIterations, None),
         ])];
         assert_eq!(
-            status_note(&mixed).unwrap(),
+            status_note(&status_counts(&mixed)).unwrap(),
             "solves: 2 optimal, 1 infeasible, 1 max-iterations, 1 numerical-error; 2 failed (neither an answer nor a certificate; listed on the page under Solves)"
         );
         let clean = [grasp(&[(Status::Optimal, Some(Status::AlmostOptimal))])];
-        assert_eq!(status_note(&clean).unwrap(), "solves: 1 optimal, 1 almost-optimal; none failed");
+        assert_eq!(status_note(&status_counts(&clean)).unwrap(), "solves: 1 optimal, 1 almost-optimal; none failed");
         let failed = [grasp(&[(Status::NumericalError, Some(Status::InsufficientProgress))])];
-        let e = status_note(&failed).unwrap_err().to_string();
+        let e = status_note(&status_counts(&failed)).unwrap_err().to_string();
         assert!(e.contains("every one of the 2 solves failed"), "{e}");
     }
 }

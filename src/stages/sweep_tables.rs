@@ -1,7 +1,7 @@
 //! The sweep's tables: `subsets.parquet` and `summary.parquet` written from the grasps'
 //! results and read back (the shard merge, checkpoints, the report).
 
-use crate::report::{Column, Strings, Table};
+use crate::report::{Column, Output, Strings, Table, TableStream, ROW_GROUP_ROWS};
 
 use super::columns::{status, sweep as C};
 
@@ -115,7 +115,12 @@ impl SubsetsTable {
 
     /// Appends the rows of one grasp (`n`: columns of the full synergy matrix).
     pub fn push(&mut self, s: &GraspSweep, n: usize) {
-        for r in &s.results {
+        self.push_range(s, n, 0..s.results.len());
+    }
+
+    /// Appends rows `range` of one grasp.
+    pub fn push_range(&mut self, s: &GraspSweep, n: usize, range: std::ops::Range<usize>) {
+        for r in &s.results[range] {
             self.rows += 1;
             self.object.push(Some(&s.object));
             self.k_ss.push(s.k_ss);
@@ -169,6 +174,58 @@ impl SubsetsTable {
             Column::new(C::FALLBACKS, self.fallbacks),
         ];
         Table::new(self.rows, cols)
+    }
+}
+
+/// `subsets.parquet` written as the sweep goes: each grasp's rows join a buffer, and every
+/// [`ROW_GROUP_ROWS`] rows leave it as a row group of the file, so the file is the one
+/// [`subsets_table`] of every grasp gives, byte for byte, while only one group's rows are held
+/// (a grasp whose rows straddle two groups is cut between them).
+pub struct SubsetsStream {
+    stream: TableStream,
+    buffer: SubsetsTable,
+    /// Rows a buffer is made room for: a group's, or all there will be when fewer.
+    room: usize,
+    n: usize,
+    written: usize,
+}
+
+impl SubsetsStream {
+    /// A stream to `path` of about `rows` rows (`n`: columns of the full synergy matrix).
+    pub fn create(path: std::path::PathBuf, n: usize, rows: usize) -> crate::Result<SubsetsStream> {
+        let room = rows.min(ROW_GROUP_ROWS);
+        Ok(SubsetsStream { stream: TableStream::create(path)?, buffer: SubsetsTable::with_rows(room), room, n, written: 0 })
+    }
+
+    /// Appends one grasp's rows, writing each row group as it fills.
+    pub fn push(&mut self, s: &GraspSweep) -> crate::Result<()> {
+        let mut from = 0;
+        while from < s.results.len() {
+            let to = (from + ROW_GROUP_ROWS - self.buffer.rows).min(s.results.len());
+            self.buffer.push_range(s, self.n, from..to);
+            from = to;
+            if self.buffer.rows == ROW_GROUP_ROWS {
+                self.flush()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> crate::Result<()> {
+        let t = std::mem::replace(&mut self.buffer, SubsetsTable::with_rows(self.room)).finish();
+        self.stream.write_group(&t, 0..t.height())?;
+        self.written += t.height();
+        Ok(())
+    }
+
+    /// The last group (the rows left; the empty table when there were no rows at all), and the
+    /// file staged as the output.
+    pub fn finish(mut self) -> crate::Result<Output> {
+        if self.buffer.rows > 0 || self.written == 0 {
+            self.flush()?;
+        }
+        let n = self.n;
+        self.stream.finish(|| subsets_table(&[], n))
     }
 }
 
@@ -311,4 +368,64 @@ pub fn read_results(path: &std::path::Path) -> crate::Result<Vec<ResultRow>> {
         });
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::{write_temp, Output};
+    use crate::sweep::CostOutcome;
+
+    /// Grasps of `sizes` rows each, values varied per row (some costs not computed).
+    fn grasps(sizes: &[usize]) -> Vec<GraspSweep> {
+        sizes
+            .iter()
+            .enumerate()
+            .map(|(g, &rows)| GraspSweep {
+                object: format!("object{g}"),
+                k_ss: 100.0,
+                k_stru: 1.0 + g as f64,
+                results: (0..rows)
+                    .map(|i| SubsetResult {
+                        mask: (i % 32767) as u64 + 1,
+                        e_s: i % 7,
+                        force_closure: i % 3 == 0,
+                        margin: (i % 5 != 0).then_some(i as f64 * 1e-3),
+                        fc_status: if i % 11 == 0 { Status::Infeasible } else { Status::Optimal },
+                        costs: Costs::from_fn(|c| (i % 4 != 0 || c == Cost::Force).then(|| CostOutcome { value: Some(i as f64 + 0.5), status: Status::Optimal })),
+                        iterations: (i % 40) as u32,
+                        fallbacks: u32::from(i % 1000 == 0),
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// The streamed file, grasp by grasp, is the whole table written at once, byte for byte:
+    /// over a row group's end that falls inside a grasp, at an exact multiple, and with none.
+    #[test]
+    fn subsets_streamed_grasp_by_grasp_are_the_whole_table_byte_for_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let g = ROW_GROUP_ROWS;
+        for (case, sizes) in [("straddling", vec![g / 2, g / 2 + 1000, 5]), ("exact", vec![g / 4; 4]), ("small", vec![3, 2]), ("none", vec![])] {
+            let sweeps = grasps(&sizes);
+            let whole = dir.path().join(format!("{case}-whole.parquet"));
+            let mut out = Output::table(whole.clone(), subsets_table(&sweeps, 15));
+            let a = std::fs::read(write_temp(&mut out).unwrap()).unwrap();
+            let path = dir.path().join(format!("{case}.parquet"));
+            let mut s = SubsetsStream::create(path, 15, sizes.iter().sum()).unwrap();
+            for sw in &sweeps {
+                s.push(sw).unwrap();
+            }
+            let mut out = s.finish().unwrap();
+            let b = std::fs::read(write_temp(&mut out).unwrap()).unwrap();
+            assert!(a == b, "{case}: the streamed file differs ({} vs {} bytes)", b.len(), a.len());
+        }
+        // a stream dropped before its end leaves no temporary file behind
+        let s = SubsetsStream::create(dir.path().join("dropped.parquet"), 15, 10).unwrap();
+        drop(s);
+        let mut left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).filter(|n| n.contains("dropped")).collect();
+        left.sort();
+        assert!(left.is_empty(), "{left:?}");
+    }
 }
