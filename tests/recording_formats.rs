@@ -610,3 +610,56 @@ fn a_mat_files_object_or_trial_may_be_one_value_for_the_file() {
         assert_eq!(t_end, (n - 1) as f64 / 50.0, "{name}");
     }
 }
+
+/// A Parquet recording longer than a read batch (65,536 rows) within one row group reads as
+/// its CSV twin: batches join up row for row.
+#[test]
+fn a_long_parquet_recording_read_in_batches_is_its_csv_twin() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (trials, len) = (500usize, 200usize);
+    let mut rng = handsyn::random::SplitMix64::new(99);
+    let n = trials * len;
+    let mut sensors = vec![0.0f64; n * 22];
+    for (k, v) in sensors.iter_mut().enumerate() {
+        let j = k % 22;
+        *v = ((10.0 + 2.0 * j as f64 + 20.0 * rng.uniform()) * 100.0).round() / 100.0;
+    }
+    let object = |i: usize| NAMES[(i / len) % 5].to_string();
+    let trial = |i: usize| (i / len / 5 + 1) as u32;
+    let mut csv = format!("object,trial,time_s,{}\n", SENSORS.join(","));
+    for i in 0..n {
+        csv += &format!("{},{},{}", object(i), trial(i), (i % len) as f64 / 100.0);
+        for j in 0..22 {
+            csv += &format!(",{}", sensors[i * 22 + j]);
+        }
+        csv += "\n";
+    }
+    let csv_dir = tmp.path().join("csv");
+    single(&csv_dir, "rec.csv", |p| fs::write(p, &csv).unwrap(), "");
+    let pq_dir = tmp.path().join("parquet");
+    single(&pq_dir, "rec.parquet", |p| {
+        let mut cols = vec![
+            Column::new("object", (0..n).map(|i| Some(object(i))).collect::<Vec<_>>()),
+            Column::new("trial", (0..n).map(trial).collect::<Vec<u32>>()),
+            Column::new("time_s", (0..n).map(|i| (i % len) as f64 / 100.0).collect::<Vec<f64>>()),
+        ];
+        for (j, s) in SENSORS.iter().enumerate() {
+            cols.push(Column::new(*s, (0..n).map(|i| sensors[i * 22 + j]).collect::<Vec<f64>>()));
+        }
+        let mut out = handsyn::report::Output::table(p.to_path_buf(), Table::new(n, cols));
+        fs::rename(handsyn::report::write_temp(&mut out).unwrap(), p).unwrap();
+    }, "");
+    for dir in [&csv_dir, &pq_dir] {
+        let ds = dir.join("ds/dataset.toml");
+        let text = fs::read_to_string(&ds).unwrap().replace("rule = \"last-sample\"", "rule = \"trial-mean\"");
+        fs::write(&ds, text).unwrap();
+        let (ok, err) = run(dir, "ingest.toml");
+        assert!(ok, "{err}");
+    }
+    let a = read(csv_dir.join("reports/np/postures.parquet"));
+    let b = read(pq_dir.join("reports/np/postures.parquet"));
+    assert!(a == b, "postures.parquet differs between the CSV and the Parquet recording");
+    let t = handsyn::report::read_parquet(&pq_dir.join("reports/np/postures.parquet")).unwrap();
+    let level = t.column("level").unwrap().str().unwrap();
+    assert_eq!(level.iter().filter(|l| *l == Some("trial")).count(), trials);
+}

@@ -1,6 +1,7 @@
 //! A Parquet recording: the long form of a CSV recording (key columns and one column per
-//! sensor) in a flat Parquet file, read one row group at a time. Numbers may be stored as
-//! doubles, floats or integers; key columns as strings or integers. A null is an empty field.
+//! sensor) in a flat Parquet file, read a batch of rows at a time (whatever the size of the
+//! writer's row groups: pyarrow's are a million rows). Numbers may be stored as doubles,
+//! floats or integers; key columns as strings or integers. A null is an empty field.
 
 use std::borrow::Cow;
 use std::fs::File;
@@ -25,18 +26,32 @@ enum Chunk {
     Other(Physical),
 }
 
+/// Rows of a Parquet recording read at a time.
+const BATCH: usize = 1 << 16;
+
+/// A column of the current row group, read a batch at a time.
+struct ColumnCursor {
+    reader: ColumnReader,
+    optional: bool,
+    unsigned: bool,
+    physical: Physical,
+}
+
 /// A Parquet recording open at a row.
 pub(super) struct ParquetRows {
     path: PathBuf,
     reader: SerializedFileReader<File>,
     names: Vec<String>,
     file_len: u64,
-    /// The row group in `chunks` and the next one to read.
+    /// The next row group to open, the current one's columns and its rows not yet read.
     next_group: usize,
+    columns: Vec<ColumnCursor>,
+    group_left: usize,
+    /// The current batch of every column, the row within it, its rows, and the rows of the
+    /// batches before it.
     chunks: Vec<Chunk>,
-    /// Row within the current group, and rows of the groups before it.
     row: usize,
-    group_rows: usize,
+    batch_rows: usize,
     rows_before: u64,
     started: bool,
 }
@@ -56,7 +71,20 @@ impl ParquetRows {
             }
             names.push(desc.name().to_owned());
         }
-        Ok(ParquetRows { path: path.to_path_buf(), reader, names, file_len, next_group: 0, chunks: Vec::new(), row: 0, group_rows: 0, rows_before: 0, started: false })
+        Ok(ParquetRows {
+            path: path.to_path_buf(),
+            reader,
+            names,
+            file_len,
+            next_group: 0,
+            columns: Vec::new(),
+            group_left: 0,
+            chunks: Vec::new(),
+            row: 0,
+            batch_rows: 0,
+            rows_before: 0,
+            started: false,
+        })
     }
 
     pub(super) fn names(&self) -> &[String] {
@@ -72,31 +100,52 @@ impl ParquetRows {
             self.row += 1;
         }
         self.started = true;
-        while self.row >= self.group_rows {
-            if self.next_group >= self.reader.num_row_groups() {
-                return Ok(false);
+        while self.row >= self.batch_rows {
+            if self.group_left == 0 {
+                if self.next_group >= self.reader.num_row_groups() {
+                    return Ok(false);
+                }
+                self.open_group()?;
+                continue;
             }
-            self.rows_before += self.group_rows as u64;
-            self.read_group()?;
+            self.rows_before += self.batch_rows as u64;
+            self.read_batch()?;
             self.row = 0;
         }
         Ok(true)
     }
 
-    /// Reads the next row group, every column.
-    fn read_group(&mut self) -> Result<()> {
+    /// Opens the next row group: a reader per column.
+    fn open_group(&mut self) -> Result<()> {
         let g = self.next_group;
         self.next_group += 1;
         let bad = |column: Option<&str>, e: crate::error::Cause| Error::recording(&self.path, format!("row group {g}"), column, e);
         let rg = self.reader.get_row_group(g).map_err(|e| bad(None, e.into()))?;
         let rows = usize::try_from(rg.metadata().num_rows()).map_err(|_| bad(None, "a negative row count".into()))?;
-        let mut chunks = Vec::with_capacity(self.names.len());
+        let mut columns = Vec::with_capacity(self.names.len());
         for (j, name) in self.names.iter().enumerate() {
             let desc = rg.metadata().column(j).column_descr();
-            let optional = desc.max_def_level() > 0;
-            let unsigned = matches!(desc.logical_type_ref(), Some(LogicalType::Integer { is_signed: false, .. }));
-            let col = rg.get_column_reader(j).map_err(|e| bad(Some(name), e.into()))?;
-            let chunk = match col {
+            columns.push(ColumnCursor {
+                reader: rg.get_column_reader(j).map_err(|e| bad(Some(name), e.into()))?,
+                optional: desc.max_def_level() > 0,
+                unsigned: matches!(desc.logical_type_ref(), Some(LogicalType::Integer { is_signed: false, .. })),
+                physical: desc.physical_type(),
+            });
+        }
+        self.columns = columns;
+        self.group_left = rows;
+        Ok(())
+    }
+
+    /// Reads the next batch of the current row group, every column.
+    fn read_batch(&mut self) -> Result<()> {
+        let rows = BATCH.min(self.group_left);
+        let g = self.next_group - 1;
+        let mut chunks = Vec::with_capacity(self.names.len());
+        for (c, name) in self.columns.iter_mut().zip(&self.names) {
+            let bad = |e: crate::error::Cause| Error::recording(&self.path, format!("row group {g}"), Some(name), e);
+            let (optional, unsigned) = (c.optional, c.unsigned);
+            let chunk = match &mut c.reader {
                 ColumnReader::ByteArrayColumnReader(r) => spread(read(r, rows, optional), |b| b).map(Chunk::Text),
                 ColumnReader::DoubleColumnReader(r) => spread(read(r, rows, optional), |x| x).map(Chunk::Float),
                 ColumnReader::FloatColumnReader(r) => spread(read(r, rows, optional), f64::from).map(Chunk::Float),
@@ -104,9 +153,9 @@ impl ParquetRows {
                 ColumnReader::Int32ColumnReader(r) => spread(read(r, rows, optional), i64::from).map(Chunk::Int),
                 ColumnReader::Int64ColumnReader(r) if unsigned => spread(read(r, rows, optional), |x| x as u64).map(Chunk::Unsigned),
                 ColumnReader::Int64ColumnReader(r) => spread(read(r, rows, optional), |x| x).map(Chunk::Int),
-                _ => Ok(Chunk::Other(desc.physical_type())),
+                _ => Ok(Chunk::Other(c.physical)),
             }
-            .map_err(|e| bad(Some(name), e))?;
+            .map_err(bad)?;
             let n = match &chunk {
                 Chunk::Text(v) => v.len(),
                 Chunk::Float(v) => v.len(),
@@ -115,12 +164,13 @@ impl ParquetRows {
                 Chunk::Other(_) => rows,
             };
             if n != rows {
-                return Err(bad(Some(name), format!("{n} values in a row group of {rows} rows").into()));
+                return Err(bad(format!("{n} values in a batch of {rows} rows").into()));
             }
             chunks.push(chunk);
         }
         self.chunks = chunks;
-        self.group_rows = rows;
+        self.batch_rows = rows;
+        self.group_left -= rows;
         Ok(())
     }
 
@@ -180,7 +230,7 @@ impl ParquetRows {
 }
 
 /// A column chunk's values and definition levels (all present when the column is required).
-fn read<T: DataType>(mut r: ColumnReaderImpl<T>, rows: usize, optional: bool) -> std::result::Result<(Vec<T::T>, Vec<i16>), crate::error::Cause> {
+fn read<T: DataType>(r: &mut ColumnReaderImpl<T>, rows: usize, optional: bool) -> std::result::Result<(Vec<T::T>, Vec<i16>), crate::error::Cause> {
     let (mut vals, mut defs) = (Vec::with_capacity(rows), Vec::with_capacity(if optional { rows } else { 0 }));
     let mut read = 0;
     while read < rows {
