@@ -212,9 +212,13 @@ impl SubsetsStream {
     }
 
     fn flush(&mut self) -> crate::Result<()> {
-        let t = std::mem::replace(&mut self.buffer, SubsetsTable::with_rows(self.room)).finish();
+        let t = std::mem::replace(&mut self.buffer, SubsetsTable::with_rows(0)).finish();
         self.stream.write_group(&t, 0..t.height())?;
         self.written += t.height();
+        // the next buffer's room taken once this group's is given back, so that the
+        // allocator can hand the same memory over rather than hold two groups' worth
+        drop(t);
+        self.buffer = SubsetsTable::with_rows(self.room);
         Ok(())
     }
 
