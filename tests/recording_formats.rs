@@ -415,7 +415,7 @@ fn a_truncated_corrupt_v73_or_foreign_mat_file_is_refused_and_the_reports_stay()
     v73.resize(4096, 0);
     let foreign = b"subject,object,trial\n".repeat(20);
     let cases: [(&str, Vec<u8>, &[&str]); 4] = [
-        ("truncated", cut, &["S1.mat: byte", "truncated"]),
+        ("truncated", cut, &["S1.mat: variable `glove` (byte", "truncated"]),
         ("corrupt", flipped, &["S1.mat:", "corrupt"]),
         ("v73", v73, &["S1.mat: header", "MATLAB 7.3 MAT-file (HDF5)", "save(file, '-v7')"]),
         ("foreign", foreign, &["S1.mat: header", "not a Level 5 MAT-file"]),

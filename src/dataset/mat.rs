@@ -163,8 +163,14 @@ pub fn read_mat(path: &Path, wanted: &[&str]) -> Result<MatContents, MatError> {
         let nbytes = u64::from(endian.u32([tag[4], tag[5], tag[6], tag[7]]));
         let end = pos + 8 + nbytes;
         if end > len {
-            return Err(err(format!("byte {pos}"), format!(
-                "truncated: an element of {nbytes} bytes starts here and the file ends {} bytes on (an interrupted copy or download?)", len - pos - 8
+            // say which variable, when the bytes there still tell its name
+            let name = variable_name(&mut f, endian, ty, len - pos - 8, pos);
+            let place = match name {
+                Some(n) => format!("variable `{n}` (byte {pos})"),
+                None => format!("byte {pos}"),
+            };
+            return Err(err(place, format!(
+                "truncated: its element of {nbytes} bytes starts at byte {pos} and the file ends {} bytes on (an interrupted copy or download?)", len - pos - 8
             )));
         }
         let place = format!("byte {pos}");
@@ -197,6 +203,24 @@ pub fn read_mat(path: &Path, wanted: &[&str]) -> Result<MatContents, MatError> {
         pos = if ty == MI_COMPRESSED { end } else { (end + 7) & !7 };
     }
     Ok(contents)
+}
+
+/// The name of the variable whose element (of type `ty`) starts just before the reader, from
+/// the `available` bytes the file still has of it; None when they do not tell.
+fn variable_name(f: &mut (impl Read + Seek), endian: Endian, ty: u32, available: u64, offset: u64) -> Option<String> {
+    let mut scratch = MatContents { variables: Vec::new(), data: Vec::new() };
+    match ty {
+        MI_MATRIX => matrix(&mut f.take(available), endian, available, offset, &[], &mut scratch).ok()?,
+        MI_COMPRESSED => {
+            let mut z = flate2::read::ZlibDecoder::new(f.take(available));
+            let mut inner = [0u8; 8];
+            z.read_exact(&mut inner).ok()?;
+            let inbytes = u64::from(endian.u32([inner[4], inner[5], inner[6], inner[7]]));
+            matrix(&mut z.take(inbytes), endian, inbytes, offset, &[], &mut scratch).ok()?
+        }
+        _ => return None,
+    }
+    scratch.variables.pop().map(|v| v.name)
 }
 
 /// Checks the 128-byte header and returns the byte order.
