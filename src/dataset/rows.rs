@@ -3,8 +3,8 @@
 //! check read every format through this, so the rules past the file format are one.
 //!
 //! - CSV: the header names the columns; a row is a line.
-//! - Parquet: the schema names the columns (the same long form as CSV); read a row group at
-//!   a time.
+//! - Parquet: the schema names the columns (the same long form as CSV); read 65,536 rows at a
+//!   time.
 //! - MAT-file: the samples' columns are the profile's `sensors`, beside the key columns the
 //!   `[mat]` layout derives (object, trial, time, subject); a row is a sample not skipped.
 
