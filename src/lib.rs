@@ -27,6 +27,7 @@ pub mod force;
 pub mod grasp;
 pub mod hand;
 pub mod linalg;
+pub mod parquet_column;
 pub mod paths;
 pub mod pipeline;
 pub mod quantity;

@@ -146,13 +146,13 @@ impl ParquetRows {
             let bad = |e: crate::error::Cause| Error::recording(&self.path, format!("row group {g}"), Some(name), e);
             let (optional, unsigned) = (c.optional, c.unsigned);
             let chunk = match &mut c.reader {
-                ColumnReader::ByteArrayColumnReader(r) => spread(read(r, rows, optional), |b| b).map(Chunk::Text),
-                ColumnReader::DoubleColumnReader(r) => spread(read(r, rows, optional), |x| x).map(Chunk::Float),
-                ColumnReader::FloatColumnReader(r) => spread(read(r, rows, optional), f64::from).map(Chunk::Float),
-                ColumnReader::Int32ColumnReader(r) if unsigned => spread(read(r, rows, optional), |x| u64::from(x as u32)).map(Chunk::Unsigned),
-                ColumnReader::Int32ColumnReader(r) => spread(read(r, rows, optional), i64::from).map(Chunk::Int),
-                ColumnReader::Int64ColumnReader(r) if unsigned => spread(read(r, rows, optional), |x| x as u64).map(Chunk::Unsigned),
-                ColumnReader::Int64ColumnReader(r) => spread(read(r, rows, optional), |x| x).map(Chunk::Int),
+                ColumnReader::ByteArrayColumnReader(r) => values(r, rows, optional, |b| b).map(Chunk::Text),
+                ColumnReader::DoubleColumnReader(r) => values(r, rows, optional, |x| x).map(Chunk::Float),
+                ColumnReader::FloatColumnReader(r) => values(r, rows, optional, f64::from).map(Chunk::Float),
+                ColumnReader::Int32ColumnReader(r) if unsigned => values(r, rows, optional, |x| u64::from(x as u32)).map(Chunk::Unsigned),
+                ColumnReader::Int32ColumnReader(r) => values(r, rows, optional, i64::from).map(Chunk::Int),
+                ColumnReader::Int64ColumnReader(r) if unsigned => values(r, rows, optional, |x| x as u64).map(Chunk::Unsigned),
+                ColumnReader::Int64ColumnReader(r) => values(r, rows, optional, |x| x).map(Chunk::Int),
                 _ => Ok(Chunk::Other(c.physical)),
             }
             .map_err(bad)?;
@@ -229,26 +229,8 @@ impl ParquetRows {
     }
 }
 
-/// A column chunk's values and definition levels (all present when the column is required).
-fn read<T: DataType>(r: &mut ColumnReaderImpl<T>, rows: usize, optional: bool) -> std::result::Result<(Vec<T::T>, Vec<i16>), crate::error::Cause> {
-    let (mut vals, mut defs) = (Vec::with_capacity(rows), Vec::with_capacity(if optional { rows } else { 0 }));
-    let mut read = 0;
-    while read < rows {
-        let (n, _, _) = r.read_records(rows - read, optional.then_some(&mut defs), None, &mut vals)?;
-        if n == 0 {
-            return Err(format!("{read} of {rows} rows in a row group").into());
-        }
-        read += n;
-    }
-    if !optional {
-        defs = vec![1; vals.len()];
-    }
-    Ok((vals, defs))
-}
-
-/// Values placed at their rows, None at nulls.
-fn spread<T, U>(read: std::result::Result<(Vec<T>, Vec<i16>), crate::error::Cause>, f: impl Fn(T) -> U) -> std::result::Result<Vec<Option<U>>, crate::error::Cause> {
-    let (vals, defs) = read?;
-    let mut it = vals.into_iter();
-    Ok(defs.iter().map(|&d| if d > 0 { it.next().map(&f) } else { None }).collect())
+/// The next `rows` records of a column, at their rows (None at nulls), through `f`.
+fn values<T: DataType, U>(r: &mut ColumnReaderImpl<T>, rows: usize, optional: bool, f: impl Fn(T::T) -> U) -> std::result::Result<Vec<Option<U>>, crate::error::Cause> {
+    let (vals, defs) = crate::parquet_column::read_records(r, rows, optional)?;
+    Ok(crate::parquet_column::spread(vals, defs.as_deref(), f))
 }

@@ -308,29 +308,7 @@ fn empty_values(desc: &ColumnDescriptor) -> std::result::Result<Values, crate::C
 /// Reads one row group's chunk of a column (`rows` rows) onto the end of `values`; nulls
 /// come from the definition levels.
 fn read_chunk(col: &mut ColumnReader, rows: usize, values: &mut Values) -> std::result::Result<(), crate::Cause> {
-    fn read<T: ::parquet::data_type::DataType>(
-        r: &mut ::parquet::column::reader::ColumnReaderImpl<T>,
-        rows: usize,
-        optional: bool,
-    ) -> std::result::Result<(Vec<T::T>, Vec<i16>), crate::Cause> {
-        let (mut vals, mut defs) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-        let mut read = 0;
-        while read < rows {
-            let (n, _, _) = r
-                .read_records(rows - read, optional.then_some(&mut defs), None, &mut vals)?;
-            if n == 0 {
-                return Err(format!("{read} of {rows} rows in a row group").into());
-            }
-            read += n;
-        }
-        Ok((vals, defs))
-    }
-    fn spread<T, U>(vals: Vec<T>, defs: &[i16], f: impl Fn(T) -> U) -> Vec<Option<U>> {
-        let mut it = vals.into_iter();
-        defs.iter()
-            .map(|&d| if d > 0 { it.next().map(&f) } else { None })
-            .collect()
-    }
+    use crate::parquet_column::{read_records as read, spread};
     fn text(b: &ByteArray) -> std::result::Result<&str, crate::Cause> {
         std::str::from_utf8(b.data()).map_err(|_| "a string that is not UTF-8".into())
     }
@@ -338,7 +316,7 @@ fn read_chunk(col: &mut ColumnReader, rows: usize, values: &mut Values) -> std::
         (ColumnReader::DoubleColumnReader(r), Values::F64(v)) => v.extend(read(r, rows, false)?.0),
         (ColumnReader::DoubleColumnReader(r), Values::OptF64(v)) => {
             let (x, d) = read(r, rows, true)?;
-            v.extend(spread(x, &d, |x| x));
+            v.extend(spread(x, d.as_deref(), |x| x));
         }
         (ColumnReader::BoolColumnReader(r), Values::Bool(v)) => v.extend(read(r, rows, false)?.0),
         (ColumnReader::ByteArrayColumnReader(r), Values::Str(v)) => {
@@ -349,7 +327,7 @@ fn read_chunk(col: &mut ColumnReader, rows: usize, values: &mut Values) -> std::
         (ColumnReader::ByteArrayColumnReader(r), Values::OptStr(v)) => {
             let (x, d) = read(r, rows, true)?;
             let mut x = x.iter();
-            for &d in &d {
+            for &d in d.as_deref().unwrap_or_default() {
                 v.push(match (d > 0).then(|| x.next()).flatten() {
                     Some(b) => Some(text(b)?),
                     None => None,
@@ -362,14 +340,14 @@ fn read_chunk(col: &mut ColumnReader, rows: usize, values: &mut Values) -> std::
         }
         (ColumnReader::Int32ColumnReader(r), Values::OptU32(v)) => {
             let (x, d) = read(r, rows, true)?;
-            v.extend(spread(x, &d, |x| x as u32));
+            v.extend(spread(x, d.as_deref(), |x| x as u32));
         }
         (ColumnReader::Int64ColumnReader(r), Values::U64(v)) => {
             v.extend(read(r, rows, false)?.0.into_iter().map(|x| x as u64))
         }
         (ColumnReader::Int64ColumnReader(r), Values::OptU64(v)) => {
             let (x, d) = read(r, rows, true)?;
-            v.extend(spread(x, &d, |x| x as u64));
+            v.extend(spread(x, d.as_deref(), |x| x as u64));
         }
         _ => return Err("a chunk of another type than its schema's".into()),
     }
