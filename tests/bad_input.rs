@@ -661,7 +661,7 @@ fn a_crlf_recording_is_located_by_its_own_lines() {
     crlf(&f);
     fails_with(&f, &["rec.csv:2", "joint IM = 2.5 rad is outside the limits"]);
     let f = Fixture::new();
-    f.edit("ds/rec.csv", "\n", "\n").set_field(6, 3, "0.1,0.2");
+    f.set_field(6, 3, "0.1,0.2");
     crlf(&f);
     fails_with(&f, &["rec.csv:6", "row has 19 fields, the header has 18"]);
     // under warn, the worst and first samples of the warning

@@ -34,9 +34,13 @@ impl MatVariable {
 
     /// "glove 1000×22 double".
     pub fn describe(&self) -> String {
-        let dims: Vec<String> = self.dims.iter().map(usize::to_string).collect();
-        format!("{} {} {}{}", self.name, dims.join("×"), if self.complex { "complex " } else { "" }, self.class)
+        format!("{} {} {}{}", self.name, dims_text(&self.dims), if self.complex { "complex " } else { "" }, self.class)
     }
+}
+
+/// A variable's size as MATLAB prints it: "1000×22".
+pub fn dims_text(dims: &[usize]) -> String {
+    dims.iter().map(usize::to_string).collect::<Vec<_>>().join("×")
 }
 
 /// The variables of a MAT-file, and the data of those asked for (real part, column-major).

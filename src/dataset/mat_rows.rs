@@ -10,7 +10,7 @@ use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use super::config::{Dataset, KeyColumns, MatLabel, MatLayout};
-use super::mat::{read_mat, MatContents, MatVariable};
+use super::mat::{dims_text, read_mat, MatContents};
 use super::recording::FileLayout;
 use crate::error::{Error, Result};
 
@@ -248,13 +248,6 @@ fn take(path: &Path, contents: &mut MatContents, name: &str) -> Result<(Vec<f64>
     // (`[mat]` names each variable once: checked when the dataset is loaded)
     let values = contents.take_values(index).ok_or_else(|| bad("its data was not read".into()))?;
     Ok((values, var.dims))
-}
-
-fn dims_text(dims: &[usize]) -> String {
-    MatVariable { name: String::new(), class: "", dims: dims.to_vec(), complex: false, offset: 0 }
-        .describe()
-        .trim()
-        .to_string()
 }
 
 /// A subject number as text: "3" for 3.0, "2.5" otherwise; None when not finite.
