@@ -84,7 +84,7 @@ fn main() {
                         worst_abs = worst_abs.max((a - b).abs());
                     }
                 }
-                let mut p = json!({"kind": kind, "object": g.object, "mask": mask, "cones": cone_json, "basis": basis, "value": value, "status": status.as_str(), "clarabel_value": ref_value, "rust_seconds": t_dense});
+                let mut p = json!({"kind": kind, "object": g.object, "mask": mask, "cones": cone_json, "basis": basis, "value": value, "status": handsyn::stages::columns::status::name(status), "clarabel_value": ref_value, "rust_seconds": t_dense});
                 if let Some(c) = cost {
                     let w = match c {
                         Cost::Force => faer::Mat::<f64>::identity(g.matrices.c(), g.matrices.c()),
