@@ -25,7 +25,7 @@ fn main() {
     let ds = Dataset::load(&root.join("datasets/santello-synthetic")).unwrap();
     let ing = ingest(&ds, &mut |_| {}).unwrap();
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
-    let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
+    let s = nalgebra::DMatrix::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let grasps =
         stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     let all = sweep::subsets(15, &[SubsetFamily::All]).expect("15 synergies");
@@ -46,7 +46,7 @@ fn main() {
         let cones: Vec<ContactCone> = stages::sweep_work::cones_of(g);
         for &mask in &sample {
             let cols: Vec<usize> = (0..15).filter(|k| mask & (1 << k) != 0).collect();
-            let sm = faer::Mat::from_fn(15, cols.len(), |i, j| s[(i, cols[j])]);
+            let sm = nalgebra::DMatrix::from_fn(15, cols.len(), |i, j| s[(i, cols[j])]);
             let sub = g.matrices.synergy_subspace(&sm);
             if sub.e_s() == 0 {
                 continue;
@@ -87,7 +87,7 @@ fn main() {
                 let mut p = json!({"kind": kind, "object": g.object, "mask": mask, "cones": cone_json, "basis": basis, "value": value, "status": handsyn::stages::columns::status::name(status), "clarabel_value": ref_value, "rust_seconds": t_dense});
                 if let Some(c) = cost {
                     let w = match c {
-                        Cost::Force => faer::Mat::<f64>::identity(g.matrices.c(), g.matrices.c()),
+                        Cost::Force => nalgebra::DMatrix::<f64>::identity(g.matrices.c(), g.matrices.c()),
                         Cost::Torque => g.matrices.j.transpose().to_owned(),
                         Cost::SynergyTorque => sm.transpose() * g.matrices.j.transpose(),
                     };

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -143,7 +143,7 @@ fn load_residual(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
 /// What counts as G f = w in double precision: 1e-9 of the larger of ‖w‖, ‖G‖·‖f‖ and 1.
 fn load_tolerance(g: &Mat<f64>, f: &[f64], w: &[f64; 6]) -> f64 {
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    1e-9 * norm(w).max(g.norm_l2() * norm(f)).max(1.0)
+    1e-9 * norm(w).max(g.norm() * norm(f)).max(1.0)
 }
 
 /// Reads, checks and solves a grasp file.

@@ -10,7 +10,7 @@
 //! every normal component positive, every cost is infeasible without its solve, and every
 //! subset of that subset inherits the certificate (no solve at all).
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 use rayon::prelude::*;
 
 use crate::force::{force_closure_many, ContactCone, SolverSettings, Status, CERTIFIED_F_MIN};

@@ -5,7 +5,7 @@
 
 mod common;
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 use handsyn::dataset::{ingest, Dataset};
 use handsyn::force::dense::{
     self, Block, DenseProgram, DenseSolution, DenseWorkspace,

@@ -4,7 +4,7 @@
 
 mod common;
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 use handsyn::force::{
     cone_margin, force_closure, log_det, ContactCone, ForceProblem, JointLimits, Objective, Solver,
     SolverSettings, Status,
@@ -448,7 +448,7 @@ fn growing_the_internal_force_subspace_helps_monotonically() {
     let mut prev_psi = f64::INFINITY;
     let mut prev_fc = false;
     for s in 1..=15 {
-        let sub = m.synergy_subspace(&s_full.subcols(0, s).to_owned());
+        let sub = m.synergy_subspace(&s_full.columns(0, s).into_owned());
         let fc = force_closure(&cones, &sub.e_s, m.rank_g, &SolverSettings::clarabel());
         assert!(
             !prev_fc || fc.force_closure,

@@ -3,7 +3,7 @@
 mod common;
 
 use common::Lcg;
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 use handsyn::grasp::{
     self, grasp_matrix, hand_jacobian, CenterKind, CenterRule, Contact, ContactModel, ContactRule,
     GraspMatrices, Layout,
@@ -231,7 +231,7 @@ fn stiffness_and_internal_force_subspaces() {
             .map(|(i, j)| (m.k[(i, j)] - m.k[(j, i)]).abs())
             .fold(0.0, f64::max);
         assert!(asym < 1e-12 * max_abs(&m.k));
-        let eig = m.k.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        let eig: Vec<f64> = m.k.clone().symmetric_eigenvalues().iter().copied().collect();
         assert!(eig.iter().all(|&l| l > 0.0));
         // K (C_s + J C_q Jᵀ) = I
         let mut comp = &m.j * m.j.transpose() * (1.0 / m.k_ss);
@@ -270,10 +270,11 @@ fn stiffness_and_internal_force_subspaces() {
                         "F S δσ ≠ δf"
                     );
                 }
-                let df = Mat::from_fn(c, 1, |i, _| d.d_f[i]);
-                let tau = m.j.transpose() * &df;
+                // δτ = Jᵀ δf with δf = F S δσ (checked above): Jᵀ of the test's own F S δσ, as
+                // Jᵀ of d_f would carry the 1e-8 allowed there times ‖J‖ (mm)
+                let tau = m.j.transpose() * &fs;
                 for i in 0..15 {
-                    assert!((tau[(i, 0)] - d.d_tau[i]).abs() < 1e-8 * (1.0 + tau[(i, 0)].abs()));
+                    assert!((tau[(i, 0)] - d.d_tau[i]).abs() < 1e-8 * (1.0 + tau[(i, 0)].abs()), "δτ = Jᵀ F S δσ: {} vs {}", tau[(i, 0)], d.d_tau[i]);
                     assert!((d.d_q[i] - (d.d_q_r[i] - d.d_tau[i] / m.k_ss)).abs() < 1e-12);
                 }
                 // congruence: δf = K (J δq_r − Gᵀ δξ_e) through the overall compliance, and
@@ -369,5 +370,31 @@ fn a_flat_hand_zero_puts_the_flat_hand_into_the_offsets() {
     for (k, j) in p.joints.iter().enumerate() {
         let want = if k == ia { -0.3f64.to_degrees() } else { 0.0 };
         assert!((j.offset - want).abs() < 1e-9, "joint {k}: {} vs {want}", j.offset);
+    }
+}
+
+/// F is the unique matrix with G F = 0 and K J − F in range(K Gᵀ) (range K Gᵀ ∩ N(G) = {0}, K
+/// being positive definite): both properties checked on every grasp of the default dataset,
+/// against bases the test computes itself, to rounding. The straightforward
+/// (I − K Gᵀ (G K Gᵀ)⁻¹ G) K J would square the condition number of Lᵀ Gᵀ and leave up to 1e-8
+/// of F outside N(G) on some grasps.
+#[test]
+fn f_is_internal_and_differs_from_k_j_by_a_compliant_wrench_response_on_every_default_grasp() {
+    use handsyn::dataset::{ingest, Dataset};
+    let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
+    let ing = ingest(&ds, &mut |_| {}).unwrap();
+    let grasps = handsyn::stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
+    assert_eq!(grasps.len(), 57);
+    for g in &grasps {
+        let m = &g.matrices;
+        let scale = m.g.norm() * m.f.norm();
+        let gf = (&m.g * &m.f).norm();
+        assert!(gf <= 1e-13 * scale, "{}: ‖G F‖ = {gf:e}, ‖G‖‖F‖ = {scale:e}", g.object);
+        // K J − F minus its orthogonal projection onto range(K Gᵀ), by a QR of K Gᵀ (rank 6)
+        let kgt = &m.k * m.g.transpose();
+        let q = kgt.clone().qr().q();
+        let d = &m.k * &m.j - &m.f;
+        let outside = (&d - &q * (q.transpose() * &d)).norm();
+        assert!(outside <= 1e-12 * (&m.k * &m.j).norm(), "{}: K J − F has {outside:e} outside range K Gᵀ", g.object);
     }
 }

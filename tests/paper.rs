@@ -397,3 +397,34 @@ fn paper_pipeline_needs_a_synergy_folder() {
         "{err}"
     );
 }
+
+/// The cherry has e = h = 3: range F is all of N(G) at every stiffness, so the full set's force
+/// closure and costs cannot depend on k_ss or k_stru. Checked at the paper pipeline's nine
+/// stiffness points: range F (our SVD) against A (the null space of G), and G F against ‖G‖‖F‖.
+/// (A Golub–Kahan SVD that returned a wrong Σ for F at k_ss = 316 put the full set's margin
+/// 2 % off there and only there.)
+#[test]
+fn the_cherrys_active_internal_forces_are_all_of_n_g_at_every_stiffness_point() {
+    use handsyn::linalg::{column_basis, largest_principal_angle};
+    let h = hand();
+    let names = joints(&h);
+    let q = read_posture_csv(&reference().join("mean_posture.csv"), &names).unwrap();
+    let layout = Layout {
+        center: CenterRule::Rule(CenterKind::ContactEnds),
+        contacts: ContactRule::Limbs(vec!["thumb.distal".into(), "index.distal".into(), "middle.distal".into()]),
+        ..Layout::default()
+    };
+    let pose = HandPose::new(&h, &q);
+    let placed = grasp::place(&layout, &pose).unwrap();
+    let g = grasp_matrix(&placed.contacts, &placed.center);
+    let j = hand_jacobian(&pose, &placed.contacts, &placed.limbs);
+    let points = [(1.0, 10.0), (1.0, 31.6), (1.0, 100.0), (1.0, 316.0), (1.0, 1000.0), (0.1, 100.0), (0.316, 100.0), (3.16, 100.0), (10.0, 100.0)];
+    for (k_stru, k_ss) in points {
+        let m = GraspMatrices::new(g.clone(), j.clone(), grasp::Stiffness::new(k_stru, k_ss).unwrap(), RANK_RTOL).unwrap();
+        assert_eq!((m.e, m.h()), (3, 3), "k_stru {k_stru}, k_ss {k_ss}");
+        let angle = largest_principal_angle(&column_basis(&m.f, RANK_RTOL), &m.a);
+        assert!(angle < 1e-12, "k_stru {k_stru}, k_ss {k_ss}: range F is {angle:e} rad from N(G)");
+        let gf = (&m.g * &m.f).norm() / (m.g.norm() * m.f.norm());
+        assert!(gf < 1e-14, "k_stru {k_stru}, k_ss {k_ss}: ‖G F‖ = {gf:e} ‖G‖‖F‖");
+    }
+}

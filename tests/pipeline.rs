@@ -529,7 +529,7 @@ fn an_interrupted_sweep_resumes_from_its_checkpoints() {
     let ds = handsyn::dataset::Dataset::load(&p.path("datasets/santello-synthetic")).unwrap();
     let ing = handsyn::dataset::ingest(&ds, &mut |_| {}).unwrap();
     let pca = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
-    let s = faer::Mat::from_fn(15, 15, |i, k| pca.synergies[k][i]);
+    let s = nalgebra::DMatrix::from_fn(15, 15, |i, k| pca.synergies[k][i]);
     let g =
         &handsyn::stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL)
             .unwrap()[0];

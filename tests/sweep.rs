@@ -9,11 +9,11 @@ use handsyn::report::read_parquet;
 use handsyn::stages;
 use handsyn::sweep::{self, minimal_force_closure, subsets, SubsetFamily, SweepSettings};
 
-fn setup() -> (Dataset, Vec<stages::grasps::ObjectGrasp>, faer::Mat<f64>) {
+fn setup() -> (Dataset, Vec<stages::grasps::ObjectGrasp>, nalgebra::DMatrix<f64>) {
     let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
     let ing = ingest(&ds, &mut |_| {}).unwrap();
     let p = handsyn::synergy::pca(&ing.pca_postures(), 15).unwrap();
-    let s = faer::Mat::from_fn(15, 15, |i, k| p.synergies[k][i]);
+    let s = nalgebra::DMatrix::from_fn(15, 15, |i, k| p.synergies[k][i]);
     let grasps =
         stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
     (ds, grasps, s)

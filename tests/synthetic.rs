@@ -52,17 +52,17 @@ fn fifty_seven_objects_five_trials_within_limits() {
 }
 
 /// The share of the total variance on the two largest eigenvalues of a covariance matrix.
-fn two_largest_share(c: &faer::Mat<f64>) -> f64 {
-    let mut ev: Vec<f64> = c.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+fn two_largest_share(c: &nalgebra::DMatrix<f64>) -> f64 {
+    let mut ev: Vec<f64> = c.clone().symmetric_eigenvalues().iter().copied().collect();
     ev.sort_by(|a, b| b.total_cmp(a));
     (ev[0] + ev[1]) / ev.iter().sum::<f64>()
 }
 
 /// The sample covariance (over trials, mean removed) of generated postures.
-fn sample_covariance(rows: &[[f64; 15]]) -> faer::Mat<f64> {
+fn sample_covariance(rows: &[[f64; 15]]) -> nalgebra::DMatrix<f64> {
     let n = rows.len() as f64;
     let mean: [f64; 15] = std::array::from_fn(|j| rows.iter().map(|r| r[j]).sum::<f64>() / n);
-    faer::Mat::from_fn(15, 15, |i, j| {
+    nalgebra::DMatrix::from_fn(15, 15, |i, j| {
         rows.iter().map(|r| (r[i] - mean[i]) * (r[j] - mean[j])).sum::<f64>() / (n - 1.0)
     })
 }

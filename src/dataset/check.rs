@@ -21,7 +21,7 @@
 use std::collections::{BTreeSet, HashMap, HashSet};
 use std::path::PathBuf;
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 
 use super::config::{Dataset, PostureRule};
 use super::ingest::ingest;
@@ -606,7 +606,7 @@ fn degenerate(ing: &Ingested) -> Vec<Finding> {
     let centred = Mat::from_fn(m, n, |i, j| x[i * n + j] - mean[j]);
     // rank of the n × n R of a QR, which has the centred matrix's singular values: an SVD of
     // the tall m × n matrix itself would form its m × m U (1.5 GB for 14,000 postures)
-    let r = if m > n { centred.qr().thin_R().to_owned() } else { centred };
+    let r = if m > n { centred.qr().r() } else { centred };
     let rank = crate::linalg::rank(&r, 1e-9);
     if rank >= n {
         return Vec::new();

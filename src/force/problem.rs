@@ -2,7 +2,7 @@
 //! and Han's feasibility, normal-sum, max-min margin, maxdet1 and maxdet2, over contact forces
 //! f = f₀ + V z (a particular solution plus a combination of admissible internal forces).
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 
 use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
 use super::program::{Affine, ConeProgram, ConeSolution};
@@ -265,7 +265,7 @@ impl ForceProblem {
                             }
                         });
                         let reduced = if mat.nrows() > m + 1 {
-                            stacked.qr().thin_R().to_owned()
+                            stacked.qr().r()
                         } else {
                             stacked
                         };

@@ -1,8 +1,7 @@
 //! Grasp matrix G, hand Jacobian J, compliance K, the internal-force subspaces and the motions
 //! they imply (SPEC §3, §4; Gabiccini & Bicchi eqs. 1–28).
 
-use faer::linalg::solvers::DenseSolveCore;
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 use nalgebra::Vector3;
 
 use super::contact::Contact;
@@ -81,9 +80,11 @@ pub struct GraspMatrices {
     pub k_ss: f64,
     /// K = (C_s + J C_q Jᵀ)⁻¹, c × c, N/mm.
     pub k: Mat<f64>,
-    /// G_K^R = K Gᵀ (G K Gᵀ)⁻¹ (pseudo-inverse when rank G < 6), c × 6.
+    /// G_K^R = K Gᵀ (G K Gᵀ)⁻¹ (pseudo-inverse when rank G < 6), c × 6, formed as L (B⁺)ᵀ with
+    /// K = L Lᵀ, B = Lᵀ Gᵀ.
     pub g_kr: Mat<f64>,
-    /// F = (I − G_K^R G) K J, c × n.
+    /// F = (I − G_K^R G) K J, c × n, formed as L (I − Q Qᵀ) Lᵀ J (Q: orthonormal basis of
+    /// range B), which keeps its columns in N(G) to rounding.
     pub f: Mat<f64>,
     /// A: orthonormal basis of N(G), c × h.
     pub a: Mat<f64>,
@@ -126,15 +127,22 @@ impl GraspMatrices {
             comp[(i, i)] += 1.0 / k_stru;
         }
         let k = comp
-            .llt(faer::Side::Lower)
-            .map_err(|_| GraspMatricesError::Compliance)?
+            .cholesky()
+            .ok_or(GraspMatricesError::Compliance)?
             .inverse();
         // symmetrise against rounding
         let k = Mat::from_fn(c, c, |a, b| 0.5 * (k[(a, b)] + k[(b, a)]));
-        let gkg = &g * &k * g.transpose();
-        let g_kr = &k * g.transpose() * pinv(&gkg, rtol);
-        let proj = Mat::<f64>::identity(c, c) - &g_kr * &g;
-        let f = &proj * &k * &j;
+        // K = L Lᵀ and B = Lᵀ Gᵀ give G K Gᵀ = Bᵀ B, so G_K^R = K Gᵀ (Bᵀ B)⁺ = L (B⁺)ᵀ and
+        // I − G_K^R G = L (I − Q Qᵀ) L⁻¹ with Q an orthonormal basis of range B: F = L (I − Q Qᵀ)
+        // Lᵀ J. Formed so, F's columns lie in N(G) to rounding (G L (I − Q Qᵀ) = Bᵀ (I − Q Qᵀ)
+        // = 0), where (G K Gᵀ)⁺ squares B's condition number and can leave 1e-8 of F outside
+        // N(G) (the hammer grasp). B has rank G: its rank decision takes `rtol` as G's does.
+        let l = k.clone().cholesky().ok_or(GraspMatricesError::Compliance)?.l();
+        let b = l.transpose() * g.transpose();
+        let q = column_basis(&b, rtol);
+        let g_kr = &l * pinv(&b, rtol).transpose();
+        let ltj = l.transpose() * &j;
+        let f = &l * (&ltj - &q * (q.transpose() * &ltj));
         let a = null_space(&g, rtol);
         let p = null_space(&stack_rows(&g, &j.transpose().to_owned()), rtol);
         let rank_g = rank(&g, rtol);
@@ -205,9 +213,9 @@ impl GraspMatrices {
             }
         }
         let b = null_space(&q, self.rtol);
-        let b1 = b.subrows(0, h).to_owned();
-        let b2 = b.subrows(h, ns).to_owned();
-        let b3 = b.subrows(h + ns, 6).to_owned();
+        let b1 = b.rows(0, h).into_owned();
+        let b2 = b.rows(h, ns).into_owned();
+        let b3 = b.rows(h + ns, 6).into_owned();
         let ab1 = &self.a * &b1;
         let e_s_null = column_basis(&ab1, self.rtol);
         let js_t = (&self.j * s).transpose().to_owned();

@@ -1,7 +1,7 @@
 //! Gabiccini's grasp-force optimization over the active internal forces of a synergy subset
 //! (SPEC §6, G-34): f = E_s y in the cones, f_n ≥ f_min, zero load; minimize Ψ_f, Ψ_τ or Ψ_η.
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 
 use super::matrices::{DerivedMotions, GraspMatrices, SynergySubspace};
 use crate::force::{ContactCone, ForceProblem, ForceSolution, Objective, Solver, SolverSettings, Status};

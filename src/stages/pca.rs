@@ -27,7 +27,7 @@ pub fn synergies_table(mean: &[f64], synergies: &[Vec<f64>], joint_names: &[Stri
 
 /// The synergy matrix S̃ read back from `synergies.parquet` (n × k, columns S1…Sk: all n from
 /// a PCA, possibly fewer from an import; rows in the hand's joint order).
-pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<faer::Mat<f64>> {
+pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::Result<nalgebra::DMatrix<f64>> {
     let df = crate::report::read_parquet(path)?;
     let bad = |m: crate::Cause| crate::Error::parquet(path, m);
     let joints = df
@@ -50,7 +50,7 @@ pub fn read_synergies(path: &std::path::Path, joint_names: &[String]) -> crate::
     if k_cols == 0 {
         return Err(bad("no synergy columns S1…".into()));
     }
-    let mut s = faer::Mat::<f64>::zeros(n, k_cols);
+    let mut s = nalgebra::DMatrix::<f64>::zeros(n, k_cols);
     for k in 0..k_cols {
         let col = df
             .column(&Y::synergy(k))

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 
 use super::grasps::{object_grasps, ObjectGrasp};
 use super::ingest::read_postures;

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
 
 use crate::error::{Error, Result};
 use crate::quantity::COEFFICIENT;

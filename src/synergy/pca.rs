@@ -2,7 +2,7 @@
 //! matrix S̃ (orthonormal columns by decreasing variance, deterministic signs), variances and
 //! explained fractions. Angles in rad. No I/O.
 
-use faer::{Mat, Side};
+use nalgebra::DMatrix as Mat;
 
 use crate::error::{Error, Result};
 
@@ -154,15 +154,16 @@ impl Scatter {
             cov[a * n + b] / denom
         });
         let evd = c
-            .self_adjoint_eigen(Side::Upper)
-            .map_err(|e| Error::data("PCA", format!("eigendecomposition failed: {e:?}")))?;
-        let u = evd.U();
-        let s = evd.S().column_vector();
+            .try_symmetric_eigen(f64::EPSILON, 100_000)
+            .ok_or_else(|| Error::data("PCA", "the eigendecomposition of the covariance did not converge"))?;
+        let (u, s) = (&evd.eigenvectors, &evd.eigenvalues);
 
-        // faer sorts eigenvalues increasing; synergies go by decreasing variance
+        // synergies go by decreasing variance (nalgebra leaves the eigenvalues unordered)
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
         let mut synergies = Vec::with_capacity(n);
         let mut variance = Vec::with_capacity(n);
-        for k in (0..n).rev() {
+        for k in order {
             let mut col: Vec<f64> = (0..n).map(|i| u[(i, k)]).collect();
             let mut lead = 0;
             for i in 1..n {

@@ -3,7 +3,9 @@
 //! subspaces their first k synergies span. Synergies are unit vectors in joint space; angles in
 //! rad. No I/O.
 
-use faer::Mat;
+use nalgebra::DMatrix as Mat;
+
+use crate::linalg::singular_values;
 
 /// The pairing of rows to columns that maximises the sum of `weight[i][j]` over the pairs
 /// (rows ≤ columns; every row gets a distinct column): the Hungarian method with potentials,
@@ -102,11 +104,7 @@ pub fn principal_angles(a: &[Vec<f64>], b: &[Vec<f64>], k: usize) -> Vec<f64> {
     let n = a.first().map_or(0, Vec::len);
     let m = Mat::<f64>::from_fn(k, k, |i, j| dot(&a[i], &b[j]));
     let r = Mat::<f64>::from_fn(n, k, |row, j| b[j][row] - (0..k).map(|i| a[i][row] * m[(i, j)]).sum::<f64>());
-    let (Ok(mut cos), Ok(mut sin)) = (m.singular_values(), r.singular_values()) else {
-        // faer's SVD of these small matrices does not fail to converge in practice; should
-        // it, say nothing rather than something wrong
-        return vec![f64::NAN; k];
-    };
+    let (mut cos, mut sin) = (singular_values(&m), singular_values(&r));
     cos.sort_by(|x, y| y.total_cmp(x));
     sin.sort_by(f64::total_cmp);
     cos.iter()
