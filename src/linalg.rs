@@ -78,8 +78,9 @@ fn normalized(w: &Mat<f64>, norms: &[f64], order: &[usize], k: usize) -> Mat<f64
 }
 
 /// SVD by one-sided Jacobi rotations: (U, r × min(r, c), the columns of the min(r, c) largest
-/// singular values; those values, decreasing; V, c × c, complete whatever the shape, its
-/// columns in the same order, so its trailing ones span the null space).
+/// singular values, a zero column where the value is 0; those values, decreasing; V, c × c,
+/// complete whatever the shape, its columns in the same order, so its trailing ones span the
+/// null space).
 ///
 /// Our own rather than a library's: every rank decision of the tool (rank G, e, e_s, h, p)
 /// rests on it, and the matrices are small (at most a few dozen on a side), where Jacobi's
