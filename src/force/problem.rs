@@ -249,7 +249,7 @@ impl ForceProblem {
                         for ((k, &o), wi) in self.cones.iter().zip(&offsets).zip(w) {
                             obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
                         }
-                        prog.q = obj.coeffs;
+                        prog.q = obj.coeffs.into_vec();
                     }
                     Objective::Norm(mat) => {
                         // ‖M (f₀ + V z)‖ = ‖R (z; 1)‖ with Q R = [M V, M f₀] (Q orthonormal
@@ -308,7 +308,7 @@ impl ForceProblem {
                 } else {
                     prog.nonneg(lin);
                 }
-                prog.q = obj.coeffs;
+                prog.q = obj.coeffs.into_vec();
             }
         }
         prog

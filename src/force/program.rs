@@ -3,24 +3,31 @@
 
 use super::backend::Solver;
 use super::status::Status;
+use smallvec::{smallvec, SmallVec};
+
+/// Variables an [`Affine`] holds without a heap allocation: e_s ≤ 15 force coordinates and the
+/// epigraph or margin variable of the sweep's programs.
+pub const INLINE_VARS: usize = 18;
 
 /// An affine expression `aᵀ x + c` over the program's variables (dense; problems are small).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Affine {
-    pub coeffs: Vec<f64>,
+    /// Inline up to [`INLINE_VARS`] variables: the sweep builds millions of small programs,
+    /// a heap allocation per row was a tenth of its time.
+    pub coeffs: SmallVec<[f64; INLINE_VARS]>,
     pub constant: f64,
 }
 
 impl Affine {
     pub fn zero(n: usize) -> Affine {
         Affine {
-            coeffs: vec![0.0; n],
+            coeffs: smallvec![0.0; n],
             constant: 0.0,
         }
     }
     pub fn constant(n: usize, c: f64) -> Affine {
         Affine {
-            coeffs: vec![0.0; n],
+            coeffs: smallvec![0.0; n],
             constant: c,
         }
     }

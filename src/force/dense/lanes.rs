@@ -172,6 +172,43 @@ pub(super) fn axpy<const L: usize>(alpha: Lanes<L>, x: &[Lanes<L>], y: &mut [Lan
     }
 }
 
+/// y_j += Σ_i coef(i) g_ij, i = 0..m in order, g_ij = `g[i * stride + j]`: each y_j the same
+/// sum, bit for bit, as m calls of [`axpy`], with y held in registers four at a time.
+#[inline(always)]
+pub(super) fn add_weighted_rows<const L: usize>(
+    coef: impl Fn(usize) -> Lanes<L>,
+    m: usize,
+    g: &[Lanes<L>],
+    stride: usize,
+    y: &mut [Lanes<L>],
+) {
+    let n = y.len();
+    if m == 0 {
+        return;
+    }
+    let g = &g[..(m - 1) * stride + n];
+    let mut j = 0;
+    while j + 4 <= n {
+        let mut acc = [y[j], y[j + 1], y[j + 2], y[j + 3]];
+        for i in 0..m {
+            let a = coef(i);
+            let row = &g[i * stride + j..i * stride + j + 4];
+            for q in 0..4 {
+                acc[q] += a * row[q];
+            }
+        }
+        y[j..j + 4].copy_from_slice(&acc);
+        j += 4;
+    }
+    for j in j..n {
+        let mut acc = y[j];
+        for i in 0..m {
+            acc += coef(i) * g[i * stride + j];
+        }
+        y[j] = acc;
+    }
+}
+
 #[inline(always)]
 pub(super) fn norm<const L: usize>(a: &[Lanes<L>]) -> Lanes<L> {
     dot(a, a).sqrt()

@@ -10,7 +10,7 @@
 //! (s, z, τ, κ) ⪰ 0), so infeasible and unbounded problems end with a certificate instead of
 //! diverging; Nesterov–Todd scaling recomputed from (s, z) every iteration; Mehrotra
 //! predictor–corrector steps; each Newton system reduced to the normal equations
-//! Gᵀ W⁻² G (n × n), factored as Rᵀ R from a Householder QR of W⁻¹G, with one step of
+//! Gᵀ W⁻² G (n × n), formed from W⁻¹G and factored as Rᵀ R by Cholesky, with one step of
 //! iterative refinement for the direction taken and the starting point (none for the
 //! predictor, which only sets the centring, nor for the embedding's (−c, h) solve).
 //!

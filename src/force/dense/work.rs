@@ -48,8 +48,6 @@ pub(super) struct Kkt<const L: usize> {
     pub(super) chol: Vec<Lanes<L>>,
     /// 1 / R_kk: the solves multiply instead of divide.
     pub(super) r_inv: Vec<Lanes<L>>,
-    /// Householder QR of W⁻¹G, column-major.
-    pub(super) qr: Vec<Lanes<L>>,
     pub(super) tmp_m: Vec<Lanes<L>>,
     pub(super) tmp_m2: Vec<Lanes<L>>,
     pub(super) tmp_n: Vec<Lanes<L>>,
