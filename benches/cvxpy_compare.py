@@ -7,7 +7,9 @@ Run (from the repository root):
     pip install cvxpy clarabel
     python3 benches/cvxpy_compare.py [target/sweep-sample.json]
 
-Prints per-problem times for both and the largest relative difference in optimal values,
+Prints per-problem times for both, the ratio of full-sweep times (CVXPY's per-problem time times
+the sweep's 4 programs per subset, against the full sweep the bench measured), and the largest
+relative difference in optimal values,
 |a - b| / max(|a|, |b|) over problems with |value| > 1e-6 (absolute difference below that,
 where force-closure margins of non-force-closure subsets are zero up to solver noise).
 """
@@ -62,7 +64,8 @@ def build(p):
 
 def main():
     path = sys.argv[1] if len(sys.argv) > 1 else "target/sweep-sample.json"
-    problems = json.load(open(path))["problems"]
+    sample = json.load(open(path))
+    problems = sample["problems"]
     worst_rel, worst_abs, t_py, t_rs, n = 0.0, 0.0, 0.0, 0.0, 0
     for p in problems:
         prob = build(p)
@@ -83,6 +86,18 @@ def main():
     print(f"{len(problems)} problems ({n} with optimal values on both sides)")
     print(f"per problem: handsyn {1e3 * t_rs / len(problems):.3f} ms, CVXPY + Clarabel {1e3 * t_py / len(problems):.3f} ms")
     print(f"largest relative difference in optimal values: {worst_rel:.2e}; largest absolute difference near zero: {worst_abs:.2e}")
+    sweep = sample.get("full_sweep")
+    if sweep:
+        # every subset's four programs solved one by one with CVXPY, what a Python user would
+        # run, against handsyn's full sweep as measured by the bench (shortcuts and all)
+        count = sweep["objects"] * sweep["subsets"] * 4
+        t_cvxpy = count * t_py / len(problems)
+        print(
+            f"full default sweep ({sweep['objects']} objects x {sweep['subsets']} subsets x 4 programs): "
+            f"handsyn {sweep['seconds']:.1f} s on {sweep['threads']} threads (measured); "
+            f"CVXPY + Clarabel ~{t_cvxpy:.0f} s on one core ({t_cvxpy / 3600:.1f} h, extrapolated); "
+            f"ratio {t_cvxpy / sweep['seconds']:.0f}x"
+        )
     sys.exit(0 if worst_rel < 1e-6 else 1)
 
 

@@ -162,7 +162,7 @@ fn main() {
     }
     let dt = t.elapsed().as_secs_f64();
     println!(
-        "full default sweep ({} objects × {} subsets, FC + Ψ_f + Ψ_τ + Ψ_η, nominal stiffness) on {} threads: {:.1} s ({:.1} µs per subset, {} interior-point iterations; target: 60 s)",
+        "full default sweep ({} objects × {} subsets, FC + Ψ_f + Ψ_τ + Ψ_η, nominal stiffness) on {} threads: {:.1} s ({:.1} µs per subset, {} interior-point iterations; target: 30 s)",
         grasps.len(),
         all.len(),
         rayon::current_num_threads(),
@@ -175,9 +175,11 @@ fn main() {
     }
     let out = root.join("target/sweep-sample.json");
     let keep: Vec<_> = problems.into_iter().step_by(7).collect();
+    // the full sweep's time, for benches/cvxpy_compare.py's ratio of full-sweep times
+    let sweep = json!({"seconds": dt, "threads": rayon::current_num_threads(), "objects": grasps.len(), "subsets": all.len()});
     std::fs::write(
         &out,
-        serde_json::to_string(&json!({"problems": keep})).unwrap(),
+        serde_json::to_string(&json!({"problems": keep, "full_sweep": sweep})).unwrap(),
     )
     .unwrap();
     println!("wrote {} sampled problems to {}", keep.len(), out.display());
