@@ -254,9 +254,15 @@ impl ForceProblem {
                     Objective::Norm(mat) => {
                         // ‖M (f₀ + V z)‖ = ‖R (z; 1)‖ with Q R = [M V, M f₀] (Q orthonormal
                         // columns): the same cone, at most m + 2 rows instead of rows(M) + 1
-                        let f0 = Mat::from_fn(self.c(), 1, |i, _| self.f0[i]);
-                        let mv = mat * &self.basis;
-                        let mf0 = mat * &f0;
+                        // M = I (Ψ_f) and f₀ = 0 (no external wrench), the sweep's usual case:
+                        // the products are V and 0 exactly, without forming them
+                        let identity = mat.is_square() && mat.nrows() == self.c() && mat.is_identity(0.0);
+                        let mv = if identity { self.basis.clone() } else { mat * &self.basis };
+                        let mf0 = if self.f0.iter().all(|&v| v == 0.0) {
+                            Mat::zeros(mat.nrows(), 1)
+                        } else {
+                            mat * Mat::from_fn(self.c(), 1, |i, _| self.f0[i])
+                        };
                         let stacked = Mat::from_fn(mat.nrows(), m + 1, |i, k| {
                             if k < m {
                                 mv[(i, k)]
