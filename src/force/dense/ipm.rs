@@ -404,13 +404,9 @@ pub(super) fn residuals<const L: usize>(
     for j in 0..n {
         sc.rx[j] = d.c[j] * tau;
     }
+    add_weighted_rows(|i| it.z[i], m, &d.g, n, &mut sc.rx);
     for i in 0..m {
-        let row = &d.g[i * n..(i + 1) * n];
-        let zi = it.z[i];
-        for j in 0..n {
-            sc.rx[j] += row[j] * zi;
-        }
-        sc.rz[i] = it.s[i] + dot(row, &it.x) - d.h[i] * tau;
+        sc.rz[i] = it.s[i] + dot(&d.g[i * n..(i + 1) * n], &it.x) - d.h[i] * tau;
     }
     let rt = kappa + dot(&d.c, &it.x) + dot(&d.h, &it.z);
     let mu = (dot(&it.s, &it.z) + tau * kappa) / (degree as f64 + 1.0);
