@@ -214,8 +214,6 @@ pub(super) fn norm<const L: usize>(a: &[Lanes<L>]) -> Lanes<L> {
     dot(a, a).sqrt()
 }
 
-/// Iterates over blocks as (block, first row).
-
 /// Lane l of each element of `v`, appended to `out`.
 pub(super) fn lane_of<const L: usize>(v: &[Lanes<L>], l: usize, out: &mut Vec<f64>) {
     out.extend(v.iter().map(|x| x.0[l]));
