@@ -12,8 +12,8 @@ pub const INLINE_VARS: usize = 18;
 /// An affine expression `aᵀ x + c` over the program's variables (dense; problems are small).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Affine {
-    /// Inline up to [`INLINE_VARS`] variables: the sweep builds millions of small programs,
-    /// a heap allocation per row was a tenth of its time.
+    /// Inline up to [`INLINE_VARS`] variables: the sweep builds millions of small programs, and
+    /// a heap allocation per row of each was a large part of its allocator time (~11 %).
     pub coeffs: SmallVec<[f64; INLINE_VARS]>,
     pub constant: f64,
 }

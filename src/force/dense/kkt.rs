@@ -67,10 +67,9 @@ impl<const L: usize> Kkt<L> {
     /// Forms Ĝ = W⁻¹G (W: `sc`), H = Gᵀ W⁻² G = ĜᵀĜ and its Cholesky factor H = Rᵀ R. False
     /// in a lane with non-finite data.
     ///
-    /// Cholesky of the normal equations, not a Householder QR of Ĝ: about half the arithmetic, and on the
-    /// default sweep fewer solves handed to clarabel (803 against 1,122) and fewer ending at
-    /// the reduced tolerances (30 against 54). H's condition number is the square of Ĝ's; the
-    /// refinement passes of [`Self::solve`] work on Ĝ itself and recover what that loses.
+    /// Cholesky, not a Householder QR of Ĝ: about half the arithmetic, and fewer solves left to
+    /// clarabel on the default sweep (figures in the README). H's condition number is the
+    /// square of Ĝ's; the refinement passes of [`Self::solve`] work on Ĝ and recover that.
     #[inline(always)]
     pub(super) fn factor(
         &mut self,
