@@ -283,7 +283,8 @@ fn solve_subsets(
             Mat::from_fn(s_full.nrows(), cols.len(), |i, j| s_full[(i, cols[j])])
         })
         .collect();
-    let bases: Vec<Mat<f64>> = s_mats.iter().map(|s| m.active_internal_forces(s)).collect();
+    let settled: Vec<bool> = inherited.iter().map(|&h| settings.shortcuts && h).collect();
+    let (bases, e_s) = active_subspaces(m, &s_mats, &settled);
     let wanted = |c: Cost| settings.costs.contains(&c);
     let infeasible = Some(CostOutcome {
         value: None,
@@ -291,10 +292,10 @@ fn solve_subsets(
     });
     // with a shortcut: not force-closure, margin 0, every cost infeasible, no solve
     let trivial: Vec<bool> = (0..masks.len())
-        .map(|i| settings.shortcuts && (bases[i].ncols() == 0 || inherited[i]))
+        .map(|i| settings.shortcuts && (e_s[i] == 0 || inherited[i]))
         .collect();
     let same_range: Vec<bool> = (0..masks.len())
-        .map(|i| settings.shortcuts && bases[i].ncols() == m.e)
+        .map(|i| settings.shortcuts && e_s[i] == m.e)
         .collect();
     let shared = |i: usize| full.filter(|_| same_range[i]);
 
@@ -309,7 +310,7 @@ fn solve_subsets(
     for i in 0..masks.len() {
         let mut r = SubsetResult {
             mask: masks[i],
-            e_s: bases[i].ncols(),
+            e_s: e_s[i],
             force_closure: false,
             margin: Some(0.0),
             fc_status: Status::Optimal,
@@ -366,6 +367,24 @@ fn solve_subsets(
         }
     }
     out.into_iter().zip(certified_infeasible).collect()
+}
+
+/// E_s and e_s of each synergy matrix; where `settled` (a superset's certificate decides the
+/// subset, which solves nothing), e_s alone and an empty basis.
+fn active_subspaces(m: &GraspMatrices, s_mats: &[Mat<f64>], settled: &[bool]) -> (Vec<Mat<f64>>, Vec<usize>) {
+    s_mats
+        .iter()
+        .zip(settled)
+        .map(|(s, &settled)| {
+            if settled {
+                (Mat::zeros(m.c(), 0), m.active_internal_forces_dim(s))
+            } else {
+                let basis = m.active_internal_forces(s);
+                let e_s = basis.ncols();
+                (basis, e_s)
+            }
+        })
+        .unzip()
 }
 
 /// The minimal force-closure subsets (the antichain: force-closure, with no force-closure

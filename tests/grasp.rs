@@ -398,3 +398,34 @@ fn f_is_internal_and_differs_from_k_j_by_a_compliant_wrench_response_on_every_de
         assert!(outside <= 1e-12 * (&m.k * &m.j).norm(), "{}: K J − F has {outside:e} outside range K Gᵀ", g.object);
     }
 }
+
+/// e_s without the SVD where the bound settles it: the same count as the basis's columns on
+/// every default grasp, for synergy matrices whose first columns span N(F) (so the subsets
+/// holding them lose rank and the bound must step aside) and for the rest (where it holds).
+#[test]
+fn the_dimension_of_the_active_internal_forces_is_the_bases_on_every_default_grasp() {
+    use handsyn::dataset::{ingest, Dataset};
+    let ds = Dataset::load(&common::root().join("datasets/santello-synthetic")).unwrap();
+    let ing = ingest(&ds, &mut |_| {}).unwrap();
+    let grasps = handsyn::stages::grasps::object_grasps(&ds.hand, &ds.layouts, &ing.object_means(), handsyn::grasp::Stiffness::NOMINAL).unwrap();
+    let mut rng = Lcg(41);
+    let (mut dropped, mut full) = (0, 0);
+    for g in &grasps {
+        let m = &g.matrices;
+        let n = m.f.ncols();
+        // N(F) first, then a random orthonormal completion
+        let null = handsyn::linalg::null_space(&m.f, RANK_RTOL);
+        let seed = Mat::from_fn(n, n, |i, j| if j < null.ncols() { null[(i, j)] } else { rng.uniform() - 0.5 });
+        let q = seed.qr().q();
+        for mask in (1u32..1 << n).step_by(89) {
+            let s = columns(&q, mask);
+            let want = m.active_internal_forces(&s).ncols();
+            assert_eq!(m.active_internal_forces_dim(&s), want, "{}: mask {mask:#x}", g.object);
+            if s.ncols() <= m.e {
+                if want < s.ncols() { dropped += 1 } else { full += 1 }
+            }
+        }
+    }
+    // both cases were met: subsets that lose rank to N(F), and subsets of full rank
+    assert!(dropped > 50 && full > 1000, "{dropped} rank-deficient, {full} full-rank subsets");
+}

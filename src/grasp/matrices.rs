@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use super::contact::Contact;
 use super::stiffness::Stiffness;
 use crate::hand::HandPose;
-use crate::linalg::{column_basis, null_space, pinv, rank};
+use crate::linalg::{column_basis, null_space, pinv, rank, singular_values};
 
 /// Grasp matrix G (6 × c): `G_i = [R_i B_f ; [p_i − o]× R_i B_f + R_i B_m]`, wrench = (force; moment
 /// about the centre `o`), N and N·mm per unit contact component.
@@ -98,6 +98,11 @@ pub struct GraspMatrices {
     /// e × s matrix instead of a c × s one, with the same singular values.
     range_f: Mat<f64>,
     coords_f: Mat<f64>,
+    /// What bounds rank(U_Fᵀ F S) from below without an SVD (see
+    /// [`Self::active_internal_forces_dim`]): σ_1 and σ_e of U_Fᵀ F, and N, an orthonormal
+    /// basis of its null space (n × (n − e)).
+    sigma_f: (f64, f64),
+    null_f: Mat<f64>,
     /// Relative rank tolerance used for every rank decision here.
     pub rtol: f64,
 }
@@ -149,6 +154,9 @@ impl GraspMatrices {
         let range_f = column_basis(&f, rtol);
         let e = range_f.ncols();
         let coords_f = range_f.transpose() * &f;
+        let sv = singular_values(&coords_f);
+        let sigma_f = (sv.first().copied().unwrap_or(0.0), sv.get(e.max(1) - 1).copied().unwrap_or(0.0));
+        let null_f = null_space(&coords_f, rtol);
         Ok(GraspMatrices {
             g,
             j,
@@ -163,6 +171,8 @@ impl GraspMatrices {
             e,
             range_f,
             coords_f,
+            sigma_f,
+            null_f,
             rtol,
         })
     }
@@ -192,6 +202,33 @@ impl GraspMatrices {
             return Mat::zeros(self.c(), 0);
         }
         &self.range_f * column_basis(&(&self.coords_f * s), self.rtol)
+    }
+
+    /// e_s = rank F S, the number of columns [`Self::active_internal_forces`] gives, without
+    /// its SVD where a bound settles that e_s = s (what a sweep needs of the subsets whose
+    /// verdict a superset already decided).
+    ///
+    /// The bound: with C = U_Fᵀ F (e × n, singular values σ_1 ≥ … ≥ σ_e > 0) and N an
+    /// orthonormal basis of N(C), every unit x has S x = N a + w with w ⊥ N(C), so
+    /// ‖C S x‖ ≥ σ_e ‖w‖ ≥ σ_e √(1 − ‖Nᵀ S‖_F²) (S has orthonormal columns), while
+    /// σ_max(C S) ≤ σ_1. Where that lower bound exceeds the rank tolerance times σ_1 ten times
+    /// over, every singular value of C S, as the SVD computes it (to ~10⁻¹⁵ σ_1), is above the
+    /// tolerance: e_s = s, the SVD's own decision. Otherwise the SVD decides.
+    pub fn active_internal_forces_dim(&self, s: &Mat<f64>) -> usize {
+        let cols = s.ncols();
+        if self.e == 0 || cols == 0 {
+            return 0;
+        }
+        if cols <= self.e {
+            let (s1, se) = self.sigma_f;
+            let spill = (self.null_f.transpose() * s).norm_squared();
+            // 10⁻⁶ of slack for N's own rounding (≤ ε σ_1/σ_e ≈ 2·10⁻⁸ where the bound can hold)
+            let lower = se * (1.0 - spill - 1e-6).max(0.0).sqrt();
+            if lower > 10.0 * self.rtol * s1 {
+                return cols;
+            }
+        }
+        self.active_internal_forces(s).ncols()
     }
 
     /// The subspaces of a synergy subset with synergy matrix `s` (n × s columns of S̃).
