@@ -46,8 +46,9 @@ impl Drop for StagedFile {
 }
 
 /// Rows of a Parquet row group as handsyn writes tables: the last group of a table may be
-/// shorter.
-pub const ROW_GROUP_ROWS: usize = 1 << 20;
+/// shorter. 2¹⁹: the sweep holds one group of `subsets.parquet` before writing it, and at 2²⁰
+/// that put the default run's peak at 276–301 MB (204 MB at 2¹⁹), for a file 4 % larger.
+pub const ROW_GROUP_ROWS: usize = 1 << 19;
 
 /// A Parquet table written a row group at a time to the temporary file of `path`, with the
 /// bytes [`write_temp`] gives the whole table: each [`TableStream::write_group`] is one row
