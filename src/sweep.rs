@@ -284,7 +284,7 @@ fn solve_subsets(
         })
         .collect();
     let settled: Vec<bool> = inherited.iter().map(|&h| settings.shortcuts && h).collect();
-    let (bases, e_s) = active_subspaces(m, &s_mats, &settled);
+    let (bases, e_s) = active_subspaces(m, s_full, masks, &s_mats, &settled);
     let wanted = |c: Cost| settings.costs.contains(&c);
     let infeasible = Some(CostOutcome {
         value: None,
@@ -369,15 +369,25 @@ fn solve_subsets(
     out.into_iter().zip(certified_infeasible).collect()
 }
 
-/// E_s and e_s of each synergy matrix; where `settled` (a superset's certificate decides the
-/// subset, which solves nothing), e_s alone and an empty basis.
-fn active_subspaces(m: &GraspMatrices, s_mats: &[Mat<f64>], settled: &[bool]) -> (Vec<Mat<f64>>, Vec<usize>) {
+/// E_s and e_s of each subset (`masks` of `s_full`, their synergy matrices `s_mats`); where
+/// `settled` (a superset's certificate decides the subset, which solves nothing), e_s alone
+/// and an empty basis.
+fn active_subspaces(
+    m: &GraspMatrices,
+    s_full: &Mat<f64>,
+    masks: &[Mask],
+    s_mats: &[Mat<f64>],
+    settled: &[bool],
+) -> (Vec<Mat<f64>>, Vec<usize>) {
+    let spill = if settled.contains(&true) { m.null_spill(s_full) } else { Vec::new() };
     s_mats
         .iter()
+        .zip(masks)
         .zip(settled)
-        .map(|(s, &settled)| {
+        .map(|((s, &mask), &settled)| {
             if settled {
-                (Mat::zeros(m.c(), 0), m.active_internal_forces_dim(s))
+                let sum = (0..spill.len()).filter(|k| mask & (1 << k) != 0).map(|k| spill[k]).sum();
+                (Mat::zeros(m.c(), 0), m.active_internal_forces_dim(s, sum))
             } else {
                 let basis = m.active_internal_forces(s);
                 let e_s = basis.ncols();

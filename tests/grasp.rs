@@ -417,10 +417,12 @@ fn the_dimension_of_the_active_internal_forces_is_the_bases_on_every_default_gra
         let null = handsyn::linalg::null_space(&m.f, RANK_RTOL);
         let seed = Mat::from_fn(n, n, |i, j| if j < null.ncols() { null[(i, j)] } else { rng.uniform() - 0.5 });
         let q = seed.qr().q();
+        let spill = m.null_spill(&q);
         for mask in (1u32..1 << n).step_by(89) {
             let s = columns(&q, mask);
             let want = m.active_internal_forces(&s).ncols();
-            assert_eq!(m.active_internal_forces_dim(&s), want, "{}: mask {mask:#x}", g.object);
+            let sum: f64 = (0..n).filter(|k| mask & (1 << k) != 0).map(|k| spill[k]).sum();
+            assert_eq!(m.active_internal_forces_dim(&s, sum), want, "{}: mask {mask:#x}", g.object);
             if s.ncols() <= m.e {
                 if want < s.ncols() { dropped += 1 } else { full += 1 }
             }

@@ -204,9 +204,18 @@ impl GraspMatrices {
         &self.range_f * column_basis(&(&self.coords_f * s), self.rtol)
     }
 
+    /// ‖Nᵀ s_k‖² for each column s_k of `s` (n × k), N an orthonormal basis of N(U_Fᵀ F):
+    /// how much of each synergy F does not see. A subset's sum is the ‖Nᵀ S‖²_F that
+    /// [`Self::active_internal_forces_dim`] takes, so a sweep forms these once for S̃.
+    pub fn null_spill(&self, s: &Mat<f64>) -> Vec<f64> {
+        let ns = self.null_f.transpose() * s;
+        (0..ns.ncols()).map(|k| ns.column(k).norm_squared()).collect()
+    }
+
     /// e_s = rank F S, the number of columns [`Self::active_internal_forces`] gives, without
     /// its SVD where a bound settles that e_s = s (what a sweep needs of the subsets whose
-    /// verdict a superset already decided).
+    /// verdict a superset already decided); `spill` = ‖Nᵀ S‖²_F, the sum of
+    /// [`Self::null_spill`] over S's columns.
     ///
     /// The bound: with C = U_Fᵀ F (e × n, singular values σ_1 ≥ … ≥ σ_e > 0) and N an
     /// orthonormal basis of N(C), every unit x has S x = N a + w with w ⊥ N(C), so
@@ -214,14 +223,13 @@ impl GraspMatrices {
     /// σ_max(C S) ≤ σ_1. Where that lower bound exceeds the rank tolerance times σ_1 ten times
     /// over, every singular value of C S, as the SVD computes it (to ~10⁻¹⁵ σ_1), is above the
     /// tolerance: e_s = s, the SVD's own decision. Otherwise the SVD decides.
-    pub fn active_internal_forces_dim(&self, s: &Mat<f64>) -> usize {
+    pub fn active_internal_forces_dim(&self, s: &Mat<f64>, spill: f64) -> usize {
         let cols = s.ncols();
         if self.e == 0 || cols == 0 {
             return 0;
         }
         if cols <= self.e {
             let (s1, se) = self.sigma_f;
-            let spill = (self.null_f.transpose() * s).norm_squared();
             // 10⁻⁶ of slack for N's own rounding (≤ ε σ_1/σ_e ≈ 2·10⁻⁸ where the bound can hold)
             let lower = se * (1.0 - spill - 1e-6).max(0.0).sqrt();
             if lower > 10.0 * self.rtol * s1 {
