@@ -206,7 +206,8 @@ impl GraspMatrices {
 
     /// ‖Nᵀ s_k‖² for each column s_k of `s` (n × k), N an orthonormal basis of N(U_Fᵀ F):
     /// how much of each synergy F does not see. A subset's sum is the ‖Nᵀ S‖²_F that
-    /// [`Self::active_internal_forces_dim`] takes, so a sweep forms these once for S̃.
+    /// [`Self::active_internal_forces_dim`] takes, so a sweep forms these for S̃ once per chunk
+    /// of subsets, not a product per subset.
     pub fn null_spill(&self, s: &Mat<f64>) -> Vec<f64> {
         let ns = self.null_f.transpose() * s;
         (0..ns.ncols()).map(|k| ns.column(k).norm_squared()).collect()
