@@ -237,7 +237,9 @@ impl GraspMatrices {
                 return cols;
             }
         }
-        self.active_internal_forces(s).ncols()
+        // the rank decision of `active_internal_forces` (the same SVD and tolerance), without
+        // forming its basis
+        rank(&(&self.coords_f * s), self.rtol)
     }
 
     /// The subspaces of a synergy subset with synergy matrix `s` (n × s columns of S̃).
