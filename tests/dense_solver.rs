@@ -319,7 +319,8 @@ fn infeasible_and_unbounded_programs_give_certificates() {
 /// Lockstep solves change nothing: programs of mixed shapes (some infeasible, some unbounded,
 /// one with a NaN, so lanes finish at different iterations and with different statuses) solved
 /// together give, bit for bit, each program's own solve: status, iterations, x, s, z, whether
-/// a program lands in a full batch, a padded one or alone.
+/// a program lands in a full batch (and finishes there or in the narrower batch its last
+/// programs move to), a padded one or alone.
 #[test]
 fn lockstep_solves_equal_solving_each_program_alone() {
     let mut rng = Rng(11);
@@ -387,7 +388,9 @@ fn lockstep_solves_equal_solving_each_program_alone() {
         statuses.insert(format!("{:?}", a.status));
         iterations.insert(a.iterations);
     }
-    // the batch really mixed outcomes and lengths
+    // the batch really mixed outcomes and lengths, and full batches finished their slowest
+    // programs in a narrower one
     assert!(statuses.len() >= 3, "{statuses:?}");
     assert!(iterations.len() >= 4, "{iterations:?}");
+    assert!(ws.narrowed() > 0, "no batch handed its last programs on");
 }

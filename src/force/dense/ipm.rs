@@ -11,8 +11,52 @@ use super::super::settings::SolverSettings;
 use super::work::{finish, Data, Direction, Iterate, Kkt, Scaling, Scratch, Work};
 use super::super::status::Status;
 
+/// What a lane carries from one iteration to the next besides its iterate in `Work`: τ, κ,
+/// whether its last step could not be taken (judged at the top of the next iteration), its
+/// iteration count and whether it has ended.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Progress<const L: usize> {
+    pub(super) tau: Lanes<L>,
+    pub(super) kappa: Lanes<L>,
+    pub(super) stalled: Mask<L>,
+    pub(super) iters: [u32; L],
+    pub(super) done: Mask<L>,
+}
+
+impl<const L: usize> Default for Progress<L> {
+    fn default() -> Self {
+        Progress {
+            tau: Lanes::splat(1.0),
+            kappa: Lanes::splat(1.0),
+            stalled: [false; L],
+            iters: [0; L],
+            done: [false; L],
+        }
+    }
+}
+
+impl<const L: usize> Progress<L> {
+    /// Lane j takes lane `lanes[j]` of `from`, as [`Work::take_lanes`] does; the lanes beyond
+    /// them (padding) are ended, so they answer nothing.
+    pub(super) fn take_lanes<const K: usize>(from: &Progress<K>, lanes: &[usize]) -> Progress<L> {
+        let src = |j: usize| lanes[j.min(lanes.len() - 1)];
+        Progress {
+            tau: Lanes(std::array::from_fn(|j| from.tau.0[src(j)])),
+            kappa: Lanes(std::array::from_fn(|j| from.kappa.0[src(j)])),
+            stalled: std::array::from_fn(|j| from.stalled[src(j)]),
+            iters: std::array::from_fn(|j| from.iters[src(j)]),
+            done: std::array::from_fn(|j| j >= lanes.len()),
+        }
+    }
+}
+
 /// The interior-point iterations of L programs of one shape (`blocks`, `n` variables) loaded
-/// in `ws`, lane l's answer into `outs[l]` when it finishes.
+/// in `ws`, lane l's answer into `outs[l]` when it finishes: from the starting point
+/// (`resume` None, `p` fresh), or from iteration `resume` with the lanes' iterates in `ws` and
+/// the rest in `p`. With `hand_off` > 0, returns Some(next iteration) as soon as a step leaves
+/// at most `hand_off` lanes running, for the caller to finish them in a narrower batch (each
+/// lane's arithmetic is its own, so where it runs changes no bit); None when all have ended.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn run<const L: usize>(
     blocks: &[Block],
@@ -20,38 +64,39 @@ pub(super) fn run<const L: usize>(
     ws: &mut Work<L>,
     st: &SolverSettings,
     outs: &mut [DenseSolution],
-) {
+    p: &mut Progress<L>,
+    resume: Option<u32>,
+    hand_off: usize,
+) -> Option<u32> {
     let m = ws.data.h.len();
     let degree: usize = blocks.iter().map(|b| b.degree()).sum();
-    let mut done = [false; L];
-    let mut iters = [0u32; L];
-    reject_non_finite(ws, &mut done, outs);
-    start(blocks, n, m, ws, &mut done, outs);
-    if done.iter().all(|&d| d) {
-        return;
+    if resume.is_none() {
+        reject_non_finite(ws, &mut p.done, outs);
+        start(blocks, n, m, ws, &mut p.done, outs);
     }
-    let (mut tau, mut kappa) = (Lanes::<L>::splat(1.0), Lanes::<L>::splat(1.0));
-    // lanes whose last step could not be taken: judged at the top of the next iteration
-    let mut stalled = [false; L];
+    let Progress { tau, kappa, stalled, iters, done } = p;
+    if done.iter().all(|&d| d) {
+        return None;
+    }
 
-    for it in 0..=st.max_iter {
-        let (rt, mu) = residuals(ws, n, tau, kappa, degree);
-        let judged = Judged { n, tau, kappa, st, it };
-        let mut relaxed = judged.verdicts(ws, &stalled, &mut iters, &mut done, outs);
+    for it in resume.unwrap_or(0)..=st.max_iter {
+        let (rt, mu) = residuals(ws, n, *tau, *kappa, degree);
+        let judged = Judged { n, tau: *tau, kappa: *kappa, st, it };
+        let mut relaxed = judged.verdicts(ws, stalled, iters, done, outs);
         if done.iter().all(|&d| d) {
-            return;
+            return None;
         }
         let ok = ws.scaling.update(blocks, &ws.it.s, &ws.it.z);
-        judged.give_up(ws, ok, &mut done, &mut relaxed, outs);
+        judged.give_up(ws, ok, done, &mut relaxed, outs);
         ws.scaling.apply(blocks, &ws.it.z, &mut ws.it.lambda, false);
         let ok = ws.kkt.factor(&ws.scaling, &ws.data.g, blocks, n, m);
-        judged.give_up(ws, ok, &mut done, &mut relaxed, outs);
+        judged.give_up(ws, ok, done, &mut relaxed, outs);
         if done.iter().all(|&d| d) {
-            return;
+            return None;
         }
-        let (alpha, dtau, dkappa) = advance(blocks, n, m, ws, rt, mu, tau, kappa);
+        let (alpha, dtau, dkappa) = advance(blocks, n, m, ws, rt, mu, *tau, *kappa);
         // a finished lane does not move
-        let alpha = Lanes::select(done, Lanes::default(), (alpha * 0.99).map(|a| a.min(1.0)));
+        let alpha = Lanes::select(*done, Lanes::default(), (alpha * 0.99).map(|a| a.min(1.0)));
         for l in 0..L {
             if done[l] {
                 continue;
@@ -69,7 +114,11 @@ pub(super) fn run<const L: usize>(
             kappa.0[l] += a * dkappa.0[l];
             stalled[l] = !(tau.0[l].is_finite() && kappa.0[l].is_finite()) || a < 1e-12;
         }
+        if done.iter().filter(|&&d| !d).count() <= hand_off {
+            return Some(it + 1);
+        }
     }
+    None
 }
 
 /// A lane ends: its answer out, its iterate frozen from then on.

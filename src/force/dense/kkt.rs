@@ -81,8 +81,11 @@ impl<const L: usize> Kkt<L> {
     ) -> Mask<L> {
         self.scale_rows(sc, g, blocks, n);
         let r = &mut self.chol;
-        for v in r.iter_mut() {
-            *v = Lanes::default();
+        // only the upper triangle is formed and read (the lower one never is)
+        for j in 0..n {
+            for v in &mut r[j * n + j..(j + 1) * n] {
+                *v = Lanes::default();
+            }
         }
         // not f64::max: its NaN rules cost more than the comparison; a NaN or an infinity
         // shows in R's diagonal, checked below

@@ -111,7 +111,48 @@ impl<const L: usize> Work<L> {
     /// lane (all of the same shape).
     pub(super) fn load(&mut self, progs: &[&DenseProgram]) {
         debug_assert_eq!(progs.len(), L);
-        let (n, m) = (progs[0].n, progs[0].m());
+        self.size_for(progs[0].n, progs[0].m());
+        let data = &mut self.data;
+        for (l, p) in progs.iter().enumerate() {
+            for (d, v) in data.c.iter_mut().zip(&p.c) {
+                d.0[l] = *v;
+            }
+            for (d, v) in data.h.iter_mut().zip(&p.h) {
+                d.0[l] = *v;
+            }
+            for (d, v) in data.g.iter_mut().zip(&p.g) {
+                d.0[l] = *v;
+            }
+        }
+    }
+
+    /// Lane j takes lane `lanes[j]` of `from` (the last of them where j is beyond them): its
+    /// program and its iterate (x, s, z), everything an iteration reads before it writes; the
+    /// rest of the iteration's state is in the caller's [`super::ipm::Progress`].
+    pub(super) fn take_lanes<const K: usize>(&mut self, from: &Work<K>, lanes: &[usize]) {
+        let (n, m) = (from.data.c.len(), from.data.h.len());
+        self.size_for(n, m);
+        let (d, f) = (&mut self.data, &from.data);
+        let pairs = [
+            (&mut d.c, &f.c),
+            (&mut d.neg_c, &f.neg_c),
+            (&mut d.g, &f.g),
+            (&mut d.h, &f.h),
+            (&mut self.it.x, &from.it.x),
+            (&mut self.it.s, &from.it.s),
+            (&mut self.it.z, &from.it.z),
+        ];
+        for (to, from) in pairs {
+            for (t, v) in to.iter_mut().zip(from) {
+                for j in 0..L {
+                    t.0[j] = v.0[lanes[j.min(lanes.len() - 1)]];
+                }
+            }
+        }
+    }
+
+    /// Every buffer cleared and sized for `n` variables and `m` rows.
+    fn size_for(&mut self, n: usize, m: usize) {
         let Work { data, it, scaling, kkt, affine, combined, scratch } = self;
         size(
             &mut [
@@ -159,17 +200,6 @@ impl<const L: usize> Work<L> {
         size(&mut [&mut kkt.chol], n * n);
         size(&mut [&mut kkt.r_inv], n);
         scaling.eta.clear();
-        for (l, p) in progs.iter().enumerate() {
-            for (d, v) in data.c.iter_mut().zip(&p.c) {
-                d.0[l] = *v;
-            }
-            for (d, v) in data.h.iter_mut().zip(&p.h) {
-                d.0[l] = *v;
-            }
-            for (d, v) in data.g.iter_mut().zip(&p.g) {
-                d.0[l] = *v;
-            }
-        }
     }
 }
 
