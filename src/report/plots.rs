@@ -62,6 +62,20 @@ fn draw_error<E: std::error::Error + Send + Sync + 'static>(format: &'static str
 
 /// Renders `plot` as (SVG text, PNG bytes).
 pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), RenderError> {
+    let (svg, raster) = draw(plot)?;
+    Ok((svg, encode_png(&raster)?))
+}
+
+/// A plot drawn as pixels: 8-bit RGB, row by row.
+#[derive(Debug)]
+pub struct Raster {
+    rgb: Vec<u8>,
+    width: u32,
+    height: u32,
+}
+
+/// Draws `plot` as (SVG text, pixels for [`encode_png`]).
+pub fn draw(plot: &impl Plot) -> Result<(String, Raster), RenderError> {
     register_font();
     let (w, h) = plot.size();
     let mut svg = String::new();
@@ -85,16 +99,22 @@ pub fn render(plot: &impl Plot) -> Result<(String, Vec<u8>), RenderError> {
         area.present()
             .map_err(draw_error("PNG"))?;
     }
+    Ok((svg, Raster { rgb, width: w, height: h }))
+}
+
+/// The PNG of `raster` (RGB, 8 bits, the encoder's default compression: the same bytes on
+/// every machine).
+pub fn encode_png(raster: &Raster) -> Result<Vec<u8>, RenderError> {
     let mut png_bytes = Vec::new();
     {
-        let mut enc = png::Encoder::new(&mut png_bytes, w, h);
+        let mut enc = png::Encoder::new(&mut png_bytes, raster.width, raster.height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Default);
         let mut writer = enc.write_header()?;
-        writer.write_image_data(&rgb)?;
+        writer.write_image_data(&raster.rgb)?;
     }
-    Ok((svg, png_bytes))
+    Ok(png_bytes)
 }
 
 /// Tick label: integers without a decimal point, others to 3 significant digits.

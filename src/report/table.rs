@@ -129,6 +129,11 @@ impl Strings {
     pub fn push(&mut self, s: Option<&str>) {
         let code = match s {
             None => Self::NULL,
+            // the row before's string, without hashing: report columns come in runs (an
+            // object's rows, a solve status), and the subsets table has millions of rows
+            Some(s) if self.codes.last().is_some_and(|&c| c != Self::NULL && self.dict[c as usize] == s) => {
+                self.codes[self.codes.len() - 1]
+            }
             Some(s) => match self.index.get(s) {
                 Some(&c) => c,
                 None => {

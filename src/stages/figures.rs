@@ -1,7 +1,10 @@
 //! The page's plots as files: each rendered once as `plots/<stem>.svg` and `.png`; and the
 //! report stage's error about its own tables and plots (a bug, not bad input).
 
-use crate::report::plots::{render, Plot};
+use std::sync::mpsc;
+use std::thread;
+
+use crate::report::plots::{draw, encode_png, Plot, Raster, RenderError};
 
 /// An error of the report stage about a table's column or a plot: the tables are this
 /// version's own outputs (the fingerprint says so), so it is a bug, not bad input.
@@ -12,22 +15,57 @@ pub(super) fn bad(what: &str, e: impl Into<crate::Cause>) -> crate::Error {
 /// A file of the report: its path relative to the reports folder, and its bytes.
 pub type ReportFile = (String, Vec<u8>);
 
-/// The plots rendered so far.
+/// PNGs encoded so far: (their place among the files, the bytes or what went wrong).
+type Encoded = Vec<(usize, Result<Vec<u8>, RenderError>)>;
+
+/// The plots rendered so far. Each PNG is compressed on a second thread while the page draws
+/// the next plots (the compression was a third of the report stage's time); a few pixel
+/// buffers wait at most, so memory stays that of a few plots.
 pub(super) struct Figures {
-    pub(super) files: Vec<ReportFile>,
+    files: Vec<ReportFile>,
+    to_encoder: Option<mpsc::SyncSender<(usize, Raster)>>,
+    encoder: Option<thread::JoinHandle<Encoded>>,
 }
 
 impl Figures {
+    pub(super) fn new() -> crate::Result<Figures> {
+        let (tx, rx) = mpsc::sync_channel::<(usize, Raster)>(2);
+        let encoder = thread::Builder::new()
+            .name("png".into())
+            .spawn(move || rx.into_iter().map(|(slot, r)| (slot, encode_png(&r))).collect())
+            .map_err(|e| crate::Error::data("stage report: starting the PNG encoder's thread", crate::Cause::value(e)))?;
+        Ok(Figures { files: Vec::new(), to_encoder: Some(tx), encoder: Some(encoder) })
+    }
+
     /// Renders `plot` as plots/<stem>.svg and .png; returns the SVG's relative path.
     pub(super) fn add(&mut self, stem: &str, plot: &impl Plot) -> crate::Result<String> {
         let rel = format!("plots/{stem}.svg");
         if self.files.iter().any(|(r, _)| *r == rel) {
             return Err(bad(stem, "two plots of this page would share one file name"));
         }
-        let (svg, png) = render(plot).map_err(|e| bad(stem, crate::Cause::value(e)))?;
+        let (svg, raster) = draw(plot).map_err(|e| bad(stem, crate::Cause::value(e)))?;
         self.files.push((rel.clone(), svg.into_bytes()));
-        self.files.push((format!("plots/{stem}.png"), png));
+        let slot = self.files.len();
+        self.files.push((format!("plots/{stem}.png"), Vec::new()));
+        let sent = self.to_encoder.as_ref().is_some_and(|tx| tx.send((slot, raster)).is_ok());
+        if !sent {
+            return Err(bad(stem, "the PNG encoder has stopped"));
+        }
         Ok(rel)
     }
-}
 
+    /// Every file rendered, in the order added, once the last PNG is encoded.
+    pub(super) fn finish(mut self) -> crate::Result<Vec<ReportFile>> {
+        // the encoder ends when the channel closes
+        self.to_encoder = None;
+        let encoded = match self.encoder.take().map(thread::JoinHandle::join) {
+            Some(Ok(encoded)) => encoded,
+            _ => return Err(bad("PNG", "the PNG encoder stopped before the last plot")),
+        };
+        for (slot, png) in encoded {
+            let path = &self.files[slot].0;
+            self.files[slot].1 = png.map_err(|e| bad(path, crate::Cause::value(e)))?;
+        }
+        Ok(self.files)
+    }
+}

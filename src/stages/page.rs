@@ -115,7 +115,7 @@ fn read_synergy_data(r: &ReportInputs) -> crate::Result<SynergyData> {
 
 /// The report's files: every plot (SVG + PNG) and `index.html`, in a fixed order.
 pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
-    let mut figs = Figures { files: Vec::new() };
+    let mut figs = Figures::new()?;
     let mut page = String::new();
     let level = strs(r.postures, P::LEVEL)?;
     let trials = level.iter().filter(|l| **l == "trial").count();
@@ -147,7 +147,7 @@ pub fn report_files(r: &ReportInputs) -> crate::Result<Vec<ReportFile>> {
     let n_grasps = grasps.len();
     writeln!(page, "<p>Grasps analysed: {n_grasps}. Every number on this page is read from the Parquet reports beside it (columns in reports/README.md).</p>\n</body>\n</html>").unwrap();
 
-    let mut files = figs.files;
+    let mut files = figs.finish()?;
     files.push(("index.html".into(), page.into_bytes()));
     Ok(files)
 }
