@@ -5,7 +5,9 @@
 use nalgebra::DMatrix as Mat;
 
 use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
-use super::program::{Affine, ConeProgram, ConeSolution};
+use smallvec::SmallVec;
+
+use super::program::{Affine, ConeProgram, ConeSolution, INLINE_VARS};
 use super::backend::Solver;
 use super::settings::SolverSettings;
 use super::status::Status;
@@ -83,16 +85,17 @@ impl ForceProblem {
 
     /// Affine expressions of every component of f in the first m variables.
     fn force_exprs(&self, n_vars: usize) -> Vec<Affine> {
-        let m = self.basis.ncols();
-        (0..self.c())
-            .map(|i| {
-                let mut a = Affine::constant(n_vars, self.f0[i]);
-                for k in 0..m {
-                    a.coeffs[k] = self.basis[(i, k)];
-                }
-                a
-            })
-            .collect()
+        let (c, m) = self.basis.shape();
+        // row i of V, read down V's columns (nalgebra stores them contiguous)
+        let v = self.basis.as_slice();
+        debug_assert_eq!(c, self.c(), "V has one row per force component");
+        let mut out = Vec::with_capacity(c);
+        for (i, &f0) in self.f0.iter().enumerate() {
+            let mut coeffs: SmallVec<[f64; INLINE_VARS]> = (0..m).map(|k| v[k * c + i]).collect();
+            coeffs.resize(n_vars, 0.0);
+            out.push(Affine { coeffs, constant: f0 });
+        }
+        out
     }
 
     /// Offsets of each contact's block in f.

@@ -85,26 +85,31 @@ pub fn optimal_costs(
     settings: &SolverSettings,
 ) -> Vec<ForceSolution> {
     let c = m.c();
-    let problems: Vec<(ForceProblem, Objective)> = subsets
+    // Ψ_f's weight (I) and Ψ_τ's (Jᵀ) are the grasp's, formed once; Ψ_η's (Sᵀ Jᵀ) the subset's
+    let objectives: Vec<Objective> = match cost {
+        Cost::Force => vec![Objective::Norm(Mat::identity(c, c))],
+        Cost::Torque => vec![Objective::Norm(m.j.transpose())],
+        Cost::SynergyTorque => subsets
+            .iter()
+            .map(|&(s, _)| Objective::Norm(s.transpose() * m.j.transpose()))
+            .collect(),
+    };
+    let problems: Vec<ForceProblem> = subsets
         .iter()
-        .map(|&(s, e_s)| {
-            let weight = match cost {
-                Cost::Force => Mat::identity(c, c),
-                Cost::Torque => m.j.transpose().to_owned(),
-                Cost::SynergyTorque => s.transpose() * m.j.transpose(),
-            };
-            let problem = ForceProblem {
-                cones: cones.to_vec(),
-                f0: vec![0.0; c],
-                basis: e_s.clone(),
-                f_min: Some(f_min),
-                bounds: None,
-                joints: None,
-            };
-            (problem, Objective::Norm(weight))
+        .map(|&(_, e_s)| ForceProblem {
+            cones: cones.to_vec(),
+            f0: vec![0.0; c],
+            basis: e_s.clone(),
+            f_min: Some(f_min),
+            bounds: None,
+            joints: None,
         })
         .collect();
-    let items: Vec<(&ForceProblem, &Objective)> = problems.iter().map(|(p, o)| (p, o)).collect();
+    let items: Vec<(&ForceProblem, &Objective)> = problems
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p, &objectives[i.min(objectives.len() - 1)]))
+        .collect();
     ForceProblem::solve_many(&items, settings)
 }
 

@@ -119,7 +119,31 @@ impl From<Strings> for Values {
 pub struct Strings {
     dict: Vec<String>,
     codes: Vec<u32>,
-    index: std::collections::HashMap<String, u32>,
+    index: std::collections::HashMap<String, u32, std::hash::BuildHasherDefault<Fnv1a>>,
+}
+
+/// FNV-1a, 64-bit: for the strings of a report column, many short ones, where the standard
+/// SipHash showed in the profiles (a lookup per row of millions); the dictionary keeps
+/// insertion order, so the hash never shows in a report.
+struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl std::hash::Hasher for Fnv1a {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = self.0;
+        for &b in bytes {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
 }
 
 impl Strings {
