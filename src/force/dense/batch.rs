@@ -124,7 +124,12 @@ fn batch<const L: usize>(
     }
     work.load(&group);
     let (blocks, n) = (&group[0].blocks, group[0].n);
+    // the padding lanes answer nothing: ended from the start, so that they neither run nor
+    // count as running (a batch of five hands its last four on like a batch of eight)
     let mut p = Progress::default();
+    for k in chunk.len()..L {
+        p.done[k] = true;
+    }
     let hand_off = if narrower.is_some() { FEW } else { 0 };
     let next = run_fastest(blocks, n, work, settings, lanes, &mut p, None, hand_off);
     let narrowed = next.is_some();
