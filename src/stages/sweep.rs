@@ -184,9 +184,8 @@ fn solve_with_checkpoints(
         .flat_map(|pi| (0..work.grasps[pi].len()).map(move |oi| (pi, oi)))
         .collect();
     let batch = 2 * rayon::current_num_threads();
-    let mut resumed = 0usize;
-    for (b, chunk) in units.chunks(batch).enumerate() {
-        let results: Vec<(GraspSweep, bool)> = chunk
+    let solve_chunk = |chunk: &[(usize, usize)]| -> Result<Vec<(GraspSweep, bool)>> {
+        chunk
             .par_iter()
             .map(|&(pi, oi)| -> Result<_, Error> {
                 let part = parts.join(format!("{pi}-{oi}.parquet"));
@@ -208,12 +207,42 @@ fn solve_with_checkpoints(
                 commit(&[(tmp, part)])?;
                 Ok((sweep, false))
             })
-            .collect::<Result<_, Error>>()?;
-        for (sweep, from_checkpoint) in results {
-            resumed += from_checkpoint as usize;
-            take(sweep)?;
-        }
-        progress(((b * batch + chunk.len()) as u64).min(total), total);
+            .collect::<Result<_, Error>>()
+    };
+    let chunks: Vec<&[(usize, usize)]> = units.chunks(batch).collect();
+    let mut resumed = 0usize;
+    let mut done = 0u64;
+    // the next chunk is solved while this one's results are taken (the table's row groups
+    // are encoded on this thread): the pool does not wait for the writer
+    let mut current = match chunks.first() {
+        Some(first) => Some(solve_chunk(first)?),
+        None => None,
+    };
+    let mut b = 0;
+    while let Some(results) = current.take() {
+        let next = chunks.get(b + 1).copied();
+        let (taken, solved) = std::thread::scope(|scope| {
+            let solving = next.map(|chunk| scope.spawn(|| solve_chunk(chunk)));
+            let mut taken = Ok(());
+            for (sweep, from_checkpoint) in results {
+                resumed += from_checkpoint as usize;
+                if let Err(e) = take(sweep) {
+                    taken = Err(e);
+                    break;
+                }
+            }
+            let solved = solving.map(|h| h.join());
+            (taken, solved)
+        });
+        taken?;
+        done += chunks[b].len() as u64;
+        progress(done.min(total), total);
+        current = match solved {
+            Some(Ok(r)) => Some(r?),
+            Some(Err(_)) => return Err(Error::internal("stage sweep", "a thread solving the sweep stopped")),
+            None => None,
+        };
+        b += 1;
     }
     Ok(resumed)
 }
