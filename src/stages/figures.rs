@@ -23,8 +23,8 @@ type Encoded = Vec<(usize, Result<Vec<u8>, RenderError>)>;
 /// buffers wait at most, so memory stays that of a few plots.
 pub(super) struct Figures {
     files: Vec<ReportFile>,
-    to_encoder: Option<mpsc::SyncSender<(usize, Raster)>>,
-    encoder: Option<thread::JoinHandle<Encoded>>,
+    to_encoder: mpsc::SyncSender<(usize, Raster)>,
+    encoder: thread::JoinHandle<Encoded>,
 }
 
 impl Figures {
@@ -34,7 +34,7 @@ impl Figures {
             .name("png".into())
             .spawn(move || rx.into_iter().map(|(slot, r)| (slot, encode_png(&r))).collect())
             .map_err(|e| crate::Error::data("stage report: starting the PNG encoder's thread", crate::Cause::value(e)))?;
-        Ok(Figures { files: Vec::new(), to_encoder: Some(tx), encoder: Some(encoder) })
+        Ok(Figures { files: Vec::new(), to_encoder: tx, encoder })
     }
 
     /// Renders `plot` as plots/<stem>.svg and .png; returns the SVG's relative path.
@@ -47,25 +47,24 @@ impl Figures {
         self.files.push((rel.clone(), svg.into_bytes()));
         let slot = self.files.len();
         self.files.push((format!("plots/{stem}.png"), Vec::new()));
-        let sent = self.to_encoder.as_ref().is_some_and(|tx| tx.send((slot, raster)).is_ok());
-        if !sent {
+        if self.to_encoder.send((slot, raster)).is_err() {
             return Err(bad(stem, "the PNG encoder has stopped"));
         }
         Ok(rel)
     }
 
     /// Every file rendered, in the order added, once the last PNG is encoded.
-    pub(super) fn finish(mut self) -> crate::Result<Vec<ReportFile>> {
+    pub(super) fn finish(self) -> crate::Result<Vec<ReportFile>> {
+        let Figures { mut files, to_encoder, encoder } = self;
         // the encoder ends when the channel closes
-        self.to_encoder = None;
-        let encoded = match self.encoder.take().map(thread::JoinHandle::join) {
-            Some(Ok(encoded)) => encoded,
-            _ => return Err(bad("PNG", "the PNG encoder stopped before the last plot")),
-        };
+        drop(to_encoder);
+        let encoded = encoder
+            .join()
+            .map_err(|_| bad("PNG", "the PNG encoder stopped before the last plot"))?;
         for (slot, png) in encoded {
-            let path = &self.files[slot].0;
-            self.files[slot].1 = png.map_err(|e| bad(path, crate::Cause::value(e)))?;
+            let path = &files[slot].0;
+            files[slot].1 = png.map_err(|e| bad(path, crate::Cause::value(e)))?;
         }
-        Ok(self.files)
+        Ok(files)
     }
 }

@@ -210,39 +210,30 @@ fn solve_with_checkpoints(
             .collect::<Result<_, Error>>()
     };
     let chunks: Vec<&[(usize, usize)]> = units.chunks(batch).collect();
-    let mut resumed = 0usize;
-    let mut done = 0u64;
+    let (mut resumed, mut done) = (0usize, 0u64);
     // the next chunk is solved while this one's results are taken (the table's row groups
     // are encoded on this thread): the pool does not wait for the writer
-    let mut current = match chunks.first() {
-        Some(first) => Some(solve_chunk(first)?),
-        None => None,
+    let mut results = match chunks.first() {
+        Some(first) => solve_chunk(first)?,
+        None => Vec::new(),
     };
-    let mut b = 0;
-    while let Some(results) = current.take() {
-        let next = chunks.get(b + 1).copied();
-        let (taken, solved) = std::thread::scope(|scope| {
-            let solving = next.map(|chunk| scope.spawn(|| solve_chunk(chunk)));
-            let mut taken = Ok(());
-            for (sweep, from_checkpoint) in results {
+    for b in 0..chunks.len() {
+        let (taken, next) = std::thread::scope(|scope| {
+            let solving = chunks.get(b + 1).map(|&chunk| scope.spawn(move || solve_chunk(chunk)));
+            let taken = std::mem::take(&mut results).into_iter().try_for_each(|(sweep, from_checkpoint)| {
                 resumed += from_checkpoint as usize;
-                if let Err(e) = take(sweep) {
-                    taken = Err(e);
-                    break;
-                }
-            }
-            let solved = solving.map(|h| h.join());
-            (taken, solved)
+                take(sweep)
+            });
+            (taken, solving.map(|h| h.join()))
         });
         taken?;
         done += chunks[b].len() as u64;
         progress(done.min(total), total);
-        current = match solved {
-            Some(Ok(r)) => Some(r?),
+        results = match next {
+            Some(Ok(r)) => r?,
             Some(Err(_)) => return Err(Error::internal("stage sweep", "a thread solving the sweep stopped")),
-            None => None,
+            None => Vec::new(),
         };
-        b += 1;
     }
     Ok(resumed)
 }
