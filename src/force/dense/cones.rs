@@ -70,7 +70,10 @@ impl ConeKind for Nonneg {
     fn max_step<const L: usize>(u: &[Lanes<L>], d: &[Lanes<L>], mut alpha: Lanes<L>) -> Lanes<L> {
         for i in 0..u.len() {
             let step = -u[i] / d[i];
-            alpha = Lanes::select(d[i].test(Lanes::default(), |a, b| a < b), alpha.min(step), alpha);
+            let cut = alpha.min(step);
+            for l in 0..L {
+                alpha.0[l] = if d[i].0[l] < 0.0 { cut.0[l] } else { alpha.0[l] };
+            }
         }
         alpha
     }
@@ -206,7 +209,7 @@ impl ConeKind for SecondOrder {
         let sjs = (s[0] - n1s) * (s[0] + n1s);
         let zjz = (z[0] - n1z) * (z[0] + n1z);
         for l in 0..L {
-            ok[l] &= sjs.0[l] > 0.0 && zjz.0[l] > 0.0;
+            ok[l] &= (sjs.0[l] > 0.0) & (zjz.0[l] > 0.0);
         }
         let (ns, nz) = (sjs.sqrt(), zjz.sqrt());
         let sz = dot(s, z) / (ns * nz);
@@ -264,11 +267,15 @@ impl ConeKind for SecondOrder {
         for j in 0..n {
             gs[j] = inv_eta * (w[0] * g0[j] - sum[j]);
         }
+        // sum ← (Σ wⱼ gⱼ)/(1 + w₀) − g₀, the same for every row after the first
         let d = Lanes::splat(1.0) / (w[0] + 1.0);
+        for j in 0..n {
+            sum[j] = d * sum[j] - g0[j];
+        }
         for i in 1..k {
             let gi = &g[i * n..(i + 1) * n];
             for j in 0..n {
-                gs[i * n + j] = inv_eta * (gi[j] + (d * sum[j] - g0[j]) * w[i]);
+                gs[i * n + j] = inv_eta * (gi[j] + sum[j] * w[i]);
             }
         }
     }
@@ -304,32 +311,29 @@ pub(super) fn soc_root<const L: usize>(
     u0: Lanes<L>,
     d0: Lanes<L>,
 ) -> Lanes<L> {
-    let zero = Lanes::default();
-    let inf = Lanes::splat(f64::INFINITY);
-    let disc = bq * bq - a * cq * 4.0;
-    // a ≈ 0: the linear root
-    let linear = a
-        .map(f64::abs)
-        .test((bq.map(f64::abs) + cq) * f64::EPSILON, |x, y| x <= y);
-    let root_linear = Lanes::select(bq.test(zero, |x, y| x < y), -cq / bq, inf);
-    // stable roots of the quadratic, when real
-    let sq = disc.map(|v| v.max(0.0)).sqrt();
-    let qq = (bq + bq.map(f64::signum) * sq) * -0.5;
-    let r1 = qq / a;
-    let r2 = Lanes::select(qq.test(zero, |x, y| x != y), cq / qq, inf);
-    let positive_below = |r: Lanes<L>, than: Lanes<L>| {
-        let mut m = [false; L];
-        for l in 0..L {
-            m[l] = r.0[l] > 0.0 && r.0[l] < than.0[l];
-        }
-        m
-    };
-    let root_quad = Lanes::select(positive_below(r1, inf), r1, inf);
-    let root_quad = Lanes::select(positive_below(r2, root_quad), r2, root_quad);
-    let root_quad = Lanes::select(disc.test(zero, |x, y| x >= y), root_quad, inf);
-    let root = Lanes::select(linear, root_linear, root_quad);
-    // the first coordinate must stay non-negative too
-    Lanes::select(d0.test(zero, |x, y| x < y), root.min(-u0 / d0), root)
+    // one pass over the lanes, every case a plain f64 select: masks kept in [bool; L]
+    // between passes compiled to scalar code here
+    let mut out = [0.0; L];
+    for l in 0..L {
+        let (a, bq, cq, u0, d0) = (a.0[l], bq.0[l], cq.0[l], u0.0[l], d0.0[l]);
+        let disc = bq * bq - a * cq * 4.0;
+        // a ≈ 0: the linear root
+        let linear = a.abs() <= (bq.abs() + cq) * f64::EPSILON;
+        let root_linear = if bq < 0.0 { -cq / bq } else { f64::INFINITY };
+        // stable roots of the quadratic, when real
+        let sq = disc.max(0.0).sqrt();
+        let qq = (bq + bq.signum() * sq) * -0.5;
+        let r1 = qq / a;
+        let r2 = if qq != 0.0 { cq / qq } else { f64::INFINITY };
+        let root_quad = if (r1 > 0.0) & (r1 < f64::INFINITY) { r1 } else { f64::INFINITY };
+        let root_quad = if (r2 > 0.0) & (r2 < root_quad) { r2 } else { root_quad };
+        let root_quad = if disc >= 0.0 { root_quad } else { f64::INFINITY };
+        let root = if linear { root_linear } else { root_quad };
+        // the first coordinate must stay non-negative too
+        let edge = -u0 / d0;
+        out[l] = if d0 < 0.0 { root.min(edge) } else { root };
+    }
+    Lanes(out)
 }
 
 /// Jordan product u ∘ v, blockwise, into out.
