@@ -189,24 +189,38 @@ pub(super) fn add_weighted_rows<const L: usize>(
     let g = &g[..(m - 1) * stride + n];
     let mut j = 0;
     while j + 4 <= n {
-        let mut acc = [y[j], y[j + 1], y[j + 2], y[j + 3]];
-        for i in 0..m {
-            let a = coef(i);
-            let row = &g[i * stride + j..i * stride + j + 4];
-            for q in 0..4 {
-                acc[q] += a * row[q];
-            }
-        }
-        y[j..j + 4].copy_from_slice(&acc);
+        columns::<L, 4>(&coef, m, g, stride, j, y);
         j += 4;
     }
-    for j in j..n {
-        let mut acc = y[j];
-        for i in 0..m {
-            acc += coef(i) * g[i * stride + j];
-        }
-        y[j] = acc;
+    // the last one to three columns in one pass too: each sum is a chain of dependent
+    // additions, which a pass per column would wait on
+    match n - j {
+        3 => columns::<L, 3>(&coef, m, g, stride, j, y),
+        2 => columns::<L, 2>(&coef, m, g, stride, j, y),
+        1 => columns::<L, 1>(&coef, m, g, stride, j, y),
+        _ => {}
     }
+}
+
+/// y_j, …, y_{j+W−1} of [`add_weighted_rows`], held in registers through one pass over i.
+#[inline(always)]
+fn columns<const L: usize, const W: usize>(
+    coef: &impl Fn(usize) -> Lanes<L>,
+    m: usize,
+    g: &[Lanes<L>],
+    stride: usize,
+    j: usize,
+    y: &mut [Lanes<L>],
+) {
+    let mut acc: [Lanes<L>; W] = std::array::from_fn(|q| y[j + q]);
+    for i in 0..m {
+        let a = coef(i);
+        let row = &g[i * stride + j..i * stride + j + W];
+        for q in 0..W {
+            acc[q] += a * row[q];
+        }
+    }
+    y[j..j + W].copy_from_slice(&acc);
 }
 
 #[inline(always)]
