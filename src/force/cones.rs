@@ -62,30 +62,26 @@ pub fn cone_margin(cone: &ContactCone, f: &[f64]) -> f64 {
 }
 
 /// Adds "cone margin ≥ t" for one contact whose components are the affine expressions `f`
-/// (t = 0 gives plain membership).
-pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine], t: &Affine) {
+/// (`t` None: plain membership, the margin 0; subtracting 0 would change no bit).
+pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine], t: Option<&Affine>) {
     let (mu, mt) = (cone.mu, cone.mu_torsion);
+    let less_t = |a: Affine| match t {
+        Some(t) => a.plus(-1.0, t),
+        None => a,
+    };
     match cone.model {
-        ContactModel::Fpc => prog.nonneg(vec![f[0].clone().plus(-1.0, t)]),
-        ContactModel::Pcwf => prog.soc(vec![
-            f[2].clone().scaled(mu).plus(-1.0, t),
-            f[0].clone(),
-            f[1].clone(),
-        ]),
-        ContactModel::Sfce => prog.soc(vec![
-            f[2].clone().plus(-1.0, t),
+        ContactModel::Fpc => prog.nonneg([less_t(f[0].clone())]),
+        ContactModel::Pcwf => prog.soc([less_t(f[2].clone().scaled(mu)), f[0].clone(), f[1].clone()]),
+        ContactModel::Sfce => prog.soc([
+            less_t(f[2].clone()),
             f[0].clone().scaled(1.0 / mu),
             f[1].clone().scaled(1.0 / mu),
             f[3].clone().scaled(1.0 / mt),
         ]),
         ContactModel::Sfcl => {
             for sign in [1.0, -1.0] {
-                let a = f[2]
-                    .clone()
-                    .scaled(mu)
-                    .plus(sign * mu / mt, &f[3])
-                    .plus(-1.0, t);
-                prog.soc(vec![a, f[0].clone(), f[1].clone()]);
+                let a = f[2].clone().scaled(mu).plus(sign * mu / mt, &f[3]);
+                prog.soc([less_t(a), f[0].clone(), f[1].clone()]);
             }
         }
     }

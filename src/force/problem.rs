@@ -231,7 +231,6 @@ impl ForceProblem {
         };
         let mut prog = ConeProgram::new(n_vars);
         let f = self.force_exprs(n_vars);
-        let zero = Affine::zero(n_vars);
         let offsets = self.offsets();
         let lin = self.linear_slacks(&f, n_vars);
         debug_assert_eq!(lin.len(), n_lin);
@@ -243,7 +242,7 @@ impl ForceProblem {
         match objective {
             Objective::Feasibility | Objective::NormalSum(_) | Objective::Norm(_) => {
                 for (k, &o) in self.cones.iter().zip(&offsets) {
-                    add_margin(&mut prog, k, &f[o..o + k.dims()], &zero);
+                    add_margin(&mut prog, k, &f[o..o + k.dims()], None);
                 }
                 prog.nonneg(lin);
                 match objective {
@@ -295,9 +294,9 @@ impl ForceProblem {
             Objective::MaxMargin => {
                 let t = Affine::var(n_vars, m);
                 for (k, &o) in self.cones.iter().zip(&offsets) {
-                    add_margin(&mut prog, k, &f[o..o + k.dims()], &t);
+                    add_margin(&mut prog, k, &f[o..o + k.dims()], Some(&t));
                 }
-                prog.nonneg(lin.into_iter().map(|r| r.plus(-1.0, &t)).collect());
+                prog.nonneg(lin.into_iter().map(|r| r.plus(-1.0, &t)));
                 prog.q[m] = -1.0;
             }
             Objective::MaxDet1(w) | Objective::MaxDet2(w) => {
@@ -465,7 +464,7 @@ fn force_closure_program(cones: &[ContactCone], basis: &Mat<f64>) -> (ForceProbl
     let mut sum = Affine::constant(n_vars, 1.0);
     for (k, o) in cones.iter().zip(problem.offsets()) {
         let block = &f[o..o + k.dims()];
-        add_margin(&mut prog, k, block, &t);
+        add_margin(&mut prog, k, block, Some(&t));
         let fnrm = block[k.model.normal_index()].clone();
         normals.push(fnrm.clone().plus(-1.0, &t));
         sum = sum.plus(-1.0, &fnrm);

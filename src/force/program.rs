@@ -100,38 +100,42 @@ impl ConeProgram {
     pub fn n_vars(&self) -> usize {
         self.n
     }
-    fn push(&mut self, kind: Kind, rows: Vec<Affine>) {
-        debug_assert!(rows.iter().all(|r| r.coeffs.len() == self.n));
-        if rows.is_empty() {
-            return;
+    /// Appends `rows` as one block of `kind` (consecutive zero or non-negative blocks merged);
+    /// how many rows it took. Rows are moved straight in, with no vector of their own.
+    fn push(&mut self, kind: Kind, rows: impl IntoIterator<Item = Affine>) -> usize {
+        let start = self.rows.len();
+        self.rows.extend(rows);
+        let added = self.rows.len() - start;
+        debug_assert!(self.rows[start..].iter().all(|r| r.coeffs.len() == self.n));
+        if added == 0 {
+            return 0;
         }
         // merge consecutive zero / non-negative blocks
         if let Some(last) = self.cones.last_mut() {
             if last.0 == kind && matches!(kind, Kind::Zero | Kind::Nonneg) {
-                last.1 += rows.len();
-                self.rows.extend(rows);
-                return;
+                last.1 += added;
+                return added;
             }
         }
-        self.cones.push((kind, rows.len()));
-        self.rows.extend(rows);
+        self.cones.push((kind, added));
+        added
     }
     /// Each row = 0.
-    pub fn equal_zero(&mut self, rows: Vec<Affine>) {
+    pub fn equal_zero(&mut self, rows: impl IntoIterator<Item = Affine>) {
         self.push(Kind::Zero, rows);
     }
     /// Each row ≥ 0.
-    pub fn nonneg(&mut self, rows: Vec<Affine>) {
+    pub fn nonneg(&mut self, rows: impl IntoIterator<Item = Affine>) {
         self.push(Kind::Nonneg, rows);
     }
     /// ‖(rows[1..])‖ ≤ rows[0].
-    pub fn soc(&mut self, rows: Vec<Affine>) {
-        assert!(rows.len() >= 2);
-        self.push(Kind::Soc, rows);
+    pub fn soc(&mut self, rows: impl IntoIterator<Item = Affine>) {
+        let added = self.push(Kind::Soc, rows);
+        assert!(added >= 2, "a second-order cone has at least two rows");
     }
     /// (a, b, c) in the exponential cone: b·exp(a/b) ≤ c, b > 0.
     pub fn exp(&mut self, a: Affine, b: Affine, c: Affine) {
-        self.push(Kind::Exp, vec![a, b, c]);
+        self.push(Kind::Exp, [a, b, c]);
     }
 
     /// Σ_r z_r a_r over the rows r in `rows` (a_r the coefficients of row r): with a solve's dual
