@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use super::columns::{status, sweep as C};
 use super::figures::bad;
 use crate::force::Status;
+use crate::sweep::subset_name;
 use crate::report::table::{StrCells, Table};
 
 /// Solves listed on the page that ended other than optimal or infeasible.
@@ -70,7 +71,9 @@ pub const SUBSET_COLUMNS: [&str; 15] = [
     C::NESTED_FORWARD,
     C::SINGLE,
     C::FORCE_CLOSURE,
-    C::SYNERGIES,
+    // the mask, not the subset's name: the sweep writes the name as `subset_name(mask)`, and
+    // ~32,000 distinct names per grasp made their column the slowest to read
+    C::MASK,
     C::COSTS[0].0,
     C::COSTS[2].0,
     C::ITERATIONS,
@@ -87,7 +90,9 @@ impl SubsetDigest {
         let numbers = |c: &str| t.column(c).and_then(|x| x.f64()).map_err(|e| bad(c, e));
         let counts = |c: &str| t.column(c).and_then(|x| x.u32()).map_err(|e| bad(c, e));
         let flags = |c: &str| t.column(c).and_then(|x| x.bool()).map_err(|e| bad(c, e));
-        let (obj, name) = (cells(C::OBJECT)?, cells(C::SYNERGIES)?);
+        let obj = cells(C::OBJECT)?;
+        let mask = t.column(C::MASK).and_then(|x| x.u64()).map_err(|e| bad(C::MASK, e))?;
+        let name = |i: usize| mask.get(i).map(subset_name).unwrap_or_default();
         let (kss, kst, psi_f, psi_eta) = (numbers(C::K_SS)?, numbers(C::K_STRU)?, numbers(C::COSTS[0].0)?, numbers(C::COSTS[2].0)?);
         let (size, iters) = (counts(C::SIZE)?, counts(C::ITERATIONS)?);
         let (fwd, single, fc) = (flags(C::NESTED_FORWARD)?, flags(C::SINGLE)?, flags(C::FORCE_CLOSURE)?);
@@ -102,7 +107,7 @@ impl SubsetDigest {
             obj: obj[i].to_string(),
             kss: kss.get(i).unwrap_or(f64::NAN),
             kst: kst.get(i).unwrap_or(f64::NAN),
-            name: name[i].to_string(),
+            name: name(i),
         };
         for i in 0..t.height() {
             let index = self.total + i;
@@ -141,7 +146,7 @@ impl SubsetDigest {
                 d.fwd.push(f);
                 d.single.push(s);
                 d.fc.push(fc.get(i).unwrap_or(false));
-                d.name.push(name[i].to_string());
+                d.name.push(name(i));
                 d.psi_f.push(psi_f.get(i));
                 d.psi_eta.push(psi_eta.get(i));
             }
@@ -198,7 +203,14 @@ mod tests {
         cols.push(Column::new(C::NESTED_FORWARD, fwd));
         cols.push(Column::new(C::SINGLE, single));
         cols.push(Column::new(C::FORCE_CLOSURE, (0..n).map(|i| i % 3 == 0).collect::<Vec<bool>>()));
-        cols.push(Column::new(C::SYNERGIES, (0..n).map(|i| Some(format!("S{}", i % 15 + 1))).collect::<Vec<_>>()));
+        // the digest reads the mask and names it; the name column as the sweep writes it, by hand
+        let masks: Vec<u64> = (0..n).map(|i| (i as u64 * 2_654_435_761) % 32_767 + 1).collect();
+        let names = masks.iter().map(|&m| {
+            let parts: Vec<String> = (0..15).filter(|k| m >> k & 1 == 1).map(|k| format!("S{}", k + 1)).collect();
+            Some(parts.join("+"))
+        });
+        cols.push(Column::new(C::SYNERGIES, names.collect::<Vec<_>>()));
+        cols.push(Column::new(C::MASK, masks));
         cols.push(Column::new(C::COSTS[0].0, psi.clone()));
         cols.push(Column::new(C::COSTS[2].0, psi));
         cols.push(Column::new(C::ITERATIONS, iters));
