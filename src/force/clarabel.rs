@@ -29,15 +29,15 @@ impl From<SolverStatus> for Status {
 
 impl ConeProgram {
     pub(super) fn solve_clarabel(&self, settings: &SolverSettings) -> ConeSolution {
-        let m = self.rows.len();
+        let m = self.n_rows();
         // clarabel: A x + s = b, s ∈ K; our rows are s = aᵀx + c, so A = −a, b = c
         let mut colptr = Vec::with_capacity(self.n + 1);
         let mut rowval = Vec::new();
         let mut nzval = Vec::new();
         colptr.push(0);
         for j in 0..self.n {
-            for (i, r) in self.rows.iter().enumerate() {
-                let v = r.coeffs[j];
+            for i in 0..m {
+                let v = self.coeffs[i * self.n + j];
                 if v != 0.0 {
                     rowval.push(i);
                     nzval.push(-v);
@@ -46,7 +46,7 @@ impl ConeProgram {
             colptr.push(rowval.len());
         }
         let a = CscMatrix::new(m, self.n, colptr, rowval, nzval);
-        let b: Vec<f64> = self.rows.iter().map(|r| r.constant).collect();
+        let b: Vec<f64> = self.constants.clone();
         let p = CscMatrix::<f64>::zeros((self.n, self.n));
         let cones: Vec<SupportedConeT<f64>> = self
             .cones

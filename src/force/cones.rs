@@ -70,8 +70,11 @@ pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine
         None => a,
     };
     match cone.model {
-        ContactModel::Fpc => prog.nonneg([less_t(f[0].clone())]),
-        ContactModel::Pcwf => prog.soc([less_t(f[2].clone().scaled(mu)), f[0].clone(), f[1].clone()]),
+        ContactModel::Fpc => match t {
+            Some(_) => prog.nonneg([less_t(f[0].clone())]),
+            None => prog.nonneg([&f[0]]),
+        },
+        ContactModel::Pcwf => prog.soc([&less_t(f[2].clone().scaled(mu)), &f[0], &f[1]]),
         ContactModel::Sfce => prog.soc([
             less_t(f[2].clone()),
             f[0].clone().scaled(1.0 / mu),
@@ -81,7 +84,7 @@ pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine
         ContactModel::Sfcl => {
             for sign in [1.0, -1.0] {
                 let a = f[2].clone().scaled(mu).plus(sign * mu / mt, &f[3]);
-                prog.soc([less_t(a), f[0].clone(), f[1].clone()]);
+                prog.soc([&less_t(a), &f[0], &f[1]]);
             }
         }
     }

@@ -114,11 +114,10 @@ impl ForceProblem {
         let mut rows = Vec::new();
         if let Some(fmin) = self.f_min {
             for (k, o) in self.cones.iter().zip(self.offsets()) {
-                rows.push(
-                    f[o + k.model.normal_index()]
-                        .clone()
-                        .plus(-fmin, &Affine::constant(n_vars, 1.0)),
-                );
+                // f_n − f_min · 1: only the constant moves (x − f_min · 0 is x, bit for bit)
+                let mut row = f[o + k.model.normal_index()].clone();
+                row.constant += -fmin * 1.0;
+                rows.push(row);
             }
         }
         if let Some([lo, hi]) = self.bounds {

@@ -1,6 +1,7 @@
 //! A small conic-program builder: affine expressions in the variables, grouped into zero,
 //! non-negative, second-order and exponential cones. Solving is [`super::solve`]'s.
 
+use std::borrow::Borrow;
 use super::backend::Solver;
 use super::status::Status;
 use smallvec::{smallvec, SmallVec};
@@ -84,7 +85,11 @@ pub struct ConeSolution {
 pub struct ConeProgram {
     pub(super) n: usize,
     pub q: Vec<f64>,
-    pub(super) rows: Vec<Affine>,
+    /// The rows' coefficients, row after row, n each: one buffer, so that a row joins the
+    /// program as n numbers copied, not as an [`Affine`] moved (the sweep builds millions).
+    pub(super) coeffs: Vec<f64>,
+    /// The rows' constants.
+    pub(super) constants: Vec<f64>,
     pub(super) cones: Vec<(Kind, usize)>,
 }
 
@@ -93,20 +98,34 @@ impl ConeProgram {
         ConeProgram {
             n: n_vars,
             q: vec![0.0; n_vars],
-            rows: Vec::new(),
+            coeffs: Vec::new(),
+            constants: Vec::new(),
             cones: Vec::new(),
         }
     }
     pub fn n_vars(&self) -> usize {
         self.n
     }
+    /// How many rows the program has.
+    pub(super) fn n_rows(&self) -> usize {
+        self.constants.len()
+    }
+    /// Row r's coefficients and constant.
+    pub(super) fn row(&self, r: usize) -> (&[f64], f64) {
+        (&self.coeffs[r * self.n..(r + 1) * self.n], self.constants[r])
+    }
     /// Appends `rows` as one block of `kind` (consecutive zero or non-negative blocks merged);
-    /// how many rows it took. Rows are moved straight in, with no vector of their own.
-    fn push(&mut self, kind: Kind, rows: impl IntoIterator<Item = Affine>) -> usize {
-        let start = self.rows.len();
-        self.rows.extend(rows);
-        let added = self.rows.len() - start;
-        debug_assert!(self.rows[start..].iter().all(|r| r.coeffs.len() == self.n));
+    /// how many rows it took. Each row's numbers are copied in, from an expression owned or
+    /// borrowed.
+    fn push<R: Borrow<Affine>>(&mut self, kind: Kind, rows: impl IntoIterator<Item = R>) -> usize {
+        let start = self.n_rows();
+        for row in rows {
+            let row = row.borrow();
+            debug_assert_eq!(row.coeffs.len(), self.n);
+            self.coeffs.extend_from_slice(&row.coeffs);
+            self.constants.push(row.constant);
+        }
+        let added = self.n_rows() - start;
         if added == 0 {
             return 0;
         }
@@ -121,15 +140,15 @@ impl ConeProgram {
         added
     }
     /// Each row = 0.
-    pub fn equal_zero(&mut self, rows: impl IntoIterator<Item = Affine>) {
+    pub fn equal_zero<R: Borrow<Affine>>(&mut self, rows: impl IntoIterator<Item = R>) {
         self.push(Kind::Zero, rows);
     }
     /// Each row ≥ 0.
-    pub fn nonneg(&mut self, rows: impl IntoIterator<Item = Affine>) {
+    pub fn nonneg<R: Borrow<Affine>>(&mut self, rows: impl IntoIterator<Item = R>) {
         self.push(Kind::Nonneg, rows);
     }
     /// ‖(rows[1..])‖ ≤ rows[0].
-    pub fn soc(&mut self, rows: impl IntoIterator<Item = Affine>) {
+    pub fn soc<R: Borrow<Affine>>(&mut self, rows: impl IntoIterator<Item = R>) {
         let added = self.push(Kind::Soc, rows);
         assert!(added >= 2, "a second-order cone has at least two rows");
     }
@@ -143,7 +162,7 @@ impl ConeProgram {
     pub fn dual_combination(&self, z: &[f64], rows: std::ops::Range<usize>) -> Vec<f64> {
         let mut v = vec![0.0; self.n];
         for r in rows {
-            for (vj, a) in v.iter_mut().zip(&self.rows[r].coeffs) {
+            for (vj, a) in v.iter_mut().zip(self.row(r).0) {
                 *vj += z[r] * a;
             }
         }

@@ -76,8 +76,9 @@ impl ConeProgram {
         prog.c.copy_from_slice(&self.q);
         let mut r = 0;
         for &(k, d) in &self.cones {
-            for row in &self.rows[r..r + d] {
-                prog.push_row(&row.coeffs, row.constant);
+            for i in r..r + d {
+                let (coeffs, constant) = self.row(i);
+                prog.push_row(coeffs, constant);
             }
             r += d;
             prog.close_block(if k == Kind::Soc {
