@@ -24,17 +24,34 @@ type Encoded = Vec<(usize, Result<Vec<u8>, RenderError>)>;
 pub(super) struct Figures {
     files: Vec<ReportFile>,
     to_encoder: mpsc::SyncSender<(usize, Raster)>,
-    encoder: thread::JoinHandle<Encoded>,
+    encoders: Vec<thread::JoinHandle<Encoded>>,
 }
+
+/// Threads compressing PNGs: two, so that the last plots' compression, which the page waits
+/// for, is shared (each PNG's bytes are its own, whichever thread makes them).
+const ENCODERS: usize = 2;
 
 impl Figures {
     pub(super) fn new() -> crate::Result<Figures> {
         let (tx, rx) = mpsc::sync_channel::<(usize, Raster)>(2);
-        let encoder = thread::Builder::new()
-            .name("png".into())
-            .spawn(move || rx.into_iter().map(|(slot, r)| (slot, encode_png(&r))).collect())
-            .map_err(|e| crate::Error::data("stage report: starting the PNG encoder's thread", crate::Cause::value(e)))?;
-        Ok(Figures { files: Vec::new(), to_encoder: tx, encoder })
+        let rx = std::sync::Arc::new(std::sync::Mutex::new(rx));
+        let mut encoders = Vec::with_capacity(ENCODERS);
+        for _ in 0..ENCODERS {
+            let rx = std::sync::Arc::clone(&rx);
+            let encoder = thread::Builder::new()
+                .name("png".into())
+                .spawn(move || {
+                    let mut done = Vec::new();
+                    // the lock is held only to take the next raster
+                    while let Some((slot, r)) = rx.lock().ok().and_then(|rx| rx.recv().ok()) {
+                        done.push((slot, encode_png(&r)));
+                    }
+                    done
+                })
+                .map_err(|e| crate::Error::data("stage report: starting a PNG encoder's thread", crate::Cause::value(e)))?;
+            encoders.push(encoder);
+        }
+        Ok(Figures { files: Vec::new(), to_encoder: tx, encoders })
     }
 
     /// Renders `plot` as plots/<stem>.svg and .png; returns the SVG's relative path.
@@ -55,15 +72,17 @@ impl Figures {
 
     /// Every file rendered, in the order added, once the last PNG is encoded.
     pub(super) fn finish(self) -> crate::Result<Vec<ReportFile>> {
-        let Figures { mut files, to_encoder, encoder } = self;
-        // the encoder ends when the channel closes
+        let Figures { mut files, to_encoder, encoders } = self;
+        // the encoders end when the channel closes
         drop(to_encoder);
-        let encoded = encoder
-            .join()
-            .map_err(|_| bad("PNG", "the PNG encoder stopped before the last plot"))?;
-        for (slot, png) in encoded {
-            let path = &files[slot].0;
-            files[slot].1 = png.map_err(|e| bad(path, crate::Cause::value(e)))?;
+        for encoder in encoders {
+            let encoded = encoder
+                .join()
+                .map_err(|_| bad("PNG", "a PNG encoder stopped before the last plot"))?;
+            for (slot, png) in encoded {
+                let path = &files[slot].0;
+                files[slot].1 = png.map_err(|e| bad(path, crate::Cause::value(e)))?;
+            }
         }
         Ok(files)
     }
