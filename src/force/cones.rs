@@ -1,6 +1,8 @@
 //! Contact cones (SPEC §2; Han, Trinkle & Li eqs. 4–17) as second-order cones, their margins,
 //! and their log-det barriers through exponential cones.
 
+use std::borrow::Cow;
+
 use super::program::{Affine, ConeProgram};
 use super::contact_model::ContactModel;
 
@@ -65,28 +67,31 @@ pub fn cone_margin(cone: &ContactCone, f: &[f64]) -> f64 {
 /// (`t` None: plain membership, the margin 0; subtracting 0 would change no bit).
 pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine], t: Option<&Affine>) {
     let (mu, mt) = (cone.mu, cone.mu_torsion);
-    let less_t = |a: Affine| match t {
-        Some(t) => a.plus(-1.0, t),
-        None => a,
-    };
     match cone.model {
-        ContactModel::Fpc => match t {
-            Some(_) => prog.nonneg([less_t(f[0].clone())]),
-            None => prog.nonneg([&f[0]]),
-        },
-        ContactModel::Pcwf => prog.soc([&less_t(f[2].clone().scaled(mu)), &f[0], &f[1]]),
-        ContactModel::Sfce => prog.soc([
-            less_t(f[2].clone()),
-            f[0].clone().scaled(1.0 / mu),
-            f[1].clone().scaled(1.0 / mu),
-            f[3].clone().scaled(1.0 / mt),
-        ]),
+        ContactModel::Fpc => prog.nonneg([minus(Cow::Borrowed(&f[0]), t)]),
+        ContactModel::Pcwf => {
+            let head = minus(Cow::Owned(f[2].clone().scaled(mu)), t);
+            prog.soc([&*head, &f[0], &f[1]]);
+        }
+        ContactModel::Sfce => {
+            let head = minus(Cow::Borrowed(&f[2]), t);
+            let scaled = |k: usize, by: f64| f[k].clone().scaled(1.0 / by);
+            prog.soc([&*head, &scaled(0, mu), &scaled(1, mu), &scaled(3, mt)]);
+        }
         ContactModel::Sfcl => {
             for sign in [1.0, -1.0] {
                 let a = f[2].clone().scaled(mu).plus(sign * mu / mt, &f[3]);
-                prog.soc([&less_t(a), &f[0], &f[1]]);
+                prog.soc([&*minus(Cow::Owned(a), t), &f[0], &f[1]]);
             }
         }
+    }
+}
+
+/// a − t, copied only where there is a t to subtract.
+fn minus<'a>(a: Cow<'a, Affine>, t: Option<&Affine>) -> Cow<'a, Affine> {
+    match t {
+        Some(t) => Cow::Owned(a.into_owned().plus(-1.0, t)),
+        None => a,
     }
 }
 

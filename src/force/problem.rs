@@ -114,9 +114,9 @@ impl ForceProblem {
         let mut rows = Vec::new();
         if let Some(fmin) = self.f_min {
             for (k, o) in self.cones.iter().zip(self.offsets()) {
-                // f_n − f_min · 1: only the constant moves (x − f_min · 0 is x, bit for bit)
+                // f_n − f_min: only the constant moves
                 let mut row = f[o + k.model.normal_index()].clone();
-                row.constant += -fmin * 1.0;
+                row.constant -= fmin;
                 rows.push(row);
             }
         }
