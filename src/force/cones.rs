@@ -87,6 +87,16 @@ pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine
     }
 }
 
+/// How many rows [`add_margin`] adds for `cone`.
+pub(crate) fn margin_rows(cone: &ContactCone) -> usize {
+    match cone.model {
+        ContactModel::Fpc => 1,
+        ContactModel::Pcwf => 3,
+        ContactModel::Sfce => 4,
+        ContactModel::Sfcl => 6,
+    }
+}
+
 /// a − t, copied only where there is a t to subtract.
 fn minus<'a>(a: Cow<'a, Affine>, t: Option<&Affine>) -> Cow<'a, Affine> {
     match t {

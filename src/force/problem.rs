@@ -4,7 +4,7 @@
 
 use nalgebra::DMatrix as Mat;
 
-use super::cones::{add_log_det, add_margin, cone_margin, log_det, ContactCone};
+use super::cones::{add_log_det, add_margin, cone_margin, log_det, margin_rows, ContactCone};
 use smallvec::SmallVec;
 
 use super::program::{Affine, ConeProgram, ConeSolution, INLINE_VARS};
@@ -111,7 +111,7 @@ impl ForceProblem {
 
     /// The linear inequalities "expr ≥ 0" (f_n ≥ f_min, bounds, joint limits).
     fn linear_slacks(&self, f: &[Affine], n_vars: usize) -> Vec<Affine> {
-        let mut rows = Vec::new();
+        let mut rows = Vec::with_capacity(self.n_linear_slacks());
         if let Some(fmin) = self.f_min {
             for (k, o) in self.cones.iter().zip(self.offsets()) {
                 // f_n − f_min: only the constant moves
@@ -228,7 +228,9 @@ impl ForceProblem {
             Objective::MaxDet1(_) => m + extras_logdet,
             Objective::MaxDet2(_) => m + extras_logdet + n_lin,
         };
-        let mut prog = ConeProgram::new(n_vars);
+        // every cone's rows, the linear slacks and a norm's at most m + 2 rows
+        let cone_rows: usize = self.cones.iter().map(margin_rows).sum();
+        let mut prog = ConeProgram::with_rows(n_vars, cone_rows + n_lin + m + 2);
         let f = self.force_exprs(n_vars);
         let offsets = self.offsets();
         let lin = self.linear_slacks(&f, n_vars);
@@ -456,10 +458,12 @@ fn force_closure_program(cones: &[ContactCone], basis: &Mat<f64>) -> (ForceProbl
     let m = basis.ncols();
     let problem = internal_forces(cones, basis, c);
     let n_vars = m + 1;
-    let mut prog = ConeProgram::new(n_vars);
+    // every cone's rows, a normal row per contact and the normalisation
+    let rows = cones.iter().map(margin_rows).sum::<usize>() + cones.len() + 1;
+    let mut prog = ConeProgram::with_rows(n_vars, rows);
     let f = problem.force_exprs(n_vars);
     let t = Affine::var(n_vars, m);
-    let mut normals = Vec::new();
+    let mut normals = Vec::with_capacity(cones.len() + 1);
     let mut sum = Affine::constant(n_vars, 1.0);
     for (k, o) in cones.iter().zip(problem.offsets()) {
         let block = &f[o..o + k.dims()];

@@ -103,6 +103,14 @@ impl ConeProgram {
             cones: Vec::new(),
         }
     }
+    /// [`Self::new`] with room for `rows` rows (a hint: a program may take more), so that the
+    /// rows join without the buffer growing (the sweep builds millions of programs).
+    pub fn with_rows(n_vars: usize, rows: usize) -> ConeProgram {
+        let mut prog = ConeProgram::new(n_vars);
+        prog.coeffs.reserve_exact(rows * n_vars);
+        prog.constants.reserve_exact(rows);
+        prog
+    }
     pub fn n_vars(&self) -> usize {
         self.n
     }
