@@ -319,8 +319,9 @@ fn infeasible_and_unbounded_programs_give_certificates() {
 /// Lockstep solves change nothing: programs of mixed shapes (some infeasible, some unbounded,
 /// one with a NaN, so lanes finish at different iterations and with different statuses) solved
 /// together give, bit for bit, each program's own solve: status, iterations, x, s, z, whether
-/// a program lands in a full batch (and finishes there or in the narrower batch its last
-/// programs move to), a padded one or alone.
+/// a program lands in a full batch (and finishes there, or in the tail beside the last
+/// programs of other batches, each at its own iteration, or in the narrower batch the tail's
+/// last lanes move to), a padded one or alone.
 #[test]
 fn lockstep_solves_equal_solving_each_program_alone() {
     let mut rng = Rng(11);
@@ -338,11 +339,12 @@ fn lockstep_solves_equal_solving_each_program_alone() {
         (4, vec![Block::Soc(3), Block::Nonneg(2), Block::Soc(5)]),
         (3, vec![Block::Soc(4), Block::Nonneg(4)]),
     ];
-    // 9, 11, 2 and 1 programs of the four shapes, interleaved: full batches, a batch padded
-    // with copies, a small padded batch and a program alone
-    let counts = [9, 11, 2, 1];
+    // 9, 43, 2 and 1 programs of the four shapes, interleaved: full batches (five of the second
+    // shape, whose last programs meet in the tail), a batch padded with copies, a small padded
+    // batch and a program alone
+    let counts = [9, 43, 2, 1];
     let mut kinds: Vec<usize> = Vec::new();
-    for round in 0..11 {
+    for round in 0..43 {
         for (shape, &count) in counts.iter().enumerate() {
             if round < count {
                 kinds.push(shape);
@@ -393,4 +395,5 @@ fn lockstep_solves_equal_solving_each_program_alone() {
     assert!(statuses.len() >= 3, "{statuses:?}");
     assert!(iterations.len() >= 4, "{iterations:?}");
     assert!(ws.narrowed() > 0, "no batch handed its last programs on");
+    assert!(ws.merged() > 0, "the last programs of different batches never ran side by side");
 }

@@ -16,23 +16,29 @@ pub const LANES: usize = 8;
 #[derive(Debug, Default)]
 pub struct DenseWorkspace {
     one: Work<1>,
-    /// A group's last two to four programs.
+    /// A group's last two to four programs, and a shape's last running lanes.
     few: Work<FEW>,
     many: Work<LANES>,
+    /// The running lanes batches of [`LANES`] handed on, gathered from several batches.
+    tail: Work<LANES>,
     /// Programs of [`solve_many`] by shape, reused.
     order: Vec<usize>,
-    /// Solutions of the lanes (the callers' lent in, those of padding lanes kept here).
-    lanes_few: [DenseSolution; FEW],
-    lanes_many: [DenseSolution; LANES],
-    /// Batches of [`LANES`] whose last programs were finished in a narrower one.
+    /// Batches of [`LANES`] whose last running programs went on in the tail.
     narrowed: u64,
+    /// Runs of the tail with lanes from more than one batch.
+    merged: u64,
 }
 
 impl DenseWorkspace {
     /// How many batches of [`LANES`] programs handed their last [`FEW`] or fewer still running
-    /// to a narrower batch (see [`solve_many`]), since the workspace was made.
+    /// on (see [`solve_many`]), since the workspace was made.
     pub fn narrowed(&self) -> u64 {
         self.narrowed
+    }
+
+    /// How many times lanes handed on by different batches ran side by side.
+    pub fn merged(&self) -> u64 {
+        self.merged
     }
 }
 
@@ -48,7 +54,7 @@ pub fn solve(
 ) {
     ws.one.load(&[p]);
     let one = std::slice::from_mut(out);
-    run_fastest(&p.blocks, p.n, &mut ws.one, settings, one, &mut Progress::default(), None, 0);
+    run_fastest(&p.blocks, p.n, &mut ws.one, settings, one, &[0], &mut Progress::default(), true, 0);
 }
 
 /// Solves every program of `progs` into `outs` (same order), those of the same shape [`LANES`]
@@ -60,7 +66,7 @@ pub fn solve_many(
     outs: &mut [DenseSolution],
 ) {
     assert_eq!(progs.len(), outs.len(), "one solution per program");
-    let order = &mut ws.order;
+    let mut order = std::mem::take(&mut ws.order);
     order.clear();
     order.extend(0..progs.len());
     // same shape next to each other, in input order within a shape
@@ -71,91 +77,127 @@ pub fn solve_many(
             .then(a.cmp(&b))
     });
     let mut start = 0;
-    while start < ws.order.len() {
-        let first = progs[ws.order[start]];
+    while start < order.len() {
+        let first = progs[order[start]];
         let mut end = start + 1;
-        while end < ws.order.len() && end - start < LANES && same_shape(progs[ws.order[end]], first)
-        {
+        while end < order.len() && same_shape(progs[order[end]], first) {
             end += 1;
         }
-        let chunk = &ws.order[start..end];
-        // a full batch; what is left of a shape in a batch padded with copies of its last
-        // program (lanes are independent, so the copies change nothing), or alone
+        solve_shape(ws, progs, &order[start..end], settings, outs);
+        start = end;
+    }
+    ws.order = order;
+}
+
+/// The programs `group` (indices into `progs`, all of one shape): batches of [`LANES`], each
+/// handing its last [`FEW`] or fewer running programs to the tail, where lanes of several
+/// batches go on side by side, each at its own iteration; what is left of the group in a
+/// batch padded with copies of its last program (lanes are independent, so the copies change
+/// nothing), or alone. A lane costs what its batch's width does, and the slowest programs of a
+/// batch often run several iterations after the others have ended (a fifth of the 8-lane
+/// work on the default sweep went to lanes that had finished; in 4-lane batches finishing
+/// them alone, under half the lanes ran).
+fn solve_shape(
+    ws: &mut DenseWorkspace,
+    progs: &[&DenseProgram],
+    group: &[usize],
+    settings: &SolverSettings,
+    outs: &mut [DenseSolution],
+) {
+    let first = progs[group[0]];
+    let (blocks, n) = (&first.blocks, first.n);
+    let mut tail = Tail { p: Progress::empty(), owner: [0; LANES], batches: 0, sized: false };
+    for chunk in group.chunks(LANES) {
         match chunk.len() {
             1 => {
-                let i = chunk[0];
-                ws.one.load(&[progs[i]]);
-                let out = std::slice::from_mut(&mut outs[i]);
+                ws.one.load(&[progs[chunk[0]]]);
                 let p = &mut Progress::default();
-                run_fastest(&first.blocks, first.n, &mut ws.one, settings, out, p, None, 0);
+                run_fastest(blocks, n, &mut ws.one, settings, outs, &[chunk[0]], p, true, 0);
             }
             2..=FEW => {
-                batch(&mut ws.few, progs, chunk, settings, outs, &mut ws.lanes_few, None);
+                let (mut p, owner) = load(&mut ws.few, progs, chunk);
+                run_fastest(blocks, n, &mut ws.few, settings, outs, &owner, &mut p, true, 0);
             }
             _ => {
-                let narrower = Some((&mut ws.few, &mut ws.lanes_few));
-                let many = &mut ws.lanes_many;
-                ws.narrowed += batch(&mut ws.many, progs, chunk, settings, outs, many, narrower) as u64;
+                let (mut p, owner) = load(&mut ws.many, progs, chunk);
+                if run_fastest(blocks, n, &mut ws.many, settings, outs, &owner, &mut p, true, FEW) {
+                    ws.narrowed += 1;
+                    tail.take(&mut ws.tail, &ws.many, &p, &owner);
+                    if tail.p.running() > FEW {
+                        ws.merged += (tail.batches > 1) as u64;
+                        tail.batches = 0;
+                        run_fastest(blocks, n, &mut ws.tail, settings, outs, &tail.owner, &mut tail.p, false, FEW);
+                        tail.batches = (tail.p.running() > 0) as usize;
+                    }
+                }
             }
         }
-        start = end;
+    }
+    // the tail's last lanes (at most FEW: it ran whenever it held more) in a narrower batch
+    let running: Vec<usize> = (0..LANES).filter(|&l| !tail.p.done[l]).collect();
+    if !running.is_empty() {
+        ws.merged += (tail.batches > 1) as u64;
+        ws.few.take_lanes(&ws.tail, &running);
+        let mut q = Progress::<FEW>::take_lanes(&tail.p, &running);
+        let owner: [usize; FEW] = std::array::from_fn(|j| tail.owner[running[j.min(running.len() - 1)]]);
+        run_fastest(blocks, n, &mut ws.few, settings, outs, &owner, &mut q, false, 0);
     }
 }
 
-/// Programs `chunk` (indices into `progs`, at most L, of one shape) in one lockstep batch, the
-/// lanes beyond them padded with the last one; answers into `outs`. With a `narrower` batch
-/// (its work and its lanes' answers), the last [`FEW`] or fewer programs still running move
-/// there, and the answer is whether they did: a lane costs what its batch's width does, and
-/// the slowest programs of a batch often run several iterations after the others have ended
-/// (a fifth of the 8-lane work on the default sweep went to lanes that had finished).
-fn batch<const L: usize>(
+/// Programs `chunk` (at most L, of one shape) into the lanes of `work`, the lanes beyond them
+/// padded with the last one and ended from the start (they neither run nor count as running);
+/// their progress and the program each lane answers for.
+fn load<const L: usize>(
     work: &mut Work<L>,
     progs: &[&DenseProgram],
     chunk: &[usize],
-    settings: &SolverSettings,
-    outs: &mut [DenseSolution],
-    lanes: &mut [DenseSolution; L],
-    narrower: Option<(&mut Work<FEW>, &mut [DenseSolution; FEW])>,
-) -> bool {
-    let group: [&DenseProgram; L] = std::array::from_fn(|k| progs[chunk[k.min(chunk.len() - 1)]]);
-    // the callers' buffers are lent to the lanes and handed back filled
-    for (k, &i) in chunk.iter().enumerate() {
-        std::mem::swap(&mut lanes[k], &mut outs[i]);
-    }
+) -> (Progress<L>, [usize; L]) {
+    let owner: [usize; L] = std::array::from_fn(|k| chunk[k.min(chunk.len() - 1)]);
+    let group: [&DenseProgram; L] = std::array::from_fn(|k| progs[owner[k]]);
     work.load(&group);
-    let (blocks, n) = (&group[0].blocks, group[0].n);
-    // the padding lanes answer nothing: ended from the start, so that they neither run nor
-    // count as running (a batch of five hands its last four on like a batch of eight)
     let mut p = Progress::default();
     for k in chunk.len()..L {
         p.done[k] = true;
     }
-    let hand_off = if narrower.is_some() { FEW } else { 0 };
-    let next = run_fastest(blocks, n, work, settings, lanes, &mut p, None, hand_off);
-    let narrowed = next.is_some();
-    if let (Some(next), Some((few, few_lanes))) = (next, narrower) {
-        // at most FEW lanes still run (the hand-off's condition), at least one (else no hand-off)
-        let mut running = [0; FEW];
-        let mut k = 0;
-        for l in (0..L).filter(|&l| !p.done[l]) {
-            running[k] = l;
-            k += 1;
+    (p, owner)
+}
+
+/// The running lanes batches of [`LANES`] handed on: their progress, the program each lane
+/// answers for, and how many batches the running ones came from.
+struct Tail {
+    p: Progress<LANES>,
+    owner: [usize; LANES],
+    batches: usize,
+    /// Whether the tail's work is sized for this shape yet.
+    sized: bool,
+}
+
+impl Tail {
+    /// The running lanes of `from` (at most [`FEW`]) join the lanes of `work` that hold none.
+    fn take(&mut self, work: &mut Work<LANES>, from: &Work<LANES>, p: &Progress<LANES>, owner: &[usize; LANES]) {
+        let running = (0..LANES).filter(|&l| !p.done[l]);
+        if !self.sized {
+            // every lane a copy of one real lane, so that the empty ones compute on numbers
+            // like the others (they are ended: they answer nothing)
+            let (n, m) = (from.data.c.len(), from.data.h.len());
+            work.size_for(n, m);
+            let l = running.clone().next().unwrap_or(0);
+            for k in 0..LANES {
+                work.copy_lane(k, from, l);
+            }
+            self.sized = true;
         }
-        let running = &running[..k];
-        few.take_lanes(work, running);
-        let mut q = Progress::<FEW>::take_lanes(&p, running);
-        for (j, &l) in running.iter().enumerate() {
-            std::mem::swap(&mut lanes[l], &mut few_lanes[j]);
+        // at most FEW lanes join, into the at least LANES − FEW the tail has free (it runs
+        // whenever it holds more than FEW)
+        let free: Vec<usize> = (0..LANES).filter(|&k| self.p.done[k]).collect();
+        debug_assert!(running.clone().count() <= free.len());
+        for (k, l) in free.into_iter().zip(running) {
+            work.copy_lane(k, from, l);
+            self.p.copy_lane(k, p, l);
+            self.owner[k] = owner[l];
         }
-        run_fastest(blocks, n, few, settings, few_lanes, &mut q, Some(next), 0);
-        for (j, &l) in running.iter().enumerate() {
-            std::mem::swap(&mut lanes[l], &mut few_lanes[j]);
-        }
+        self.batches += 1;
     }
-    for (k, &i) in chunk.iter().enumerate() {
-        std::mem::swap(&mut lanes[k], &mut outs[i]);
-    }
-    narrowed
 }
 
 fn same_shape(a: &DenseProgram, b: &DenseProgram) -> bool {
@@ -171,16 +213,17 @@ fn run_fastest<const L: usize>(
     ws: &mut Work<L>,
     st: &SolverSettings,
     outs: &mut [DenseSolution],
+    owner: &[usize; L],
     p: &mut Progress<L>,
-    resume: Option<u32>,
+    fresh: bool,
     hand_off: usize,
-) -> Option<u32> {
+) -> bool {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2, checked just above
-        return unsafe { run_avx2(blocks, n, ws, st, outs, p, resume, hand_off) };
+        return unsafe { run_avx2(blocks, n, ws, st, outs, owner, p, fresh, hand_off) };
     }
-    run(blocks, n, ws, st, outs, p, resume, hand_off)
+    run(blocks, n, ws, st, outs, owner, p, fresh, hand_off)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -192,9 +235,10 @@ unsafe fn run_avx2<const L: usize>(
     ws: &mut Work<L>,
     st: &SolverSettings,
     outs: &mut [DenseSolution],
+    owner: &[usize; L],
     p: &mut Progress<L>,
-    resume: Option<u32>,
+    fresh: bool,
     hand_off: usize,
-) -> Option<u32> {
-    run(blocks, n, ws, st, outs, p, resume, hand_off)
+) -> bool {
+    run(blocks, n, ws, st, outs, owner, p, fresh, hand_off)
 }

@@ -12,14 +12,16 @@ use super::work::{finish, Data, Direction, Iterate, Kkt, Scaling, Scratch, Work}
 use super::super::status::Status;
 
 /// What a lane carries from one iteration to the next besides its iterate in `Work`: τ, κ,
-/// whether its last step could not be taken (judged at the top of the next iteration), its
-/// iteration count and whether it has ended.
+/// whether its last step could not be taken (judged at the top of the next iteration), the
+/// last iteration judged, the iteration it runs next and whether it has ended. Lanes of one
+/// batch may be at different iterations (gathered from several batches).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Progress<const L: usize> {
     pub(super) tau: Lanes<L>,
     pub(super) kappa: Lanes<L>,
     pub(super) stalled: Mask<L>,
     pub(super) iters: [u32; L],
+    pub(super) next: [u32; L],
     pub(super) done: Mask<L>,
 }
 
@@ -30,32 +32,52 @@ impl<const L: usize> Default for Progress<L> {
             kappa: Lanes::splat(1.0),
             stalled: [false; L],
             iters: [0; L],
+            next: [0; L],
             done: [false; L],
         }
     }
 }
 
 impl<const L: usize> Progress<L> {
+    /// Every lane ended: a batch with no program in it yet.
+    pub(super) fn empty() -> Progress<L> {
+        Progress { done: [true; L], ..Progress::default() }
+    }
+
     /// Lane j takes lane `lanes[j]` of `from`, as [`Work::take_lanes`] does; the lanes beyond
     /// them (padding) are ended, so they answer nothing.
     pub(super) fn take_lanes<const K: usize>(from: &Progress<K>, lanes: &[usize]) -> Progress<L> {
-        let src = |j: usize| lanes[j.min(lanes.len() - 1)];
-        Progress {
-            tau: Lanes(std::array::from_fn(|j| from.tau.0[src(j)])),
-            kappa: Lanes(std::array::from_fn(|j| from.kappa.0[src(j)])),
-            stalled: std::array::from_fn(|j| from.stalled[src(j)]),
-            iters: std::array::from_fn(|j| from.iters[src(j)]),
-            done: std::array::from_fn(|j| j >= lanes.len()),
+        let mut p = Progress::empty();
+        for j in 0..L {
+            p.copy_lane(j, from, lanes[j.min(lanes.len() - 1)]);
+            p.done[j] = j >= lanes.len();
         }
+        p
+    }
+
+    /// Lane `to` takes lane `l` of `from`, ended or not as it is there.
+    pub(super) fn copy_lane<const K: usize>(&mut self, to: usize, from: &Progress<K>, l: usize) {
+        self.tau.0[to] = from.tau.0[l];
+        self.kappa.0[to] = from.kappa.0[l];
+        self.stalled[to] = from.stalled[l];
+        self.iters[to] = from.iters[l];
+        self.next[to] = from.next[l];
+        self.done[to] = from.done[l];
+    }
+
+    /// How many lanes have not ended.
+    pub(super) fn running(&self) -> usize {
+        self.done.iter().filter(|&&d| !d).count()
     }
 }
 
 /// The interior-point iterations of L programs of one shape (`blocks`, `n` variables) loaded
-/// in `ws`, lane l's answer into `outs[l]` when it finishes: from the starting point
-/// (`resume` None, `p` fresh), or from iteration `resume` with the lanes' iterates in `ws` and
-/// the rest in `p`. With `hand_off` > 0, returns Some(next iteration) as soon as a step leaves
-/// at most `hand_off` lanes running, for the caller to finish them in a narrower batch (each
-/// lane's arithmetic is its own, so where it runs changes no bit); None when all have ended.
+/// in `ws`, lane l's answer into `outs[owner[l]]` when it finishes: from the starting point
+/// (`fresh`, `p` fresh), or each lane from its iteration `p.next` with its iterate in `ws`
+/// and the rest in `p`. With `hand_off` > 0, returns true as soon as an iteration's verdicts
+/// leave at most `hand_off` lanes running, for the caller to finish them elsewhere (each lane's arithmetic
+/// is its own, so where it runs and beside which lanes changes no bit); false when all have
+/// ended.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn run<const L: usize>(
@@ -64,35 +86,43 @@ pub(super) fn run<const L: usize>(
     ws: &mut Work<L>,
     st: &SolverSettings,
     outs: &mut [DenseSolution],
+    owner: &[usize; L],
     p: &mut Progress<L>,
-    resume: Option<u32>,
+    fresh: bool,
     hand_off: usize,
-) -> Option<u32> {
+) -> bool {
     let m = ws.data.h.len();
     let degree: usize = blocks.iter().map(|b| b.degree()).sum();
-    if resume.is_none() {
-        reject_non_finite(ws, &mut p.done, outs);
-        start(blocks, n, m, ws, &mut p.done, outs);
+    let mut outs = Outs { outs, owner };
+    if fresh {
+        reject_non_finite(ws, &mut p.done, &mut outs);
+        start(blocks, n, m, ws, &mut p.done, &mut outs);
     }
-    let Progress { tau, kappa, stalled, iters, done } = p;
-    if done.iter().all(|&d| d) {
-        return None;
-    }
+    let Progress { tau, kappa, stalled, iters, next, done } = p;
 
-    for it in resume.unwrap_or(0)..=st.max_iter {
-        let (rt, mu) = residuals(ws, n, *tau, *kappa, degree);
-        let judged = Judged { n, tau: *tau, kappa: *kappa, st, it };
-        let mut relaxed = judged.verdicts(ws, stalled, iters, done, outs);
+    loop {
         if done.iter().all(|&d| d) {
-            return None;
+            return false;
+        }
+        let (rt, mu) = residuals(ws, n, *tau, *kappa, degree);
+        let judged = Judged { n, tau: *tau, kappa: *kappa, st, it: *next };
+        let mut relaxed = judged.verdicts(ws, stalled, iters, done, &mut outs);
+        let running = done.iter().filter(|&&d| !d).count();
+        if running == 0 {
+            return false;
+        }
+        // handed on before the iteration's work, once the verdicts have ended the lanes that
+        // converged: the lanes resume here, their residuals and verdicts formed again the same
+        if running <= hand_off {
+            return true;
         }
         let ok = ws.scaling.update(blocks, &ws.it.s, &ws.it.z);
-        judged.give_up(ws, ok, done, &mut relaxed, outs);
+        judged.give_up(ws, ok, done, &mut relaxed, &mut outs);
         ws.scaling.apply(blocks, &ws.it.z, &mut ws.it.lambda, false);
         let ok = ws.kkt.factor(&ws.scaling, &ws.data.g, blocks, n, m);
-        judged.give_up(ws, ok, done, &mut relaxed, outs);
+        judged.give_up(ws, ok, done, &mut relaxed, &mut outs);
         if done.iter().all(|&d| d) {
-            return None;
+            return false;
         }
         let (alpha, dtau, dkappa) = advance(blocks, n, m, ws, rt, mu, *tau, *kappa);
         // a finished lane does not move
@@ -114,11 +144,23 @@ pub(super) fn run<const L: usize>(
             kappa.0[l] += a * dkappa.0[l];
             stalled[l] = !(tau.0[l].is_finite() && kappa.0[l].is_finite()) || a < 1e-12;
         }
-        if done.iter().filter(|&&d| !d).count() <= hand_off {
-            return Some(it + 1);
+        for v in next.iter_mut() {
+            *v += 1;
         }
     }
-    None
+}
+
+/// Where each lane's answer goes: `outs[owner[l]]`.
+struct Outs<'a, const L: usize> {
+    outs: &'a mut [DenseSolution],
+    owner: &'a [usize; L],
+}
+
+impl<const L: usize> Outs<'_, L> {
+    #[inline(always)]
+    fn of(&mut self, l: usize) -> &mut DenseSolution {
+        &mut self.outs[self.owner[l]]
+    }
 }
 
 /// A lane ends: its answer out, its iterate frozen from then on.
@@ -142,12 +184,12 @@ fn end_lane<const L: usize>(
 fn reject_non_finite<const L: usize>(
     ws: &Work<L>,
     done: &mut Mask<L>,
-    outs: &mut [DenseSolution],
+    outs: &mut Outs<L>,
 ) {
     for l in 0..L {
         let finite = |v: &[Lanes<L>]| v.iter().all(|x| x.0[l].is_finite());
-        if !(finite(&ws.data.g) && finite(&ws.data.h) && finite(&ws.data.c)) {
-            end_lane(ws, l, Status::SetupError, 1.0, 0, &mut outs[l], &mut done[l]);
+        if !done[l] && !(finite(&ws.data.g) && finite(&ws.data.h) && finite(&ws.data.c)) {
+            end_lane(ws, l, Status::SetupError, 1.0, 0, outs.of(l), &mut done[l]);
         }
     }
 }
@@ -162,7 +204,7 @@ fn start<const L: usize>(
     m: usize,
     ws: &mut Work<L>,
     done: &mut Mask<L>,
-    outs: &mut [DenseSolution],
+    outs: &mut Outs<L>,
 ) {
     let sc = &mut ws.scaling;
     sc.w.iter_mut().for_each(|v| *v = Lanes::splat(1.0));
@@ -185,7 +227,7 @@ fn start<const L: usize>(
     let ok = ws.kkt.factor(&ws.scaling, &ws.data.g, blocks, n, m);
     for l in 0..L {
         if !ok[l] && !done[l] {
-            end_lane(ws, l, Status::NumericalError, 1.0, 0, &mut outs[l], &mut done[l]);
+            end_lane(ws, l, Status::NumericalError, 1.0, 0, outs.of(l), &mut done[l]);
         }
     }
     if done.iter().all(|&d| d) {
@@ -214,7 +256,8 @@ struct Judged<'a, const L: usize> {
     tau: Lanes<L>,
     kappa: Lanes<L>,
     st: &'a SolverSettings,
-    it: u32,
+    /// Each lane's iteration.
+    it: [u32; L],
 }
 
 impl<const L: usize> Judged<'_, L> {
@@ -228,12 +271,12 @@ impl<const L: usize> Judged<'_, L> {
         stalled: &Mask<L>,
         iters: &mut [u32; L],
         done: &mut Mask<L>,
-        outs: &mut [DenseSolution],
+        outs: &mut Outs<L>,
     ) -> Option<[Option<Status>; L]> {
-        let (n, tau, kappa, st, it) = (self.n, self.tau, self.kappa, self.st, self.it);
+        let (n, tau, kappa, st) = (self.n, self.tau, self.kappa, self.st);
         let verdict = assess(ws, n, tau, st, 1.0);
         // the 100× looser verdict, only when a lane needs it (same iterate until the step)
-        let needs_relaxed = it == st.max_iter || (0..L).any(|l| stalled[l] && !done[l]);
+        let needs_relaxed = (0..L).any(|l| !done[l] && (stalled[l] || self.it[l] == st.max_iter));
         let relaxed = needs_relaxed.then(|| assess(ws, n, tau, st, 100.0));
         for l in 0..L {
             if done[l] {
@@ -247,15 +290,16 @@ impl<const L: usize> Judged<'_, L> {
                     }
                     _ => Status::InsufficientProgress,
                 };
-                end_lane(ws, l, status, tau.0[l], iters[l], &mut outs[l], &mut done[l]);
+                end_lane(ws, l, status, tau.0[l], iters[l], outs.of(l), &mut done[l]);
                 continue;
             }
+            let it = self.it[l];
             iters[l] = it;
             if let Some(status) = verdict[l] {
-                end_lane(ws, l, status, tau.0[l], it, &mut outs[l], &mut done[l]);
+                end_lane(ws, l, status, tau.0[l], it, outs.of(l), &mut done[l]);
             } else if it == st.max_iter {
                 let status = relaxed.and_then(|r| r[l]).unwrap_or(Status::MaxIterations);
-                end_lane(ws, l, status, tau.0[l], it, &mut outs[l], &mut done[l]);
+                end_lane(ws, l, status, tau.0[l], it, outs.of(l), &mut done[l]);
             }
         }
         relaxed
@@ -270,13 +314,13 @@ impl<const L: usize> Judged<'_, L> {
         ok: Mask<L>,
         done: &mut Mask<L>,
         relaxed: &mut Option<[Option<Status>; L]>,
-        outs: &mut [DenseSolution],
+        outs: &mut Outs<L>,
     ) {
         for l in 0..L {
             if !ok[l] && !done[l] {
                 let r = *relaxed.get_or_insert_with(|| assess(ws, self.n, self.tau, self.st, 100.0));
                 let status = r[l].unwrap_or(Status::NumericalError);
-                end_lane(ws, l, status, self.tau.0[l], self.it, &mut outs[l], &mut done[l]);
+                end_lane(ws, l, status, self.tau.0[l], self.it[l], outs.of(l), &mut done[l]);
             }
         }
     }

@@ -18,10 +18,12 @@
 //! at a time, one per SIMD lane. Every operation is lane by lane and one generic code serves
 //! every lane count, so a program's iterates, status and iteration count are exactly, bit for
 //! bit, those of solving it alone with [`solve`]; a lane that has finished keeps its answer and
-//! stops moving while the others go on, and once at most four of a batch of eight still run
-//! they move to a batch of four, which costs half as much per iteration; a shape's last few
-//! programs fill a batch padded with copies of the last one (lanes being independent, the
-//! copies change nothing). The lockstep
+//! stops moving while the others go on. Once few of a batch of eight still run after an
+//! iteration's verdicts, they move to the shape's tail, a batch of eight gathering the running
+//! lanes of several batches, each lane at its own iteration, which runs whenever it holds
+//! enough of them; its last lanes finish in a batch of four, which costs half as much per
+//! iteration. A shape's last few programs fill a batch padded with copies of the last one
+//! (lanes being independent, the copies change nothing). The lockstep
 //! code is compiled a second time for AVX2 and chosen at run time. The workspace's buffers are
 //! owned by the caller and reused from problem to problem: a solve allocates nothing once they
 //! have grown. Checked against clarabel on every problem type in `tests/dense_solver.rs`.

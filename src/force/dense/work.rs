@@ -132,6 +132,14 @@ impl<const L: usize> Work<L> {
     pub(super) fn take_lanes<const K: usize>(&mut self, from: &Work<K>, lanes: &[usize]) {
         let (n, m) = (from.data.c.len(), from.data.h.len());
         self.size_for(n, m);
+        for j in 0..L {
+            self.copy_lane(j, from, lanes[j.min(lanes.len() - 1)]);
+        }
+    }
+
+    /// Lane `to` takes lane `l` of `from` (a batch of the same shape), as [`Self::take_lanes`]
+    /// does for all of its lanes; the other lanes stay as they are.
+    pub(super) fn copy_lane<const K: usize>(&mut self, to: usize, from: &Work<K>, l: usize) {
         let (d, f) = (&mut self.data, &from.data);
         let pairs = [
             (&mut d.c, &f.c),
@@ -142,17 +150,15 @@ impl<const L: usize> Work<L> {
             (&mut self.it.s, &from.it.s),
             (&mut self.it.z, &from.it.z),
         ];
-        for (to, from) in pairs {
-            for (t, v) in to.iter_mut().zip(from) {
-                for j in 0..L {
-                    t.0[j] = v.0[lanes[j.min(lanes.len() - 1)]];
-                }
+        for (dst, src) in pairs {
+            for (t, v) in dst.iter_mut().zip(src) {
+                t.0[to] = v.0[l];
             }
         }
     }
 
     /// Every buffer cleared and sized for `n` variables and `m` rows.
-    fn size_for(&mut self, n: usize, m: usize) {
+    pub(super) fn size_for(&mut self, n: usize, m: usize) {
         let Work { data, it, scaling, kkt, affine, combined, scratch } = self;
         size(
             &mut [
