@@ -202,7 +202,11 @@ impl<const L: usize> Work<L> {
             ],
             m,
         );
-        size(&mut [&mut kkt.gs, &mut data.g], m * n);
+        // G and W⁻¹G, the largest, are written whole before they are read (the programs or
+        // lanes loaded, every block's rows scaled): sized, not cleared
+        for v in [&mut kkt.gs, &mut data.g] {
+            v.resize(m * n, Lanes::default());
+        }
         size(&mut [&mut kkt.chol], n * n);
         size(&mut [&mut kkt.r_inv], n);
         scaling.eta.clear();
