@@ -338,13 +338,12 @@ fn solve_subsets(
     }
 
     // each cost: the full set's where the range is the same (Ψ_f, Ψ_τ depend on the range
-    // only), infeasible where certified, solved otherwise: every cost's programs in one call,
-    // so that programs of one shape fill its batches whatever their cost
-    let mut solve: Vec<(usize, Cost)> = Vec::new();
+    // only), infeasible where certified, solved otherwise
     for cost in Cost::ALL {
         if !wanted(cost) {
             continue;
         }
+        let mut solve: Vec<usize> = Vec::new();
         for i in 0..masks.len() {
             if trivial[i] {
                 continue;
@@ -352,20 +351,20 @@ fn solve_subsets(
             match shared(i) {
                 Some(f) if cost != Cost::SynergyTorque => out[i].costs[cost] = f.costs[cost],
                 _ if certified_infeasible[i] => out[i].costs[cost] = infeasible,
-                _ => solve.push((i, cost)),
+                _ => solve.push(i),
             }
         }
-    }
-    let items: Vec<(&Mat<f64>, &Mat<f64>, Cost)> =
-        solve.iter().map(|&(i, cost)| (&s_mats[i], &bases[i], cost)).collect();
-    let optima = optimal_costs(m, &items, cones, settings.f_min, &settings.solver);
-    for (&(i, cost), o) in solve.iter().zip(optima) {
-        out[i].iterations += o.iterations;
-        out[i].fallbacks += (o.backend != settings.solver.backend) as u32;
-        out[i].costs[cost] = Some(CostOutcome {
-            value: o.objective,
-            status: o.status,
-        });
+        let subsets: Vec<(&Mat<f64>, &Mat<f64>)> =
+            solve.iter().map(|&i| (&s_mats[i], &bases[i])).collect();
+        let optima = optimal_costs(m, &subsets, cones, cost, settings.f_min, &settings.solver);
+        for (&i, o) in solve.iter().zip(optima) {
+            out[i].iterations += o.iterations;
+            out[i].fallbacks += (o.backend != settings.solver.backend) as u32;
+            out[i].costs[cost] = Some(CostOutcome {
+                value: o.objective,
+                status: o.status,
+            });
+        }
     }
     out.into_iter().zip(certified_infeasible).collect()
 }

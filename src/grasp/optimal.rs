@@ -69,33 +69,34 @@ pub fn optimal_cost(
     f_min: f64,
     settings: &SolverSettings,
 ) -> ForceSolution {
-    optimal_costs(m, &[(s, e_s, cost)], cones, f_min, settings)
+    optimal_costs(m, &[(s, e_s)], cones, cost, f_min, settings)
         .pop()
         .expect("one optimum per subset")
 }
 
-/// [`optimal_cost`] for each (S, E_s, cost) of one grasp, every answer exactly what it gives
-/// alone; same-shaped programs run in lockstep ([`ForceProblem::solve_many`]), whatever their
-/// cost (the more programs of a shape, the fuller its batches).
+/// [`optimal_cost`] for each subset (S, E_s) of one grasp, every answer exactly what it gives
+/// alone; same-shaped programs run in lockstep ([`ForceProblem::solve_many`]).
 pub fn optimal_costs(
     m: &GraspMatrices,
-    items: &[(&Mat<f64>, &Mat<f64>, Cost)],
+    subsets: &[(&Mat<f64>, &Mat<f64>)],
     cones: &[ContactCone],
+    cost: Cost,
     f_min: f64,
     settings: &SolverSettings,
 ) -> Vec<ForceSolution> {
     let c = m.c();
     // Ψ_f's weight (I) and Ψ_τ's (Jᵀ) are the grasp's, formed once; Ψ_η's (Sᵀ Jᵀ) the subset's
-    let force = Objective::Norm(Mat::identity(c, c));
-    let torque = Objective::Norm(m.j.transpose());
-    let synergy: Vec<Objective> = items
+    let objectives: Vec<Objective> = match cost {
+        Cost::Force => vec![Objective::Norm(Mat::identity(c, c))],
+        Cost::Torque => vec![Objective::Norm(m.j.transpose())],
+        Cost::SynergyTorque => subsets
+            .iter()
+            .map(|&(s, _)| Objective::Norm(s.transpose() * m.j.transpose()))
+            .collect(),
+    };
+    let problems: Vec<ForceProblem> = subsets
         .iter()
-        .filter(|&&(_, _, k)| k == Cost::SynergyTorque)
-        .map(|&(s, _, _)| Objective::Norm(s.transpose() * m.j.transpose()))
-        .collect();
-    let problems: Vec<ForceProblem> = items
-        .iter()
-        .map(|&(_, e_s, _)| ForceProblem {
+        .map(|&(_, e_s)| ForceProblem {
             cones: cones.to_vec(),
             f0: vec![0.0; c],
             basis: e_s.clone(),
@@ -104,21 +105,12 @@ pub fn optimal_costs(
             joints: None,
         })
         .collect();
-    // Ψ_η's weights are in the order of its items
-    let mut own = 0;
-    let pairs: Vec<(&ForceProblem, &Objective)> = problems
+    let items: Vec<(&ForceProblem, &Objective)> = problems
         .iter()
-        .zip(items)
-        .map(|(p, &(_, _, k))| match k {
-            Cost::Force => (p, &force),
-            Cost::Torque => (p, &torque),
-            Cost::SynergyTorque => {
-                own += 1;
-                (p, &synergy[own - 1])
-            }
-        })
+        .enumerate()
+        .map(|(i, p)| (p, &objectives[i.min(objectives.len() - 1)]))
         .collect();
-    ForceProblem::solve_many(&pairs, settings)
+    ForceProblem::solve_many(&items, settings)
 }
 
 /// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N),
