@@ -67,6 +67,7 @@ pub fn cone_margin(cone: &ContactCone, f: &[f64]) -> f64 {
 /// (`t` None: plain membership, the margin 0; subtracting 0 would change no bit).
 pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine], t: Option<&Affine>) {
     let (mu, mt) = (cone.mu, cone.mu_torsion);
+    let before = prog.n_rows();
     match cone.model {
         ContactModel::Fpc => prog.nonneg([minus(Cow::Borrowed(&f[0]), t)]),
         ContactModel::Pcwf => {
@@ -85,6 +86,7 @@ pub(crate) fn add_margin(prog: &mut ConeProgram, cone: &ContactCone, f: &[Affine
             }
         }
     }
+    debug_assert_eq!(prog.n_rows() - before, margin_rows(cone), "margin_rows counts these rows");
 }
 
 /// How many rows [`add_margin`] adds for `cone`.

@@ -25,7 +25,7 @@ pub struct DenseWorkspace {
     order: Vec<usize>,
     /// Batches of [`LANES`] whose last running programs went on in the tail.
     narrowed: u64,
-    /// Runs of the tail with lanes from more than one batch.
+    /// Hand-offs whose lanes joined running lanes of an earlier batch in the tail.
     merged: u64,
 }
 
@@ -106,7 +106,7 @@ fn solve_shape(
 ) {
     let first = progs[group[0]];
     let (blocks, n) = (&first.blocks, first.n);
-    let mut tail = Tail { p: Progress::empty(), owner: [0; LANES], batches: 0, sized: false };
+    let mut tail = Tail { p: Progress::empty(), owner: [0; LANES], sized: false };
     for chunk in group.chunks(LANES) {
         match chunk.len() {
             1 => {
@@ -122,12 +122,10 @@ fn solve_shape(
                 let (mut p, owner) = load(&mut ws.many, progs, chunk);
                 if run_fastest(blocks, n, &mut ws.many, settings, outs, &owner, &mut p, true, FEW) {
                     ws.narrowed += 1;
+                    ws.merged += (tail.p.running() > 0) as u64;
                     tail.take(&mut ws.tail, &ws.many, &p, &owner);
                     if tail.p.running() > FEW {
-                        ws.merged += (tail.batches > 1) as u64;
-                        tail.batches = 0;
                         run_fastest(blocks, n, &mut ws.tail, settings, outs, &tail.owner, &mut tail.p, false, FEW);
-                        tail.batches = (tail.p.running() > 0) as usize;
                     }
                 }
             }
@@ -136,7 +134,6 @@ fn solve_shape(
     // the tail's last lanes (at most FEW: it ran whenever it held more) in a narrower batch
     let running: Vec<usize> = (0..LANES).filter(|&l| !tail.p.done[l]).collect();
     if !running.is_empty() {
-        ws.merged += (tail.batches > 1) as u64;
         ws.few.take_lanes(&ws.tail, &running);
         let mut q = Progress::<FEW>::take_lanes(&tail.p, &running);
         let owner: [usize; FEW] = std::array::from_fn(|j| tail.owner[running[j.min(running.len() - 1)]]);
@@ -162,12 +159,11 @@ fn load<const L: usize>(
     (p, owner)
 }
 
-/// The running lanes batches of [`LANES`] handed on: their progress, the program each lane
-/// answers for, and how many batches the running ones came from.
+/// The running lanes batches of [`LANES`] handed on: their progress and the program each
+/// lane answers for.
 struct Tail {
     p: Progress<LANES>,
     owner: [usize; LANES],
-    batches: usize,
     /// Whether the tail's work is sized for this shape yet.
     sized: bool,
 }
@@ -196,7 +192,6 @@ impl Tail {
             self.p.copy_lane(k, p, l);
             self.owner[k] = owner[l];
         }
-        self.batches += 1;
     }
 }
 
