@@ -21,6 +21,10 @@ impl<const L: usize> Scaling<L> {
             let (s, z, w) = (&s[r.clone()], &z[r.clone()], &mut self.w[r]);
             let eta = match b {
                 Block::Nonneg(_) => Nonneg::nt_scaling(s, z, w, &mut ok),
+                Block::Soc(CONTACT_ROWS) => {
+                    let k = CONTACT_ROWS;
+                    SecondOrder::nt_scaling(&s[..k], &z[..k], &mut w[..k], &mut ok)
+                }
                 Block::Soc(_) => SecondOrder::nt_scaling(s, z, w, &mut ok),
             };
             self.eta.extend(eta);
@@ -37,8 +41,13 @@ impl<const L: usize> Scaling<L> {
             let (w, v, out) = (&self.w[r.clone()], &v[r.clone()], &mut out[r]);
             match b {
                 Block::Nonneg(_) => Nonneg::apply_w(w, Lanes::splat(1.0), v, out, inverse),
-                Block::Soc(_) => {
-                    SecondOrder::apply_w(w, self.eta[soc], v, out, inverse);
+                Block::Soc(k) => {
+                    if k == CONTACT_ROWS {
+                        let k = CONTACT_ROWS;
+                        SecondOrder::apply_w(&w[..k], self.eta[soc], &v[..k], &mut out[..k], inverse);
+                    } else {
+                        SecondOrder::apply_w(w, self.eta[soc], v, out, inverse);
+                    }
                     soc += 1;
                 }
             }
@@ -56,8 +65,13 @@ impl<const L: usize> Kkt<L> {
             let (w, g, gs) = (&sc.w[r], &g[rows.clone()], &mut self.gs[rows]);
             match b {
                 Block::Nonneg(_) => Nonneg::scale_rows(w, Lanes::splat(1.0), g, n, gs, &mut self.tmp_n),
-                Block::Soc(_) => {
-                    SecondOrder::scale_rows(w, sc.eta[soc], g, n, gs, &mut self.tmp_n);
+                Block::Soc(k) => {
+                    if k == CONTACT_ROWS {
+                        let (k, eta) = (CONTACT_ROWS, sc.eta[soc]);
+                        SecondOrder::scale_rows(&w[..k], eta, &g[..k * n], n, &mut gs[..k * n], &mut self.tmp_n);
+                    } else {
+                        SecondOrder::scale_rows(w, sc.eta[soc], g, n, gs, &mut self.tmp_n);
+                    }
                     soc += 1;
                 }
             }
