@@ -127,19 +127,23 @@ pub(super) fn run<const L: usize>(
         let (alpha, dtau, dkappa) = advance(blocks, n, m, ws, rt, mu, *tau, *kappa);
         // a finished lane does not move
         let alpha = Lanes::select(*done, Lanes::default(), (alpha * 0.99).map(|a| a.min(1.0)));
+        // every lane at once, a finished one selected as it was (its direction may hold
+        // anything): each moving lane's x + α dx is the one it takes alone
+        let (it, d) = (&mut ws.it, &ws.combined);
+        for (x, dx) in it.x.iter_mut().zip(&d.dx) {
+            *x = Lanes::select(*done, *x, *x + alpha * *dx);
+        }
+        for (s, ds) in it.s.iter_mut().zip(&d.ds) {
+            *s = Lanes::select(*done, *s, *s + alpha * *ds);
+        }
+        for (z, dz) in it.z.iter_mut().zip(&d.dz) {
+            *z = Lanes::select(*done, *z, *z + alpha * *dz);
+        }
         for l in 0..L {
             if done[l] {
                 continue;
             }
             let a = alpha.0[l];
-            let (it, d) = (&mut ws.it, &ws.combined);
-            for j in 0..n {
-                it.x[j].0[l] += a * d.dx[j].0[l];
-            }
-            for i in 0..m {
-                it.s[i].0[l] += a * d.ds[i].0[l];
-                it.z[i].0[l] += a * d.dz[i].0[l];
-            }
             tau.0[l] += a * dtau.0[l];
             kappa.0[l] += a * dkappa.0[l];
             stalled[l] = !(tau.0[l].is_finite() && kappa.0[l].is_finite()) || a < 1e-12;
