@@ -14,7 +14,7 @@ use nalgebra::DMatrix as Mat;
 use rayon::prelude::*;
 
 use crate::force::{force_closure_many, ContactCone, SolverSettings, Status, CERTIFIED_F_MIN};
-use crate::grasp::{optimal_costs, Cost, GraspMatrices};
+use crate::grasp::{optimal_costs_of, Cost, GraspMatrices};
 
 /// Which subsets of n synergies to visit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -339,11 +339,11 @@ fn solve_subsets(
 
     // each cost: the full set's where the range is the same (Ψ_f, Ψ_τ depend on the range
     // only), infeasible where certified, solved otherwise
+    let mut to_solve: Vec<Vec<Cost>> = vec![Vec::new(); masks.len()];
     for cost in Cost::ALL {
         if !wanted(cost) {
             continue;
         }
-        let mut solve: Vec<usize> = Vec::new();
         for i in 0..masks.len() {
             if trivial[i] {
                 continue;
@@ -351,13 +351,16 @@ fn solve_subsets(
             match shared(i) {
                 Some(f) if cost != Cost::SynergyTorque => out[i].costs[cost] = f.costs[cost],
                 _ if certified_infeasible[i] => out[i].costs[cost] = infeasible,
-                _ => solve.push(i),
+                _ => to_solve[i].push(cost),
             }
         }
-        let subsets: Vec<(&Mat<f64>, &Mat<f64>)> =
-            solve.iter().map(|&i| (&s_mats[i], &bases[i])).collect();
-        let optima = optimal_costs(m, &subsets, cones, cost, settings.f_min, &settings.solver);
-        for (&i, o) in solve.iter().zip(optima) {
+    }
+    let solve: Vec<usize> = (0..masks.len()).filter(|&i| !to_solve[i].is_empty()).collect();
+    let subsets: Vec<(&Mat<f64>, &Mat<f64>)> = solve.iter().map(|&i| (&s_mats[i], &bases[i])).collect();
+    let costs: Vec<Vec<Cost>> = solve.iter().map(|&i| std::mem::take(&mut to_solve[i])).collect();
+    let optima = optimal_costs_of(m, &subsets, &costs, cones, settings.f_min, &settings.solver);
+    for (&i, optima) in solve.iter().zip(optima) {
+        for (cost, o) in optima {
             out[i].iterations += o.iterations;
             out[i].fallbacks += (o.backend != settings.solver.backend) as u32;
             out[i].costs[cost] = Some(CostOutcome {

@@ -202,7 +202,17 @@ impl ForceProblem {
         settings: &SolverSettings,
     ) -> Vec<ForceSolution> {
         let progs: Vec<ConeProgram> = items.iter().map(|(p, o)| p.program(o)).collect();
-        ConeProgram::solve_many(&progs, settings)
+        ForceProblem::solve_programs(items, &progs, settings)
+    }
+
+    /// [`Self::solve_many`] with each item's program given, as [`Self::programs`] builds it.
+    pub fn solve_programs(
+        items: &[(&ForceProblem, &Objective)],
+        progs: &[ConeProgram],
+        settings: &SolverSettings,
+    ) -> Vec<ForceSolution> {
+        debug_assert_eq!(items.len(), progs.len(), "one program per item");
+        ConeProgram::solve_many(progs, settings)
             .into_iter()
             .zip(items)
             .map(|(sol, (p, o))| p.solution(o, sol))
@@ -212,6 +222,25 @@ impl ForceProblem {
     /// The cone program of `objective` over the admissible forces.
     fn program(&self, objective: &Objective) -> ConeProgram {
         let m = self.basis.ncols();
+        match objective {
+            Objective::Feasibility | Objective::NormalSum(_) => {
+                let (mut prog, f) = self.membership(m, 0);
+                if let Objective::NormalSum(w) = objective {
+                    let mut obj = Affine::zero(m);
+                    for ((k, &o), wi) in self.cones.iter().zip(&self.offsets()).zip(w) {
+                        obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
+                    }
+                    prog.q = obj.coeffs.into_vec();
+                }
+                return prog;
+            }
+            Objective::Norm(mat) => {
+                let (mut prog, _) = self.membership(m + 1, m + 2);
+                self.add_norm(&mut prog, mat);
+                return prog;
+            }
+            Objective::MaxMargin | Objective::MaxDet1(_) | Objective::MaxDet2(_) => {}
+        }
         let extras_logdet: usize = self
             .cones
             .iter()
@@ -223,14 +252,12 @@ impl ForceProblem {
             .sum();
         let n_lin = self.n_linear_slacks();
         let n_vars = match objective {
-            Objective::Feasibility | Objective::NormalSum(_) => m,
-            Objective::Norm(_) | Objective::MaxMargin => m + 1,
             Objective::MaxDet1(_) => m + extras_logdet,
             Objective::MaxDet2(_) => m + extras_logdet + n_lin,
+            _ => m + 1,
         };
-        // every cone's rows, the linear slacks and a norm's at most m + 2 rows
         let cone_rows: usize = self.cones.iter().map(margin_rows).sum();
-        let mut prog = ConeProgram::with_rows(n_vars, cone_rows + n_lin + m + 2);
+        let mut prog = ConeProgram::with_rows(n_vars, cone_rows + n_lin);
         let f = self.force_exprs(n_vars);
         let offsets = self.offsets();
         let lin = self.linear_slacks(&f, n_vars);
@@ -240,87 +267,110 @@ impl ForceProblem {
             next += 1;
             next - 1
         };
-        match objective {
-            Objective::Feasibility | Objective::NormalSum(_) | Objective::Norm(_) => {
-                for (k, &o) in self.cones.iter().zip(&offsets) {
-                    add_margin(&mut prog, k, &f[o..o + k.dims()], None);
+        if let Objective::MaxMargin = objective {
+            let t = Affine::var(n_vars, m);
+            for (k, &o) in self.cones.iter().zip(&offsets) {
+                add_margin(&mut prog, k, &f[o..o + k.dims()], Some(&t));
+            }
+            prog.nonneg(lin.into_iter().map(|r| r.plus(-1.0, &t)));
+            prog.q[m] = -1.0;
+        } else if let Objective::MaxDet1(w) | Objective::MaxDet2(w) = objective {
+            let mut obj = Affine::zero(n_vars);
+            for ((k, &o), wi) in self.cones.iter().zip(&offsets).zip(w) {
+                obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
+                let l = add_log_det(&mut prog, k, &f[o..o + k.dims()], &mut alloc);
+                obj = obj.plus(-1.0, &l);
+            }
+            if matches!(objective, Objective::MaxDet2(_)) {
+                let one = Affine::constant(n_vars, 1.0);
+                for r in lin {
+                    let u = Affine::var(n_vars, alloc());
+                    prog.exp(u.clone(), one.clone(), r);
+                    obj = obj.plus(-1.0, &u);
                 }
+            } else {
                 prog.nonneg(lin);
-                match objective {
-                    Objective::NormalSum(w) => {
-                        let mut obj = Affine::zero(n_vars);
-                        for ((k, &o), wi) in self.cones.iter().zip(&offsets).zip(w) {
-                            obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
-                        }
-                        prog.q = obj.coeffs.into_vec();
-                    }
-                    Objective::Norm(mat) => {
-                        // ‖M (f₀ + V z)‖ = ‖R (z; 1)‖ with Q R = [M V, M f₀] (Q orthonormal
-                        // columns): the same cone, at most m + 2 rows instead of rows(M) + 1
-                        // M = I (Ψ_f) and f₀ = 0 (no external wrench), the sweep's usual case:
-                        // the products are V and 0 exactly, without forming them
-                        let identity = mat.is_square() && mat.nrows() == self.c() && mat.is_identity(0.0);
-                        let mv = if identity { self.basis.clone() } else { mat * &self.basis };
-                        let mf0 = if self.f0.iter().all(|&v| v == 0.0) {
-                            Mat::zeros(mat.nrows(), 1)
-                        } else {
-                            mat * Mat::from_fn(self.c(), 1, |i, _| self.f0[i])
-                        };
-                        let stacked = Mat::from_fn(mat.nrows(), m + 1, |i, k| {
-                            if k < m {
-                                mv[(i, k)]
-                            } else {
-                                mf0[(i, 0)]
-                            }
-                        });
-                        let reduced = if mat.nrows() > m + 1 {
-                            stacked.qr().r()
-                        } else {
-                            stacked
-                        };
-                        let mut rows = vec![Affine::var(n_vars, m)];
-                        for a in 0..reduced.nrows() {
-                            let mut e = Affine::constant(n_vars, reduced[(a, m)]);
-                            e.coeffs[..m].copy_from_slice(
-                                &(0..m).map(|k| reduced[(a, k)]).collect::<Vec<_>>(),
-                            );
-                            rows.push(e);
-                        }
-                        prog.soc(rows);
-                        prog.q[m] = 1.0;
-                    }
-                    _ => {}
-                }
             }
-            Objective::MaxMargin => {
-                let t = Affine::var(n_vars, m);
-                for (k, &o) in self.cones.iter().zip(&offsets) {
-                    add_margin(&mut prog, k, &f[o..o + k.dims()], Some(&t));
-                }
-                prog.nonneg(lin.into_iter().map(|r| r.plus(-1.0, &t)));
-                prog.q[m] = -1.0;
-            }
-            Objective::MaxDet1(w) | Objective::MaxDet2(w) => {
-                let mut obj = Affine::zero(n_vars);
-                for ((k, &o), wi) in self.cones.iter().zip(&offsets).zip(w) {
-                    obj = obj.plus(*wi, &f[o + k.model.normal_index()]);
-                    let l = add_log_det(&mut prog, k, &f[o..o + k.dims()], &mut alloc);
-                    obj = obj.plus(-1.0, &l);
-                }
-                if matches!(objective, Objective::MaxDet2(_)) {
-                    let one = Affine::constant(n_vars, 1.0);
-                    for r in lin {
-                        let u = Affine::var(n_vars, alloc());
-                        prog.exp(u.clone(), one.clone(), r);
-                        obj = obj.plus(-1.0, &u);
-                    }
-                } else {
-                    prog.nonneg(lin);
-                }
-                prog.q = obj.coeffs.into_vec();
-            }
+            prog.q = obj.coeffs.into_vec();
         }
         prog
+    }
+
+    /// The programs of several objectives over these forces, each bit for bit what
+    /// [`Self::program`] builds for it alone; the rows the norm objectives share (every cone
+    /// and the linear slacks) formed once.
+    pub fn programs(&self, objectives: &[&Objective]) -> Vec<ConeProgram> {
+        let m = self.basis.ncols();
+        let norms = objectives.iter().filter(|o| matches!(o, Objective::Norm(_))).count();
+        let mut shared = (norms > 1).then(|| self.membership(m + 1, 0).0);
+        objectives
+            .iter()
+            .map(|o| match (o, shared.as_mut()) {
+                (Objective::Norm(mat), Some(shared)) => {
+                    let mut prog = shared.clone();
+                    prog.reserve_rows(m + 2);
+                    self.add_norm(&mut prog, mat);
+                    prog
+                }
+                _ => self.program(o),
+            })
+            .collect()
+    }
+
+    /// Every cone's rows (plain membership) and the linear slacks, in `n_vars` variables, with
+    /// room for `extra` more rows; and the force components' expressions.
+    fn membership(&self, n_vars: usize, extra: usize) -> (ConeProgram, Vec<Affine>) {
+        let n_lin = self.n_linear_slacks();
+        let cone_rows: usize = self.cones.iter().map(margin_rows).sum();
+        let mut prog = ConeProgram::with_rows(n_vars, cone_rows + n_lin + extra);
+        let f = self.force_exprs(n_vars);
+        let lin = self.linear_slacks(&f, n_vars);
+        debug_assert_eq!(lin.len(), n_lin);
+        for (k, &o) in self.cones.iter().zip(&self.offsets()) {
+            add_margin(&mut prog, k, &f[o..o + k.dims()], None);
+        }
+        prog.nonneg(lin);
+        (prog, f)
+    }
+
+    /// minimize ‖M f‖₂ over a program of [`Self::membership`] in m + 1 variables (the last
+    /// one the bound t): at most m + 2 rows more.
+    fn add_norm(&self, prog: &mut ConeProgram, mat: &Mat<f64>) {
+        let m = self.basis.ncols();
+        let n_vars = m + 1;
+        // ‖M (f₀ + V z)‖ = ‖R (z; 1)‖ with Q R = [M V, M f₀] (Q orthonormal
+        // columns): the same cone, at most m + 2 rows instead of rows(M) + 1
+        // M = I (Ψ_f) and f₀ = 0 (no external wrench), the sweep's usual case:
+        // the products are V and 0 exactly, without forming them
+        let identity = mat.is_square() && mat.nrows() == self.c() && mat.is_identity(0.0);
+        let mv = if identity { self.basis.clone() } else { mat * &self.basis };
+        let mf0 = if self.f0.iter().all(|&v| v == 0.0) {
+            Mat::zeros(mat.nrows(), 1)
+        } else {
+            mat * Mat::from_fn(self.c(), 1, |i, _| self.f0[i])
+        };
+        let stacked = Mat::from_fn(mat.nrows(), m + 1, |i, k| {
+            if k < m {
+                mv[(i, k)]
+            } else {
+                mf0[(i, 0)]
+            }
+        });
+        let reduced = if mat.nrows() > m + 1 {
+            stacked.qr().r()
+        } else {
+            stacked
+        };
+        let mut rows = vec![Affine::var(n_vars, m)];
+        for a in 0..reduced.nrows() {
+            let mut e = Affine::constant(n_vars, reduced[(a, m)]);
+            e.coeffs[..m].copy_from_slice(
+                &(0..m).map(|k| reduced[(a, k)]).collect::<Vec<_>>(),
+            );
+            rows.push(e);
+        }
+        prog.soc(rows);
+        prog.q[m] = 1.0;
     }
 
     /// The forces and objective value of a solution of [`Self::program`].

@@ -111,6 +111,11 @@ impl ConeProgram {
         prog.constants.reserve_exact(rows);
         prog
     }
+    /// Room for `rows` more rows.
+    pub fn reserve_rows(&mut self, rows: usize) {
+        self.coeffs.reserve_exact(rows * self.n);
+        self.constants.reserve_exact(rows);
+    }
     pub fn n_vars(&self) -> usize {
         self.n
     }

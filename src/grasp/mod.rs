@@ -18,4 +18,4 @@ pub use matrices::{
     SynergySubspace,
 };
 pub use stiffness::{Stiffness, StiffnessError, NOMINAL_K_SS, NOMINAL_K_STRU, STIFFNESS_RANGE};
-pub use optimal::{optimal_cost, optimal_costs, optimal_grasp_force, Cost, SynergyOptimum};
+pub use optimal::{optimal_cost, optimal_costs, optimal_costs_of, optimal_grasp_force, Cost, SynergyOptimum};

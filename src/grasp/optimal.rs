@@ -4,7 +4,7 @@
 use nalgebra::DMatrix as Mat;
 
 use super::matrices::{DerivedMotions, GraspMatrices, SynergySubspace};
-use crate::force::{ContactCone, ForceProblem, ForceSolution, Objective, Solver, SolverSettings, Status};
+use crate::force::{ConeProgram, ContactCone, ForceProblem, ForceSolution, Objective, Solver, SolverSettings, Status};
 
 /// Gabiccini's costs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -84,15 +84,41 @@ pub fn optimal_costs(
     f_min: f64,
     settings: &SolverSettings,
 ) -> Vec<ForceSolution> {
+    let wanted = vec![vec![cost]; subsets.len()];
+    optimal_costs_of(m, subsets, &wanted, cones, f_min, settings)
+        .into_iter()
+        .map(|mut costs| costs.pop().expect("the one cost asked").1)
+        .collect()
+}
+
+/// Each subset's optimum of each cost in `wanted[i]` (in [`Cost::ALL`]'s order), every answer
+/// exactly what [`optimal_cost`] gives alone: one solve call per cost over the subsets that
+/// want it (same-shaped programs in lockstep), and a subset's programs sharing the rows every
+/// cost has (its cones and f_n ≥ f_min), formed once.
+pub fn optimal_costs_of(
+    m: &GraspMatrices,
+    subsets: &[(&Mat<f64>, &Mat<f64>)],
+    wanted: &[Vec<Cost>],
+    cones: &[ContactCone],
+    f_min: f64,
+    settings: &SolverSettings,
+) -> Vec<Vec<(Cost, ForceSolution)>> {
     let c = m.c();
     // Ψ_f's weight (I) and Ψ_τ's (Jᵀ) are the grasp's, formed once; Ψ_η's (Sᵀ Jᵀ) the subset's
-    let objectives: Vec<Objective> = match cost {
-        Cost::Force => vec![Objective::Norm(Mat::identity(c, c))],
-        Cost::Torque => vec![Objective::Norm(m.j.transpose())],
-        Cost::SynergyTorque => subsets
-            .iter()
-            .map(|&(s, _)| Objective::Norm(s.transpose() * m.j.transpose()))
-            .collect(),
+    let force = Objective::Norm(Mat::identity(c, c));
+    let torque = Objective::Norm(m.j.transpose());
+    let synergy: Vec<Option<Objective>> = subsets
+        .iter()
+        .zip(wanted)
+        .map(|(&(s, _), w)| {
+            w.contains(&Cost::SynergyTorque)
+                .then(|| Objective::Norm(s.transpose() * m.j.transpose()))
+        })
+        .collect();
+    let objective = |i: usize, cost: Cost| match cost {
+        Cost::Force => &force,
+        Cost::Torque => &torque,
+        Cost::SynergyTorque => synergy[i].as_ref().expect("Ψ_η's weight where it is wanted"),
     };
     let problems: Vec<ForceProblem> = subsets
         .iter()
@@ -105,12 +131,35 @@ pub fn optimal_costs(
             joints: None,
         })
         .collect();
-    let items: Vec<(&ForceProblem, &Objective)> = problems
-        .iter()
-        .enumerate()
-        .map(|(i, p)| (p, &objectives[i.min(objectives.len() - 1)]))
+    let mut programs: Vec<std::vec::IntoIter<ConeProgram>> = (0..subsets.len())
+        .map(|i| {
+            debug_assert!(wanted[i].windows(2).all(|w| slot(w[0]) < slot(w[1])), "costs in Cost::ALL's order");
+            let objectives: Vec<&Objective> = wanted[i].iter().map(|&cost| objective(i, cost)).collect();
+            problems[i].programs(&objectives).into_iter()
+        })
         .collect();
-    ForceProblem::solve_many(&items, settings)
+    let mut out: Vec<Vec<(Cost, ForceSolution)>> = vec![Vec::new(); subsets.len()];
+    for cost in Cost::ALL {
+        let who: Vec<usize> = (0..subsets.len()).filter(|&i| wanted[i].contains(&cost)).collect();
+        if who.is_empty() {
+            continue;
+        }
+        let progs: Vec<ConeProgram> = who
+            .iter()
+            .map(|&i| programs[i].next().expect("one program per cost wanted"))
+            .collect();
+        let items: Vec<(&ForceProblem, &Objective)> =
+            who.iter().map(|&i| (&problems[i], objective(i, cost))).collect();
+        for (&i, sol) in who.iter().zip(ForceProblem::solve_programs(&items, &progs, settings)) {
+            out[i].push((cost, sol));
+        }
+    }
+    out
+}
+
+/// A cost's place in [`Cost::ALL`].
+fn slot(cost: Cost) -> usize {
+    Cost::ALL.iter().position(|&c| c == cost).expect("every cost is in ALL")
 }
 
 /// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N),
