@@ -302,10 +302,10 @@ impl ForceProblem {
     pub fn programs(&self, objectives: &[&Objective]) -> Vec<ConeProgram> {
         let m = self.basis.ncols();
         let norms = objectives.iter().filter(|o| matches!(o, Objective::Norm(_))).count();
-        let mut shared = (norms > 1).then(|| self.membership(m + 1, 0).0);
+        let shared = (norms > 1).then(|| self.membership(m + 1, 0).0);
         objectives
             .iter()
-            .map(|o| match (o, shared.as_mut()) {
+            .map(|o| match (o, shared.as_ref()) {
                 (Objective::Norm(mat), Some(shared)) => {
                     let mut prog = shared.clone();
                     prog.reserve_rows(m + 2);

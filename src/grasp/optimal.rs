@@ -91,8 +91,8 @@ pub fn optimal_costs(
         .collect()
 }
 
-/// Each subset's optimum of each cost in `wanted[i]` (in [`Cost::ALL`]'s order), every answer
-/// exactly what [`optimal_cost`] gives alone: one solve call per cost over the subsets that
+/// Each subset's optimum of each cost in `wanted[i]`, answered in [`Cost::ALL`]'s order, every
+/// answer exactly what [`optimal_cost`] gives alone: one solve call per cost over the subsets that
 /// want it (same-shaped programs in lockstep), and a subset's programs sharing the rows every
 /// cost has (its cones and f_n ≥ f_min), formed once.
 pub fn optimal_costs_of(
@@ -131,11 +131,11 @@ pub fn optimal_costs_of(
             joints: None,
         })
         .collect();
-    let mut programs: Vec<std::vec::IntoIter<ConeProgram>> = (0..subsets.len())
+    // each subset's programs, in the order of its `wanted`, taken out cost by cost below
+    let mut programs: Vec<Vec<Option<ConeProgram>>> = (0..subsets.len())
         .map(|i| {
-            debug_assert!(wanted[i].windows(2).all(|w| slot(w[0]) < slot(w[1])), "costs in Cost::ALL's order");
             let objectives: Vec<&Objective> = wanted[i].iter().map(|&cost| objective(i, cost)).collect();
-            problems[i].programs(&objectives).into_iter()
+            problems[i].programs(&objectives).into_iter().map(Some).collect()
         })
         .collect();
     let mut out: Vec<Vec<(Cost, ForceSolution)>> = vec![Vec::new(); subsets.len()];
@@ -146,7 +146,10 @@ pub fn optimal_costs_of(
         }
         let progs: Vec<ConeProgram> = who
             .iter()
-            .map(|&i| programs[i].next().expect("one program per cost wanted"))
+            .map(|&i| {
+                let k = wanted[i].iter().position(|&c| c == cost).expect("`who` wants the cost");
+                programs[i][k].take().expect("each cost's program taken once")
+            })
             .collect();
         let items: Vec<(&ForceProblem, &Objective)> =
             who.iter().map(|&i| (&problems[i], objective(i, cost))).collect();
@@ -155,11 +158,6 @@ pub fn optimal_costs_of(
         }
     }
     out
-}
-
-/// A cost's place in [`Cost::ALL`].
-fn slot(cost: Cost) -> usize {
-    Cost::ALL.iter().position(|&c| c == cost).expect("every cost is in ALL")
 }
 
 /// Minimizes `cost` over f = E_s y with every contact in its cone and every f_n ≥ `f_min` (N),
