@@ -84,11 +84,21 @@ pub fn subsets(n: usize, families: &[SubsetFamily]) -> Result<Vec<Mask>, SubsetE
 
 /// "S1+S3+S4".
 pub fn subset_name(mask: Mask) -> String {
-    (0..MAX_SYNERGIES)
-        .filter(|k| mask & (1 << k) != 0)
-        .map(|k| format!("S{}", k + 1))
-        .collect::<Vec<_>>()
-        .join("+")
+    // written digit by digit into one string: the sweep names every row of subsets.parquet
+    // (millions), where a `format!` per synergy and a join were 2–3 % of the run's samples
+    let mut name = String::with_capacity(4 * mask.count_ones() as usize);
+    for k in (0..MAX_SYNERGIES).filter(|k| mask & (1 << k) != 0) {
+        if !name.is_empty() {
+            name.push('+');
+        }
+        name.push('S');
+        let number = k as u32 + 1; // 1..=64: one or two digits
+        if number >= 10 {
+            name.push(char::from_digit(number / 10, 10).unwrap_or('?'));
+        }
+        name.push(char::from_digit(number % 10, 10).unwrap_or('?'));
+    }
+    name
 }
 
 /// One cost's outcome.
@@ -506,6 +516,22 @@ mod shard_tests {
             assert_eq!(subset_name(backward_mask(n, 1)), format!("S{n}"));
         }
         assert_eq!(subsets(20, &[SubsetFamily::All]).unwrap().len(), (1 << 20) - 1);
+    }
+
+    #[test]
+    fn subset_names_spell_each_synergy_of_the_mask_in_order() {
+        assert_eq!(subset_name(0), "");
+        assert_eq!(subset_name(1), "S1");
+        assert_eq!(subset_name(0b1101), "S1+S3+S4");
+        assert_eq!(subset_name(1 << 9 | 1 << 10), "S10+S11");
+        assert_eq!(subset_name(1 << 63), "S64");
+        // against the plain spelling: every synergy formatted and joined
+        let plain = |mask: Mask| {
+            (0..MAX_SYNERGIES).filter(|k| mask & (1 << k) != 0).map(|k| format!("S{}", k + 1)).collect::<Vec<_>>().join("+")
+        };
+        for mask in (1..=forward_mask(15)).chain([Mask::MAX, 0xdead_beef_0000_f00d]) {
+            assert_eq!(subset_name(mask), plain(mask), "mask {mask:#x}");
+        }
     }
 
     #[test]

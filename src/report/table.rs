@@ -120,6 +120,8 @@ pub struct Strings {
     dict: Vec<String>,
     codes: Vec<u32>,
     index: std::collections::HashMap<String, u32, std::hash::BuildHasherDefault<Fnv1a>>,
+    /// The code of each key [`Strings::push_keyed`] has seen.
+    keyed: std::collections::HashMap<u64, u32, std::hash::BuildHasherDefault<Fnv1a>>,
 }
 
 /// FNV-1a, 64-bit: for the strings of a report column, many short ones, where the standard
@@ -169,6 +171,20 @@ impl Strings {
             },
         };
         self.codes.push(code);
+    }
+
+    /// Appends the row `string()` spells, where the same `key` always spells the same string:
+    /// the string made and looked up only the first time its key comes (the subsets table
+    /// names each of millions of rows by its mask, a few thousand distinct ones).
+    pub fn push_keyed(&mut self, key: u64, string: impl FnOnce() -> String) {
+        match self.keyed.get(&key) {
+            Some(&code) => self.codes.push(code),
+            None => {
+                self.push(Some(&string()));
+                let code = self.codes[self.codes.len() - 1];
+                self.keyed.insert(key, code);
+            }
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -502,5 +518,27 @@ mod tests {
         );
         assert_eq!(t.column("zz").unwrap_err(), ColumnError::Missing("zz".into()));
         assert_eq!(t.schema(), [("a", Kind::F64), ("b", Kind::F64), ("s", Kind::Str), ("o", Kind::Str)]);
+    }
+
+    /// Rows pushed by key are coded exactly as the same strings pushed one by one (the same
+    /// dictionary, in the same order, and the same codes), mixed with plain pushes and nulls.
+    #[test]
+    fn keyed_rows_are_coded_as_their_strings_pushed() {
+        let spell = |k: u64| format!("S{}", k % 7);
+        let keys = [3u64, 10, 3, 4, 17, 10, 0, 3, 24, 11];
+        let (mut keyed, mut plain) = (Strings::default(), Strings::default());
+        for (i, &k) in keys.iter().enumerate() {
+            keyed.push_keyed(k, || spell(k));
+            plain.push(Some(&spell(k)));
+            if i % 4 == 1 {
+                for s in [&mut keyed, &mut plain] {
+                    s.push(None);
+                    s.push(Some("S3"));
+                }
+            }
+        }
+        assert_eq!(keyed.dict(), plain.dict());
+        assert_eq!(keyed.codes().collect::<Vec<_>>(), plain.codes().collect::<Vec<_>>());
+        assert_eq!(keyed.len(), keys.len() + 2 * 3);
     }
 }

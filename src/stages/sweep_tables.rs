@@ -126,7 +126,7 @@ impl SubsetsTable {
             self.k_ss.push(s.k_ss);
             self.k_stru.push(s.k_stru);
             self.mask.push(r.mask);
-            self.name.push(Some(&subset_name(r.mask)));
+            self.name.push_keyed(r.mask, || subset_name(r.mask));
             let k = r.mask.count_ones();
             self.size.push(k);
             self.e_s.push(r.e_s as u32);
