@@ -307,8 +307,7 @@ impl ForceProblem {
             .iter()
             .map(|o| match (o, shared.as_ref()) {
                 (Objective::Norm(mat), Some(shared)) => {
-                    let mut prog = shared.clone();
-                    prog.reserve_rows(m + 2);
+                    let mut prog = shared.copy_with_room(m + 2);
                     self.add_norm(&mut prog, mat);
                     prog
                 }
@@ -343,7 +342,13 @@ impl ForceProblem {
         // M = I (Ψ_f) and f₀ = 0 (no external wrench), the sweep's usual case:
         // the products are V and 0 exactly, without forming them
         let identity = mat.is_square() && mat.nrows() == self.c() && mat.is_identity(0.0);
-        let mv = if identity { self.basis.clone() } else { mat * &self.basis };
+        let product;
+        let mv = if identity {
+            &self.basis
+        } else {
+            product = mat * &self.basis;
+            &product
+        };
         let mf0 = if self.f0.iter().all(|&v| v == 0.0) {
             Mat::zeros(mat.nrows(), 1)
         } else {
@@ -364,9 +369,9 @@ impl ForceProblem {
         let mut rows = vec![Affine::var(n_vars, m)];
         for a in 0..reduced.nrows() {
             let mut e = Affine::constant(n_vars, reduced[(a, m)]);
-            e.coeffs[..m].copy_from_slice(
-                &(0..m).map(|k| reduced[(a, k)]).collect::<Vec<_>>(),
-            );
+            for k in 0..m {
+                e.coeffs[k] = reduced[(a, k)];
+            }
             rows.push(e);
         }
         prog.soc(rows);

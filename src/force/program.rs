@@ -111,10 +111,21 @@ impl ConeProgram {
         prog.constants.reserve_exact(rows);
         prog
     }
-    /// Room for `rows` more rows.
-    pub fn reserve_rows(&mut self, rows: usize) {
-        self.coeffs.reserve_exact(rows * self.n);
-        self.constants.reserve_exact(rows);
+    /// A copy with room for `rows` more rows: each buffer allocated once at its final size,
+    /// not cloned and then grown (a sweep copies a subset's shared rows for each of its costs).
+    pub fn copy_with_room(&self, rows: usize) -> ConeProgram {
+        let grown = |v: &[f64], more: usize| {
+            let mut out = Vec::with_capacity(v.len() + more);
+            out.extend_from_slice(v);
+            out
+        };
+        ConeProgram {
+            n: self.n,
+            q: self.q.clone(),
+            coeffs: grown(&self.coeffs, rows * self.n),
+            constants: grown(&self.constants, rows),
+            cones: self.cones.clone(),
+        }
     }
     pub fn n_vars(&self) -> usize {
         self.n

@@ -105,16 +105,14 @@ pub fn optimal_costs_of(
 ) -> Vec<Vec<(Cost, ForceSolution)>> {
     let c = m.c();
     // Ψ_f's weight (I) and Ψ_τ's (Jᵀ) are the grasp's, formed once; Ψ_η's (Sᵀ Jᵀ) the subset's
-    let force = Objective::Norm(Mat::identity(c, c));
-    let torque = Objective::Norm(m.j.transpose());
+    let jt = m.j.transpose();
     let synergy: Vec<Option<Objective>> = subsets
         .iter()
         .zip(wanted)
-        .map(|(&(s, _), w)| {
-            w.contains(&Cost::SynergyTorque)
-                .then(|| Objective::Norm(s.transpose() * m.j.transpose()))
-        })
+        .map(|(&(s, _), w)| w.contains(&Cost::SynergyTorque).then(|| Objective::Norm(s.transpose() * &jt)))
         .collect();
+    let force = Objective::Norm(Mat::identity(c, c));
+    let torque = Objective::Norm(jt);
     let objective = |i: usize, cost: Cost| match cost {
         Cost::Force => &force,
         Cost::Torque => &torque,
