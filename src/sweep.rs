@@ -84,8 +84,8 @@ pub fn subsets(n: usize, families: &[SubsetFamily]) -> Result<Vec<Mask>, SubsetE
 
 /// "S1+S3+S4".
 pub fn subset_name(mask: Mask) -> String {
-    // written digit by digit into one string: the sweep names every row of subsets.parquet
-    // (millions), where a `format!` per synergy and a join were 2–3 % of the run's samples
+    // written digit by digit into one string: the sweep names every row of its tables
+    // (millions), where a `format!` per synergy and a join showed in the profiles
     let mut name = String::with_capacity(4 * mask.count_ones() as usize);
     for k in (0..MAX_SYNERGIES).filter(|k| mask & (1 << k) != 0) {
         if !name.is_empty() {

@@ -175,7 +175,7 @@ impl Strings {
 
     /// Appends the row `string()` spells, where the same `key` always spells the same string:
     /// the string made and looked up only the first time its key comes (the subsets table
-    /// names each of millions of rows by its mask, a few thousand distinct ones).
+    /// names each of its millions of rows by its mask, and every grasp has the same masks).
     pub fn push_keyed(&mut self, key: u64, string: impl FnOnce() -> String) {
         match self.keyed.get(&key) {
             Some(&code) => self.codes.push(code),
