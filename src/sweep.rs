@@ -92,11 +92,11 @@ pub fn subset_name(mask: Mask) -> String {
             name.push('+');
         }
         name.push('S');
-        let number = k as u32 + 1; // 1..=64: one or two digits
+        let number = k as u8 + 1; // 1..=64: one or two digits
         if number >= 10 {
-            name.push(char::from_digit(number / 10, 10).unwrap_or('?'));
+            name.push(char::from(b'0' + number / 10));
         }
-        name.push(char::from_digit(number % 10, 10).unwrap_or('?'));
+        name.push(char::from(b'0' + number % 10));
     }
     name
 }

@@ -153,7 +153,13 @@ impl Strings {
 
     /// Appends a row (None: null).
     pub fn push(&mut self, s: Option<&str>) {
-        let code = match s {
+        let code = self.code(s);
+        self.codes.push(code);
+    }
+
+    /// The code of `s` (None: null), entered in the dictionary if it is new.
+    fn code(&mut self, s: Option<&str>) -> u32 {
+        match s {
             None => Self::NULL,
             // the row before's string, without hashing: report columns come in runs (an
             // object's rows, a solve status), and the subsets table has millions of rows
@@ -169,22 +175,22 @@ impl Strings {
                     c
                 }
             },
-        };
-        self.codes.push(code);
+        }
     }
 
     /// Appends the row `string()` spells, where the same `key` always spells the same string:
     /// the string made and looked up only the first time its key comes (the subsets table
     /// names each of its millions of rows by its mask, and every grasp has the same masks).
     pub fn push_keyed(&mut self, key: u64, string: impl FnOnce() -> String) {
-        match self.keyed.get(&key) {
-            Some(&code) => self.codes.push(code),
+        let code = match self.keyed.get(&key) {
+            Some(&code) => code,
             None => {
-                self.push(Some(&string()));
-                let code = self.codes[self.codes.len() - 1];
+                let code = self.code(Some(&string()));
                 self.keyed.insert(key, code);
+                code
             }
-        }
+        };
+        self.codes.push(code);
     }
 
     pub fn len(&self) -> usize {
