@@ -101,20 +101,23 @@ fn main() {
             }
         }
     }
-    let n = problems.len() as f64;
-    println!("{} problems solved one by one (FC, Ψ_f, Ψ_τ, Ψ_η of sampled subsets), through handsyn's builder:", problems.len());
-    println!(
-        "  clarabel {:.3} ms per problem; dense {:.3} ms per problem ({:.1}× faster)",
-        1e3 * solve_time[0] / n,
-        1e3 * solve_time[1] / n,
-        solve_time[0] / solve_time[1]
-    );
-    println!("  dense vs clarabel: largest relative difference {worst_rel:.2e} (values > 1e-3), largest absolute difference {worst_abs:.2e} (values ≤ 1e-3)");
-    println!(
-        "full sweep without shortcuts, extrapolated: 57 × 32,767 × 4 problems ≈ {:.0} s (clarabel), {:.0} s (dense) on one core",
-        57.0 * 32_767.0 * 4.0 * solve_time[0] / n,
-        57.0 * 32_767.0 * 4.0 * solve_time[1] / n
-    );
+    // nothing was solved one by one with --sweep-only: no figures to print (they would be NaN)
+    if !sweep_only {
+        let n = problems.len() as f64;
+        println!("{} problems solved one by one (FC, Ψ_f, Ψ_τ, Ψ_η of sampled subsets), through handsyn's builder:", problems.len());
+        println!(
+            "  clarabel {:.3} ms per problem; dense {:.3} ms per problem ({:.1}× faster)",
+            1e3 * solve_time[0] / n,
+            1e3 * solve_time[1] / n,
+            solve_time[0] / solve_time[1]
+        );
+        println!("  dense vs clarabel: largest relative difference {worst_rel:.2e} (values > 1e-3), largest absolute difference {worst_abs:.2e} (values ≤ 1e-3)");
+        println!(
+            "full sweep without shortcuts, extrapolated: 57 × 32,767 × 4 problems ≈ {:.0} s (clarabel), {:.0} s (dense) on one core",
+            57.0 * 32_767.0 * 4.0 * solve_time[0] / n,
+            57.0 * 32_767.0 * 4.0 * solve_time[1] / n
+        );
+    }
 
     // as the sweep runs: every subset of every grasp (the shortcuts pass certificates from
     // superset to subset, so a sample would not show them), rayon over the subsets of each level
@@ -162,13 +165,15 @@ fn main() {
     }
     let dt = t.elapsed().as_secs_f64();
     println!(
-        "full default sweep ({} objects × {} subsets, FC + Ψ_f + Ψ_τ + Ψ_η, nominal stiffness) on {} threads: {:.1} s ({:.1} µs per subset, {} interior-point iterations; target: 30 s)",
+        "full default sweep ({} objects × {} subsets, FC + Ψ_f + Ψ_τ + Ψ_η, nominal stiffness) on {} threads: {:.1} s ({:.1} µs per subset, {} interior-point iterations){}",
         grasps.len(),
         all.len(),
         rayon::current_num_threads(),
         dt,
         1e6 * dt / (grasps.len() * all.len()) as f64,
-        iterations
+        iterations,
+        // the target is the whole default run's (README, Performance), not a few grasps'
+        if only.is_empty() { "; the whole `handsyn run`, this sweep included, has a target of 30 s" } else { "" }
     );
     if sweep_only {
         return;
