@@ -305,6 +305,17 @@ impl<'a> StrCells<'a> {
         let cells = *self;
         (0..cells.len()).map(move |i| cells.get(i))
     }
+
+    /// The distinct strings ([`Strings::dict`]): with [`StrCells::codes`], for a reader that
+    /// decides once per distinct string what it would otherwise decide for every row.
+    pub fn dict(&self) -> &'a [String] {
+        self.0.dict()
+    }
+
+    /// Each row's index into [`StrCells::dict`], or None for a null ([`Strings::codes`]).
+    pub fn codes(&self) -> impl Iterator<Item = Option<usize>> + 'a {
+        self.0.codes()
+    }
 }
 
 impl std::ops::Index<usize> for StrCells<'_> {

@@ -109,6 +109,11 @@ impl SubsetDigest {
             kst: kst.get(i).unwrap_or(f64::NAN),
             name: name(i),
         };
+        // each status column judged once per distinct status, not once per row: its rows
+        // counted by their place in the column's dictionary, and whether each status is clean
+        let mut codes = statuses.each_ref().map(|(_, st)| st.codes());
+        let is_clean = statuses.each_ref().map(|(_, st)| st.dict().iter().map(|s| clean.contains(&s.as_str())).collect::<Vec<bool>>());
+        let mut counts = statuses.each_ref().map(|(_, st)| vec![0usize; st.dict().len()]);
         for i in 0..t.height() {
             let index = self.total + i;
             let p = (kss.get(i).unwrap_or(f64::NAN), kst.get(i).unwrap_or(f64::NAN));
@@ -116,15 +121,16 @@ impl SubsetDigest {
                 self.points.push(p);
             }
             let mut failed_here = false;
-            for (what, st) in &statuses {
-                if let Some(s) = st.get(i).filter(|s| *s != status::NOT_COMPUTED) {
-                    *self.by_status.entry(s.to_string()).or_default() += 1;
+            for (k, (what, st)) in statuses.iter().enumerate() {
+                let code = codes[k].next().flatten();
+                if let Some(c) = code {
+                    counts[k][c] += 1;
                 }
                 // (a null status is "": not clean)
-                if !clean.contains(&&st[i]) {
+                if !code.is_some_and(|c| is_clean[k][c]) {
                     failed_here = true;
                     if self.failed.len() < FAILED_LISTED {
-                        self.failed.push((row(i), *what, st[i].to_string()));
+                        self.failed.push((row(i), *what, st.get(i).unwrap_or_default().to_string()));
                     }
                 }
             }
@@ -149,6 +155,13 @@ impl SubsetDigest {
                 d.name.push(name(i));
                 d.psi_f.push(psi_f.get(i));
                 d.psi_eta.push(psi_eta.get(i));
+            }
+        }
+        for ((_, st), counts) in statuses.iter().zip(&counts) {
+            for (s, &n) in st.dict().iter().zip(counts) {
+                if n > 0 && s != status::NOT_COMPUTED {
+                    *self.by_status.entry(s.clone()).or_default() += n;
+                }
             }
         }
         self.total += t.height();
@@ -181,7 +194,8 @@ mod tests {
         let statuses = ["optimal", "infeasible", "not-computed", "almost-optimal", "max-iterations"];
         let status = |p: &mut dyn FnMut(u64) -> u64| {
             let r = p(100);
-            Some(statuses[if r < 60 { 0 } else if r < 90 { 1 } else if r < 97 { 2 } else if r < 99 { 3 } else { 4 }].to_string())
+            // and a null now and then (not clean: listed as "")
+            (r < 99).then(|| statuses[if r < 60 { 0 } else if r < 90 { 1 } else if r < 97 { 2 } else if r < 98 { 3 } else { 4 }].to_string())
         };
         let (mut cols, mut fc_s, mut f_s, mut t_s, mut e_s) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut kss, mut fwd, mut single, mut iters, mut psi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -238,8 +252,8 @@ mod tests {
         for i in 0..n {
             let mut any = false;
             for (k, st) in stat.iter().enumerate() {
-                if &st[i] != "not-computed" {
-                    *by_status.entry(st[i].to_string()).or_default() += 1;
+                if let Some(x) = st.get(i).filter(|&x| x != "not-computed") {
+                    *by_status.entry(x.to_string()).or_default() += 1;
                 }
                 if !["optimal", "infeasible", "not-computed"].contains(&&st[i]) {
                     any = true;
@@ -248,6 +262,7 @@ mod tests {
             }
             failed_rows += usize::from(any);
         }
+        assert!(stat.iter().all(|st| st.iter().any(|x| x.is_none())), "the table has null statuses");
         assert_eq!(d.total, n);
         assert_eq!(d.by_status, by_status);
         assert_eq!(d.failed_rows, failed_rows);
