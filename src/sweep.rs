@@ -412,15 +412,44 @@ fn active_subspaces(
 
 /// The minimal force-closure subsets (the antichain: force-closure, with no force-closure
 /// proper subset among `results`), in mask order.
+///
+/// A force-closure subset a has a force-closure proper subset b iff b ⊆ a ∖ {k} for some
+/// synergy k of a. Where every mask fits in [`MAX_EVERY_SUBSET`] bits (every sweep of the
+/// family `all`), a table over all masks marks those with a force-closure subset (sums over
+/// subsets, one bit at a time: 2ᵐ m steps for masks of m bits), and each a looks up its m
+/// masks a ∖ {k}; comparing every pair instead took ~1 % of the default sweep's time, on the
+/// 32,000 force-closure subsets of a precision grasp. The other families have at most 3n
+/// subsets, compared pair by pair. No monotonicity is assumed (a force-closure verdict is a
+/// solver's, within its tolerance).
 pub fn minimal_force_closure(results: &[SubsetResult]) -> Vec<Mask> {
     let fc: Vec<Mask> = results
         .iter()
         .filter(|r| r.force_closure)
         .map(|r| r.mask)
         .collect();
+    let bits = fc.iter().map(|&m| Mask::BITS - m.leading_zeros()).max().unwrap_or(0) as usize;
+    if bits > MAX_EVERY_SUBSET {
+        return fc
+            .iter()
+            .copied()
+            .filter(|&a| !fc.iter().any(|&b| b != a && b & a == b))
+            .collect();
+    }
+    // with_fc[m]: some force-closure subset of m, m itself included
+    let mut with_fc = vec![false; 1 << bits];
+    for &m in &fc {
+        with_fc[m as usize] = true;
+    }
+    for k in 0..bits {
+        for m in 0..with_fc.len() {
+            if m & (1 << k) != 0 && with_fc[m ^ (1 << k)] {
+                with_fc[m] = true;
+            }
+        }
+    }
     fc.iter()
         .copied()
-        .filter(|&a| !fc.iter().any(|&b| b != a && b & a == b))
+        .filter(|&a| !(0..bits).any(|k| a & (1 << k) != 0 && with_fc[(a ^ (1 << k)) as usize]))
         .collect()
 }
 
@@ -490,6 +519,46 @@ pub fn assign_shards(costs: &[u64], shards: usize) -> Vec<usize> {
 #[cfg(test)]
 mod shard_tests {
     use super::*;
+
+    /// The antichain against every pair compared, on force-closure verdicts drawn at random
+    /// (not monotone, as a solver's need not be), masks of up to 20 bits (the table) and of
+    /// 21 and 64 bits (pair by pair), duplicates and the empty mask included.
+    #[test]
+    fn minimal_force_closure_is_every_pair_compared() {
+        let mut rng = crate::random::SplitMix64::new(11);
+        let result = |mask: Mask, force_closure: bool| SubsetResult {
+            mask,
+            e_s: 0,
+            force_closure,
+            margin: None,
+            fc_status: Status::Optimal,
+            costs: Costs::default(),
+            iterations: 0,
+            fallbacks: 0,
+        };
+        for (bits, count, p_fc) in [(1, 3, 50), (4, 15, 30), (10, 600, 5), (10, 600, 60), (15, 3000, 10), (20, 400, 50), (21, 300, 30), (64, 200, 40)] {
+            let mut results: Vec<SubsetResult> = (0..count)
+                .map(|_| {
+                    // ten low bits (so that masks hold one another) and, half the time, the top one
+                    let top = if bits > 10 && rng.below(2) == 0 { 1 << (bits - 1) } else { 0 };
+                    let mask = rng.below(1 << bits.min(10)) | top;
+                    result(mask, rng.below(100) < p_fc)
+                })
+                .collect();
+            results.push(result(results[0].mask, results[0].force_closure));
+            let fc: Vec<Mask> = results.iter().filter(|r| r.force_closure).map(|r| r.mask).collect();
+            let want: Vec<Mask> = fc.iter().copied().filter(|&a| !fc.iter().any(|&b| b != a && b & a == b)).collect();
+            assert_eq!(minimal_force_closure(&results), want, "{bits} bits, {count} masks");
+            if count >= 15 {
+                assert!(!want.is_empty() && want.len() < fc.len(), "{bits} bits: some force-closure masks are not minimal");
+            }
+        }
+        // every subset of 15 force-closure from size 3 on: the 455 triples
+        let all: Vec<SubsetResult> = (1..1 << 15).map(|m: Mask| result(m, m.count_ones() >= 3)).collect();
+        let anti = minimal_force_closure(&all);
+        assert_eq!(anti.len(), 455);
+        assert!(anti.iter().all(|m| m.count_ones() == 3));
+    }
 
     #[test]
     fn more_synergies_than_a_mask_holds_or_every_subset_of_too_many_is_an_error_not_a_panic() {
