@@ -522,7 +522,8 @@ mod shard_tests {
 
     /// The antichain against every pair compared, on force-closure verdicts drawn at random
     /// (not monotone, as a solver's need not be), masks of up to 20 bits (the table) and of
-    /// 21 and 64 bits (pair by pair), duplicates and the empty mask included.
+    /// 21 and 64 bits (pair by pair), a duplicate included (and the empty mask where a draw
+    /// gives it).
     #[test]
     fn minimal_force_closure_is_every_pair_compared() {
         let mut rng = crate::random::SplitMix64::new(11);

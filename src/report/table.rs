@@ -203,8 +203,13 @@ impl Strings {
 
     /// Row `i`'s string; None for a null or a row past the end.
     pub fn get(&self, i: usize) -> Option<&str> {
+        self.place(i).map(|c| self.dict[c].as_str())
+    }
+
+    /// Row `i`'s index into [`Strings::dict`]; None for a null or a row past the end.
+    pub fn place(&self, i: usize) -> Option<usize> {
         match self.codes.get(i) {
-            Some(&c) if c != Self::NULL => Some(&self.dict[c as usize]),
+            Some(&c) if c != Self::NULL => Some(c as usize),
             _ => None,
         }
     }
@@ -306,15 +311,15 @@ impl<'a> StrCells<'a> {
         (0..cells.len()).map(move |i| cells.get(i))
     }
 
-    /// The distinct strings ([`Strings::dict`]): with [`StrCells::codes`], for a reader that
+    /// The distinct strings ([`Strings::dict`]): with [`StrCells::place`], for a reader that
     /// decides once per distinct string what it would otherwise decide for every row.
     pub fn dict(&self) -> &'a [String] {
         self.0.dict()
     }
 
-    /// Each row's index into [`StrCells::dict`], or None for a null ([`Strings::codes`]).
-    pub fn codes(&self) -> impl Iterator<Item = Option<usize>> + 'a {
-        self.0.codes()
+    /// Row `i`'s index into [`StrCells::dict`]; None for a null or a row past the end.
+    pub fn place(&self, i: usize) -> Option<usize> {
+        self.0.place(i)
     }
 }
 

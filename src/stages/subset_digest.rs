@@ -111,7 +111,6 @@ impl SubsetDigest {
         };
         // each status column judged once per distinct status, not once per row: its rows
         // counted by their place in the column's dictionary, and whether each status is clean
-        let mut codes = statuses.each_ref().map(|(_, st)| st.codes());
         let is_clean = statuses.each_ref().map(|(_, st)| st.dict().iter().map(|s| clean.contains(&s.as_str())).collect::<Vec<bool>>());
         let mut counts = statuses.each_ref().map(|(_, st)| vec![0usize; st.dict().len()]);
         for i in 0..t.height() {
@@ -122,7 +121,7 @@ impl SubsetDigest {
             }
             let mut failed_here = false;
             for (k, (what, st)) in statuses.iter().enumerate() {
-                let code = codes[k].next().flatten();
+                let code = st.place(i);
                 if let Some(c) = code {
                     counts[k][c] += 1;
                 }
