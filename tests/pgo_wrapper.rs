@@ -48,7 +48,10 @@ fn the_profile_reaches_optimised_release_crates_only_with_their_arguments_unchan
     let rustc = fake_rustc(dir.path(), &format!("{}.1.2", llvm.trim()));
     let profile = common::root().join("pgo/handsyn.profdata");
     assert!(profile.is_file(), "the committed profile {} is missing", profile.display());
-    let use_flag = format!("-Cprofile-use={}", profile.canonicalize().unwrap().display());
+    let use_flags = [
+        format!("-Cprofile-use={}", profile.canonicalize().unwrap().display()),
+        "-Cllvm-args=-no-pgo-warn-mismatch".to_string(),
+    ];
     // the profile is made on x86-64 Linux and read only there
     let here = Command::new("uname").args(["-s", "-m"]).output().unwrap();
     let on_its_platform = String::from_utf8_lossy(&here.stdout).trim() == "Linux x86_64";
@@ -56,7 +59,7 @@ fn the_profile_reaches_optimised_release_crates_only_with_their_arguments_unchan
     let release = ["--crate-name", "handsyn", "src/lib.rs", "-C", "opt-level=3", "-C", "embed-bitcode=no"];
     let mut expected = strings(&release);
     if on_its_platform {
-        expected.push(use_flag.clone());
+        expected.extend(use_flags);
     }
     assert_eq!(passed(&rustc, &release, None), expected);
 
