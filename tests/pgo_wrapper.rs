@@ -83,6 +83,8 @@ fn the_profile_reaches_optimised_release_crates_only_with_their_arguments_unchan
     assert_eq!(passed(&rustc, &dev_dependency, Some("generate:/tmp/counts")), strings(&dev_dependency));
 
     // a rustc of another LLVM may not read the profile: built without it
-    let other = fake_rustc(dir.path(), "99.0.0");
+    let other_dir = dir.path().join("other-llvm");
+    std::fs::create_dir(&other_dir).unwrap();
+    let other = fake_rustc(&other_dir, "99.0.0");
     assert_eq!(passed(&other, &release, None), strings(&release));
 }
